@@ -1,0 +1,53 @@
+"""sfc-verify: do the sufficient stability conditions of the sectorial-fuzzy + adaptive-NN tracking
+controller (Pizarro-Lerma et al., Mathematics 2025, 13, 977) hold for my arm, gains and trajectory?
+
+Sub-commands (``sfc-verify COMMAND --help`` explains each):
+  model      joints, masses, friction, limits and M(q), g(q) of a URDF arm
+
+Exit codes: 0 success (for ``check``: proven), 1 the verdict is not proven, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from sfc_verify import __version__
+from sfc_verify.errors import InputError
+
+#: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
+#: ``register`` sets ``func`` (args -> exit code) on its parser.
+COMMANDS = ["model"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors exit with code 2 and the sub-command's usage (argparse's default too)."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="sfc-verify", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"sfc-verify {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f"sfc_verify.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (tests call this directly)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.func(args))
+    except InputError as exc:
+        print(f"sfc-verify: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,160 @@
+"""The robot model: numeric dynamics through Pinocchio, plus the arm's friction and limits.
+
+Plant (paper eq. (1)): M(q) ddq + C(q, dq) dq + g(q) + F_v dq + F_c sgn(dq) = tau.
+C is the Christoffel factorisation, C_kj = sum_i c_ijk(q) dq_i with
+c_ijk = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k), so that dM/dt = C + C^T (Property 3).
+Units: q in rad, dq in rad/s, M in kg m^2, C in kg m^2/s, g and tau in N m.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from sfc_verify.robot.tree import KinematicTree, tree_from_pinocchio
+from sfc_verify.robot.urdf import JointSpec, UrdfArm, load_urdf
+
+
+class RobotModel:
+    """A validated serial revolute arm loaded from URDF."""
+
+    def __init__(self, arm: UrdfArm) -> None:
+        self.arm = arm
+        self.model = arm.model
+        self.data = self.model.createData()
+        self.n = self.model.nv
+
+    @classmethod
+    def from_urdf(cls, path: str | Path) -> RobotModel:
+        """Load and validate ``path`` (see :func:`sfc_verify.robot.urdf.load_urdf`)."""
+        return cls(load_urdf(path))
+
+    # -- description -------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.arm.name
+
+    @property
+    def joints(self) -> tuple[JointSpec, ...]:
+        return self.arm.joints
+
+    @cached_property
+    def tree(self) -> KinematicTree:
+        """The arm as plain numbers, shared by the CasADi and SymPy builders."""
+        return tree_from_pinocchio(self.model)
+
+    @property
+    def viscous(self) -> np.ndarray:
+        """Viscous friction coefficients f_v (N m s/rad), from ``<dynamics damping>``."""
+        return np.array([j.damping for j in self.joints])
+
+    @property
+    def coulomb(self) -> np.ndarray:
+        """Coulomb friction levels f_c (N m), from ``<dynamics friction>``."""
+        return np.array([j.friction for j in self.joints])
+
+    @property
+    def effort_limit(self) -> np.ndarray:
+        """Actuator torque limits (N m), from ``<limit effort>`` (inf when absent)."""
+        return np.array([j.effort for j in self.joints])
+
+    @property
+    def masses(self) -> np.ndarray:
+        """Mass moved by each joint's body, after Pinocchio merged fixed links (kg)."""
+        return np.array([float(self.model.inertias[i].mass) for i in range(1, self.model.njoints)])
+
+    # -- numeric dynamics (Pinocchio) ------------------------------------------------------------
+    def _q(self, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float).reshape(-1)
+        if q.shape != (self.n,):
+            raise ValueError(f"expected {self.n} joint values, got {q.shape[0]}")
+        return q
+
+    def M(self, q: np.ndarray) -> np.ndarray:
+        """Inertia matrix M(q) (kg m^2), symmetric."""
+        M = pin.crba(self.model, self.data, self._q(q))
+        return np.triu(M) + np.triu(M, 1).T
+
+    def C(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Coriolis/centrifugal matrix C(q, dq) in Christoffel form (kg m^2/s)."""
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, self._q(q), self._q(dq)))
+
+    def g(self, q: np.ndarray) -> np.ndarray:
+        """Gravity torque vector g(q) (N m)."""
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, self._q(q)))
+
+    def christoffel(self, q: np.ndarray) -> np.ndarray:
+        """Christoffel symbols c[i, j, k] = c_ijk(q) (kg m^2), with C_kj = sum_i c_ijk dq_i."""
+        q = self._q(q)
+        out = np.empty((self.n, self.n, self.n))
+        for i in range(self.n):
+            e = np.zeros(self.n)
+            e[i] = 1.0
+            out[i] = self.C(q, e).T  # C(q, e_i)[k, j] = c_ijk
+        return out
+
+    def dM_dq(self, q: np.ndarray) -> np.ndarray:
+        """Partial derivatives D[k, i, j] = dM_ij/dq_k (kg m^2/rad), exact (Pinocchio derivatives)."""
+        q = self._q(q)
+        zero = np.zeros(self.n)
+        dg = np.array(pin.computeGeneralizedGravityDerivatives(self.model, self.data, q))
+        out = np.empty((self.n, self.n, self.n))
+        for j in range(self.n):
+            e = np.zeros(self.n)
+            e[j] = 1.0
+            dtau_dq = np.array(pin.computeRNEADerivatives(self.model, self.data, q, zero, e)[0])
+            out[:, :, j] = (dtau_dq - dg).T  # dtau_i/dq_k = dM_ij/dq_k (column j)
+        return out
+
+    def dg_dq(self, q: np.ndarray) -> np.ndarray:
+        """Jacobian of the gravity vector, G[i, j] = dg_i/dq_j (N m/rad)."""
+        return np.array(pin.computeGeneralizedGravityDerivatives(self.model, self.data, self._q(q)))
+
+    def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """Rigid-body torque M ddq + C dq + g (N m), no friction."""
+        return np.array(pin.rnea(self.model, self.data, self._q(q), self._q(dq), self._q(ddq)))
+
+    def friction(self, dq: np.ndarray) -> np.ndarray:
+        """URDF friction torque F_v dq + F_c sgn(dq) (N m), sgn(0) = 0."""
+        dq = self._q(dq)
+        return self.viscous * dq + self.coulomb * np.sign(dq)
+
+    def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Joint accelerations (rad/s^2) of the plant with URDF friction under torque ``tau`` (N m)."""
+        q, dq = self._q(q), self._q(dq)
+        return np.array(pin.aba(self.model, self.data, q, dq, self._q(tau) - self.friction(dq)))
+
+    def summary(self, q: np.ndarray | None = None) -> dict:
+        """A JSON-able description: joints, masses, friction, limits, and M(q), g(q) at ``q``."""
+        q = np.zeros(self.n) if q is None else self._q(q)
+
+        def f(x: float) -> float | str:
+            return x if np.isfinite(x) else "inf"
+
+        return {
+            "schema": "sfc-verify/model/1",
+            "urdf": str(self.arm.path),
+            "urdf_sha256": self.arm.sha256,
+            "robot": self.name,
+            "dof": self.n,
+            "gravity_m_s2": [float(x) for x in self.model.gravity.linear],
+            "joints": [
+                {
+                    "name": j.name,
+                    "type": j.type,
+                    "moved_mass_kg": float(m),
+                    "viscous_N_m_s_per_rad": j.damping,
+                    "coulomb_N_m": j.friction,
+                    "effort_limit_N_m": f(j.effort),
+                    "velocity_limit_rad_s": f(j.velocity),
+                    "position_limits_rad": None if j.lower is None else [j.lower, j.upper],
+                }
+                for j, m in zip(self.joints, self.masses)
+            ],
+            "q_rad": q.tolist(),
+            "M_kg_m2": self.M(q).tolist(),
+            "g_N_m": self.g(q).tolist(),
+        }
