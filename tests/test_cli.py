@@ -1,0 +1,55 @@
+"""The command line: help, the model sub-command, exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sfc_verify.cli import COMMANDS, main
+
+
+def test_help_lists_every_sub_command(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for name in COMMANDS:
+        assert name in out
+
+
+def test_no_command_prints_help_and_exits_2(capsys):
+    assert main([]) == 2
+    assert "usage" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["model"])
+def test_each_sub_command_has_help(capsys, name):
+    with pytest.raises(SystemExit) as info:
+        main([name, "--help"])
+    assert info.value.code == 0
+    assert "usage" in capsys.readouterr().out
+
+
+def test_model_json(capsys, cicese):
+    assert main(["model", "--json", "--q", "30", "60", "--deg"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["schema"] == "sfc-verify/model/1" and info["dof"] == 2
+    q = np.radians([30, 60])
+    np.testing.assert_allclose(info["M_kg_m2"], cicese.M(q), atol=1e-15)
+    np.testing.assert_allclose(info["g_N_m"], cicese.g(q), atol=1e-15)
+    assert [j["effort_limit_N_m"] for j in info["joints"]] == [150.0, 15.0]
+
+
+def test_model_rejects_wrong_q_count(capsys):
+    assert main(["model", "--q", "1", "2", "3"]) == 2
+    assert "expected 2" in capsys.readouterr().err
+
+
+def test_python_dash_m_entry_point():
+    out = subprocess.run([sys.executable, "-m", "sfc_verify", "model", "--urdf", "ur5_6dof"],
+                         capture_output=True, text=True, check=True).stdout
+    assert "6 DOF" in out
