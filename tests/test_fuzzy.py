@@ -161,3 +161,286 @@ def test_explicit_sets_match_partition_form(raw_sfc, spec):
     other = parse_sfc(t, 2, "x.toml")
     e, de = _grid(spec.joints[0])
     assert np.array_equal(phi(other.joints[0], e, de), phi(spec.joints[0], e, de))
+
+
+# --------------------------------------------------------------------------------------------------
+# Guidelines
+
+from sfc_verify.fuzzy_guidelines import GUIDELINES, NotSectorialError, check_guidelines, require_sectorial  # noqa: E402
+
+# With five output levels the guidelines force Table 2 entry by entry (zero row/column must be
+# [NS NS Z PS PS] to leave room for strictly smaller/larger neighbours, and so on). A second table
+# meeting every guideline therefore needs more output sets: seven levels NB < NM < NS < Z < PS < PM < PB.
+TABLE_B = [["NB", "NB", "NM", "NS", "Z"],
+           ["NB", "NM", "NS", "Z", "PS"],
+           ["NM", "NS", "Z", "PS", "PM"],
+           ["NS", "Z", "PS", "PM", "PB"],
+           ["Z", "PS", "PM", "PB", "PB"]]
+
+
+def table_b(raw, levels=((40.0, 100.0, 204.5), (15.0, 60.0, 180.0))):
+    t = _bad(raw, rules=TABLE_B)
+    for k, (a, b, c) in enumerate(levels):
+        del t["joints"][k]["output"]
+        t["joints"][k]["outputs"] = {"NB": -c, "NM": -b, "NS": -a, "Z": 0.0, "PS": a, "PM": b, "PB": c}
+    return t
+
+
+def test_paper_controller_passes_every_guideline(spec):
+    report = check_guidelines(spec)
+    assert report.sectorial
+    for jg in report.joints:
+        assert [c.name for c in jg.checks] == list(GUIDELINES)
+        assert all(c.passed and c.reason for c in jg.checks)
+    assert require_sectorial(spec) == report
+    d = report.to_dict()
+    assert d["sectorial"] is True and len(d["joints"][0]["checks"]) == 7
+
+
+def test_table_b_passes(raw_sfc):
+    s = parse_sfc(table_b(raw_sfc), 2, "x.toml")
+    assert check_guidelines(s).sectorial
+
+
+def _failed(raw, n=2) -> set[str]:
+    s = parse_sfc(raw, n, "x.toml")
+    return {c.name for c in check_guidelines(s).joints[0].failures}
+
+
+def _explicit_error_sets(raw, sets):
+    t = _bad(raw, joints__0__error_partition=None)
+    t["joints"][0]["error_sets"] = sets
+    return t
+
+
+P = [0.0, 6.518, 53.770, 125.5]
+STD_SETS = {"NB": [[-P[3], 1], [-P[2], 0]], "NS": [[-P[3], 0], [-P[2], 1], [-P[1], 1], [0, 0]],
+            "Z": [[-P[1], 0], [0, 1], [P[1], 0]], "PS": [[0, 0], [P[1], 1], [P[2], 1], [P[3], 0]],
+            "PB": [[P[2], 0], [P[3], 1]]}
+
+
+@pytest.mark.parametrize("case, expected", [
+    ("four_error_sets", "odd_number_of_sets"),
+    ("asymmetric_singletons", "symmetric_about_zero"),
+    ("asymmetric_partition", "symmetric_about_zero"),
+    ("wide_zero_set", "complementary_adjacent"),
+    ("trapezoid_zero", "single_peak_zero_set"),
+    ("decreasing_row", "consequents_monotone"),
+    ("nonzero_origin", "consequents_monotone"),
+    ("repeated_column", "adjacent_to_zero_differs"),
+    ("minimum_inference", "product_centre_average"),
+])
+def test_each_guideline_can_fail(raw_sfc, case, expected):
+    if case == "four_error_sets":
+        sets = {"NB": [[-P[2], 1], [-P[1], 0]], "NS": [[-P[2], 0], [-P[1], 1], [0, 0]],
+                "PS": [[-0.0, 0], [P[1], 1], [P[2], 0]], "PB": [[P[1], 0], [P[2], 1]]}
+        sets["NS"] = [[-P[2], 0], [-P[1], 1], [0, 0.5], [P[1], 0]]
+        sets["PS"] = [[-P[1], 0], [0, 0.5], [P[1], 1], [P[2], 0]]
+        t = _explicit_error_sets(raw_sfc, sets)
+        t["joints"][0]["rules"] = [r[:2] + r[3:] for r in raw_sfc["rules"]]
+    elif case == "asymmetric_singletons":
+        t = _bad(raw_sfc, joints__0__output=None)
+        t["joints"][0]["outputs"] = {"NB": -204.5, "NS": -82.29, "Z": 0.0, "PS": 82.29, "PB": 200.0}
+    elif case == "asymmetric_partition":
+        sets = copy.deepcopy(STD_SETS)
+        sets["PS"] = [[0, 0], [P[1], 1], [P[2], 1], [130.0, 0]]
+        sets["PB"] = [[P[2], 0], [130.0, 1]]
+        t = _explicit_error_sets(raw_sfc, sets)
+    elif case == "wide_zero_set":
+        sets = copy.deepcopy(STD_SETS)
+        sets["Z"] = [[-2 * P[1], 0], [0, 1], [2 * P[1], 0]]
+        t = _explicit_error_sets(raw_sfc, sets)
+    elif case == "trapezoid_zero":
+        t = _bad(raw_sfc, joints__0__error_partition=[1.0, 6.518, 53.770, 125.5])
+    elif case == "decreasing_row":
+        rules = copy.deepcopy(raw_sfc["rules"])
+        rules[2] = ["NS", "Z", "NS", "PS", "PS"]
+        t = _bad(raw_sfc, rules=rules)
+    elif case == "nonzero_origin":
+        t = _bad(raw_sfc, joints__0__output=[1.0, 82.29, 204.5])
+    elif case == "repeated_column":
+        rules = copy.deepcopy(raw_sfc["rules"])
+        rules[0][1] = "NS"   # column NS now repeats the zero column's NS in row NB
+        t = _bad(raw_sfc, rules=rules)
+    else:
+        t = _bad(raw_sfc, inference="minimum")
+    failed = _failed(t)
+    assert expected in failed, failed
+
+
+@pytest.mark.parametrize("name, guideline", [("sfc_trapezoid_zero.toml", "single_peak_zero_set"),
+                                             ("sfc_repeated_rule.toml", "adjacent_to_zero_differs")])
+def test_bad_scenarios_are_rejected_naming_the_guideline(name, guideline):
+    s = load_sfc(load_scenario(DATA / name))
+    with pytest.raises(NotSectorialError) as exc:
+        require_sectorial(s)
+    assert f"'{guideline}'" in str(exc.value)
+    assert exc.value.element == "sfc.joints[0]"
+    assert not check_guidelines(s).sectorial
+
+
+# --------------------------------------------------------------------------------------------------
+# Constants
+
+from sfc_verify.fuzzy_constants import ClosedFormUnavailable, compute_constants  # noqa: E402
+
+
+@pytest.mark.parametrize("k", [0, 1])
+def test_paper_constants_match_the_bilinear_closed_form(spec, k):
+    """Independent derivation from the bilinear reduction (see test above):
+    D = phi(q,dq) - phi(0,dq) = s1 (Y1 + (Y2 - 2Y1) max(s2, 0)) for q > 0, so
+    rho = max(Y1, Y2 - Y1)/P11, zeta(P3) = max(Y1, Y2 - Y1)/P21, zeta(P8) = Y1/P21,
+    alpha = min(Y1, Y2 - Y1) * min(1/P11, 1) (inf of s1/tanh q: 1/P11 at 0+, 1 at infinity),
+    eq. (23) = min(Y1, Y2 - Y1)/P11, varphi = 1/P11, delta = Y2."""
+    j = spec.joints[k]
+    p1, p2, y = j.partition
+    c = compute_constants(j)
+    hi, lo = max(y[1], y[2] - y[1]), min(y[1], y[2] - y[1])
+    assert c.rho.value == pytest.approx(hi / p1[1], rel=1e-13)
+    assert c.zeta_sector.value == pytest.approx(hi / p2[1], rel=1e-13)
+    assert c.zeta_origin.value == pytest.approx(y[1] / p2[1], rel=1e-13)
+    assert c.zeta.value == max(c.zeta_sector.value, c.zeta_origin.value)
+    assert c.alpha.value == pytest.approx(lo * min(1 / p1[1], 1.0), rel=1e-13)
+    assert c.varphi.value == pytest.approx(1 / p1[1], rel=1e-13)
+    assert c.alpha_eq23.value == pytest.approx(lo / p1[1], rel=1e-13)
+    assert c.delta.value == y[2]
+    assert c.beta.value == 0.5
+    assert c.alpha_disagrees and c.alpha_eq23_unsafe
+    qc, dqc, ratio = c.alpha_eq23_counterexample
+    d = float(phi(j, qc, dqc) - phi(j, 0.0, dqc))
+    assert d / math.tanh(qc) == pytest.approx(ratio) and ratio < c.alpha_eq23.value
+    assert all(ok for ok, _ in c.properties.values()), c.properties
+    assert all(x.method == "closed_form (cell-wise)" for x in c.constants() if x.name != "alpha_eq23")
+    d = c.to_dict()
+    assert d["constants"]["rho"]["unit"] == "N m/rad" and d["constants"]["alpha"]["unit"] == "N m"
+
+
+def _ratio(joint, name, q, dq):
+    if name == "rho":
+        return float(phi(joint, q, dq) - phi(joint, 0.0, dq)) / q
+    if name == "zeta_sector":
+        return float(phi(joint, q, dq) - phi(joint, q, 0.0)) / dq
+    if name == "zeta_origin":
+        return abs(float(phi(joint, 0.0, dq))) / abs(dq)
+    if name == "alpha":
+        return float(phi(joint, q, dq) - phi(joint, 0.0, dq)) / math.tanh(q)
+    if name == "delta":
+        return abs(float(phi(joint, q, dq)))
+    if name == "beta":
+        return math.log1p(2 * math.sinh(q / 2) ** 2) / math.tanh(q) ** 2
+    raise KeyError(name)
+
+
+SUPREMA = ("rho", "zeta_sector", "zeta_origin", "delta")
+INFIMA = ("alpha", "beta")
+
+
+def assert_tight(joint, consts):
+    """Every constant's witness gives a ratio within 1e-9 relative of the bound, on the valid side."""
+    for name in SUPREMA + INFIMA:
+        c = getattr(consts, name)
+        r = _ratio(joint, name, *c.witness)
+        assert abs(r - c.value) <= 1e-9 * abs(c.value), (name, r, c.value)
+        if name in SUPREMA:
+            assert r <= c.value * (1 + 1e-12), (name, r, c.value)
+        else:
+            assert r >= c.value * (1 - 1e-12), (name, r, c.value)
+
+
+@pytest.mark.parametrize("k", [0, 1])
+def test_paper_constants_are_tight(spec, k):
+    assert_tight(spec.joints[k], compute_constants(spec.joints[k]))
+
+
+def test_alpha_with_interior_minimum_matches_brute_force(raw_sfc):
+    """A controller (rad units, Table B) where inf D/tanh q sits inside the cell [P12, P13] = [0.3, 3] rad:
+    in row NS, D = u + v q there with u, v > 0 (D rises from Y1 to 2 Y1). Cross-check against a dense
+    evaluation (independent of the cell-wise argument)."""
+    t = _bad(table_b(raw_sfc, levels=((1.0, 5.0, 8.0), (15.0, 60.0, 180.0))), error_unit="rad",
+             rate_unit="rad/s", joints__0__error_partition=[0.0, 0.1, 0.3, 3.0])
+    j = parse_sfc(t, 2, "x.toml").joints[0]
+    assert check_guidelines(parse_sfc(t, 2, "x.toml")).joints[0].passed
+    c = compute_constants(j)
+    assert 0.3 < c.alpha.witness[0] < 3.0 and c.alpha.attained
+    q = np.concatenate([np.linspace(1e-4, 12, 200001), -np.linspace(1e-4, 12, 2001)])
+    best = np.inf
+    for dq in j.rate.breakpoints():
+        r = (phi(j, q, dq) - phi(j, 0.0, dq)) / np.tanh(q)
+        best = min(best, float(np.min(r)))
+    assert best >= c.alpha.value * (1 - 1e-12)
+    assert best <= c.alpha.value * (1 + 1e-6)
+    assert_tight(j, c)
+    ends = [(phi(j, q0, dq) - phi(j, 0.0, dq)) / math.tanh(q0) for q0 in (0.3, 3.0) for dq in j.rate.breakpoints()]
+    assert c.alpha.value < min(min(ends), 2.0)   # below every cell-end value and the limit 2 Y1 at infinity
+
+
+def test_table_b_constants_tight_and_properties(raw_sfc):
+    s = parse_sfc(table_b(raw_sfc), 2, "x.toml")
+    for j in s.joints:
+        c = compute_constants(j)
+        assert_tight(j, c)
+        assert all(ok for ok, _ in c.properties.values())
+
+
+def test_closed_form_refused_for_minimum_inference(raw_sfc):
+    s = parse_sfc(_bad(raw_sfc, inference="minimum"), 2, "x.toml")
+    with pytest.raises(ClosedFormUnavailable, match="product inference"):
+        compute_constants(s.joints[0])
+
+
+def test_repeated_rule_breaks_property3_strictness():
+    """The guideline exists for a reason: with it broken, dq~ [phi(q~,dq~) - phi(q~,0)] > 0 fails."""
+    s = load_sfc(load_scenario(DATA / "sfc_repeated_rule.toml"))
+    c = compute_constants(s.joints[0], sectorial=False)
+    assert not c.properties["P3"][0] and not c.sectorial and c.to_dict()["sectorial"] is False
+    j = s.joints[0]
+    q, dq = 3.0, -2.2   # column PB, row NS (dq~ between -P22 and -P21, i.e. -138.5..-122.2 deg/s)
+    assert dq * float(phi(j, q, dq) - phi(j, q, 0.0)) <= 0.0
+
+
+# --------------------------------------------------------------------------------------------------
+# CLI and plot
+
+import json  # noqa: E402
+
+from sfc_verify.cli import main  # noqa: E402
+
+
+def test_cli_text(capsys):
+    assert main(["sfc"]) == 0
+    out = capsys.readouterr().out
+    assert "[pass] adjacent_to_zero_differs" in out and "closed_form (cell-wise)" in out
+    assert "OVERESTIMATES" in out and "N m/rad" in out
+
+
+def test_cli_json(spec, capsys):
+    assert main(["sfc", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["sectorial"] is True
+    j1 = doc["constants"]["joints"][0]["constants"]
+    assert j1["rho"]["value"] == compute_constants(spec.joints[0]).rho.value
+    assert j1["alpha"]["method"] == "closed_form (cell-wise)" and j1["alpha_eq23"]["method"] == "paper formula (23)"
+
+
+def test_cli_rejects_non_sectorial(capsys):
+    assert main(["sfc", "--scenario", str(DATA / "sfc_trapezoid_zero.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "single_peak_zero_set" in err and "Traceback" not in err
+
+
+def test_cli_allow_non_sectorial_marks_every_output(capsys):
+    path = str(DATA / "sfc_repeated_rule.toml")
+    assert main(["sfc", "--scenario", path, "--allow-non-sectorial"]) == 1
+    assert "NOT SECTORIAL" in capsys.readouterr().out
+    assert main(["sfc", "--scenario", path, "--allow-non-sectorial", "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["sectorial"] is False and doc["constants"]["sectorial"] is False
+    assert all(j["sectorial"] is False for j in doc["constants"]["joints"][:1])
+
+
+def test_cli_plot(tmp_path, capsys):
+    assert main(["sfc", "--plot", str(tmp_path / "plots")]) == 0
+    pngs = sorted((tmp_path / "plots").glob("*.png"))
+    assert [p.name for p in pngs] == ["sfc_surface_joint1.png", "sfc_surface_joint2.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000 for p in pngs)
+    assert not list((tmp_path / "plots").glob("*.tmp"))
