@@ -64,7 +64,7 @@ PAPER_RULES = (("NB", "NB", "NS", "Z", "Z"),
 
 @dataclass(frozen=True)
 class Membership:
-    """A piecewise-linear membership function, constant beyond its end breakpoints.
+    """A piecewise-linear membership function, constant beyond its end breakpoints (at least two).
 
     Attributes:
         name: set name (e.g. ``"PS"``).
@@ -168,13 +168,24 @@ def _casadi_ops() -> SimpleNamespace:
 
 
 def _membership(m: Membership, x: Any, ops: SimpleNamespace) -> Any:
-    """mu(x) = mu_0 + sum_k slope_k (clip(x, x_k, x_k+1) - x_k): exact piecewise-linear, constant outside."""
-    out: Any = m.mu[0]
-    for k, s in enumerate(m.slopes()):
-        if s == 0.0:
+    """mu(x) = sum_k mu_k hat_k(x) with the tent basis hat_k of the breakpoints (shoulders at the ends).
+
+    hat_k(x) = max(0, min((x - x_k-1)/(x_k - x_k-1), (x_k+1 - x)/(x_k+1 - x_k))), so at a breakpoint x_j
+    hat_j = 1 and every other hat is 0 exactly: memberships, hence phi(0, 0) = 0, are exact there.
+    """
+    xs, mus = m.x, m.mu
+    n = len(xs)
+    out: Any = 0.0
+    for k in range(n):
+        if mus[k] == 0.0:
             continue
-        lo, hi = m.x[k], m.x[k + 1]
-        out = out + s * (ops.fmin(ops.fmax(x, lo), hi) - lo)
+        if k == 0:
+            hat = ops.fmin(ops.fmax((xs[1] - x) / (xs[1] - xs[0]), 0.0), 1.0)
+        elif k == n - 1:
+            hat = ops.fmin(ops.fmax((x - xs[k - 1]) / (xs[k] - xs[k - 1]), 0.0), 1.0)
+        else:
+            hat = ops.fmax(ops.fmin((x - xs[k - 1]) / (xs[k] - xs[k - 1]), (xs[k + 1] - x) / (xs[k + 1] - xs[k])), 0.0)
+        out = out + (hat if mus[k] == 1.0 else mus[k] * hat)
     return out
 
 
@@ -193,10 +204,15 @@ def _phi(joint: SFCJoint, e: Any, de: Any, ops: SimpleNamespace) -> Any:
 
 
 def phi(joint: SFCJoint, e: Any, de: Any) -> np.ndarray:
-    """SFC output phi_i(q~, dq~) in N m; e in rad, de in rad/s (NumPy, broadcast)."""
-    e = np.asarray(e, dtype=float)
-    de = np.asarray(de, dtype=float)
-    return np.asarray(_phi(joint, e, de, _NUMPY_OPS), dtype=float) + np.zeros(np.broadcast(e, de).shape)
+    """SFC output phi_i(q~, dq~) in N m; e in rad, de in rad/s (NumPy, broadcast).
+
+    Float64 unless an argument has a wider float type (np.longdouble evaluates the same function with
+    less rounding, which the tests use to check tightness where phi(q~) - phi(0) cancels).
+    """
+    dt = np.result_type(np.asarray(e).dtype, np.asarray(de).dtype, np.float64)
+    e = np.asarray(e, dtype=dt)
+    de = np.asarray(de, dtype=dt)
+    return np.asarray(_phi(joint, e, de, _NUMPY_OPS), dtype=dt) + np.zeros(np.broadcast(e, de).shape, dtype=dt)
 
 
 def phi_casadi(joint: SFCJoint, e: Any, de: Any) -> Any:

@@ -285,6 +285,10 @@ def compute_constants(joint: SFCJoint, sectorial: bool = True) -> SFCConstants:
     disagrees = not (abs(a23 - alpha.value) <= 1e-9 * max(abs(alpha.value), 1e-300))
     unsafe = bool(a23 > alpha.value * (1 + 1e-9))
     counter = _counterexample(Q, DQ, D, a23) if unsafe else None
+    if unsafe and counter is None:   # fall back on alpha's own witness
+        wq, wd = alpha.witness
+        r = float((phi(joint, wq, wd) - phi(joint, 0.0, wd)) / math.tanh(wq))
+        counter = (wq, wd, r) if r < a23 else None
 
     # delta (Property 5): sup |phi|, N m
     kd = np.unravel_index(int(np.argmax(np.abs(P))), P.shape)

@@ -282,6 +282,8 @@ def test_bad_scenarios_are_rejected_naming_the_guideline(name, guideline):
 # --------------------------------------------------------------------------------------------------
 # Constants
 
+from fuzzy_support import assert_tight  # noqa: E402
+
 from sfc_verify.fuzzy_constants import ClosedFormUnavailable, compute_constants  # noqa: E402
 
 
@@ -313,38 +315,6 @@ def test_paper_constants_match_the_bilinear_closed_form(spec, k):
     assert all(x.method == "closed_form (cell-wise)" for x in c.constants() if x.name != "alpha_eq23")
     d = c.to_dict()
     assert d["constants"]["rho"]["unit"] == "N m/rad" and d["constants"]["alpha"]["unit"] == "N m"
-
-
-def _ratio(joint, name, q, dq):
-    if name == "rho":
-        return float(phi(joint, q, dq) - phi(joint, 0.0, dq)) / q
-    if name == "zeta_sector":
-        return float(phi(joint, q, dq) - phi(joint, q, 0.0)) / dq
-    if name == "zeta_origin":
-        return abs(float(phi(joint, 0.0, dq))) / abs(dq)
-    if name == "alpha":
-        return float(phi(joint, q, dq) - phi(joint, 0.0, dq)) / math.tanh(q)
-    if name == "delta":
-        return abs(float(phi(joint, q, dq)))
-    if name == "beta":
-        return math.log1p(2 * math.sinh(q / 2) ** 2) / math.tanh(q) ** 2
-    raise KeyError(name)
-
-
-SUPREMA = ("rho", "zeta_sector", "zeta_origin", "delta")
-INFIMA = ("alpha", "beta")
-
-
-def assert_tight(joint, consts):
-    """Every constant's witness gives a ratio within 1e-9 relative of the bound, on the valid side."""
-    for name in SUPREMA + INFIMA:
-        c = getattr(consts, name)
-        r = _ratio(joint, name, *c.witness)
-        assert abs(r - c.value) <= 1e-9 * abs(c.value), (name, r, c.value)
-        if name in SUPREMA:
-            assert r <= c.value * (1 + 1e-12), (name, r, c.value)
-        else:
-            assert r >= c.value * (1 - 1e-12), (name, r, c.value)
 
 
 @pytest.mark.parametrize("k", [0, 1])
