@@ -147,7 +147,7 @@ class SFCSpec:
 
     joints: tuple[SFCJoint, ...]
     source: str = "<input>"
-    units: dict[str, str] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict, hash=False)
 
     @property
     def n(self) -> int:

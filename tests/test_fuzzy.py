@@ -67,6 +67,14 @@ def test_numpy_equals_casadi_exactly(spec, k):
     assert np.array_equal(got, want), np.max(np.abs(got - want))
 
 
+def test_casadi_mx_and_hashable_spec(spec):
+    j = spec.joints[1]
+    e, de = ca.MX.sym("e"), ca.MX.sym("de")
+    f = ca.Function("phi", [e, de], [phi_casadi(j, e, de)])
+    assert float(f(0.07, -1.3)) == float(phi(j, 0.07, -1.3))
+    assert hash(spec) == hash(load_sfc(load_scenario(None)))
+
+
 @pytest.mark.parametrize("k", [0, 1])
 def test_paper_table_reduces_to_bilinear(spec, k):
     """With Table 2 the NB/NS and PS/PB rows and columns coincide: phi depends on P11, P21, Y1, Y2 only.
@@ -376,6 +384,20 @@ import json  # noqa: E402
 from sfc_verify.cli import main  # noqa: E402
 
 
+def test_cli_help(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["sfc", "--help"])
+    assert info.value.code == 0 and "--allow-non-sectorial" in capsys.readouterr().out
+
+
+def test_cli_missing_section_is_input_error(tmp_path, capsys):
+    text = (REPO / "sim" / "paper_cicese.toml").read_text().split("\n[sfc]")[0]
+    path = tmp_path / "no_sfc.toml"
+    path.write_text(text.replace('urdf = "cicese_2dof.urdf"', f'urdf = "{REPO / "urdf" / "cicese_2dof.urdf"}"'))
+    assert main(["sfc", "--scenario", str(path)]) == 2
+    assert "[sfc] section is missing" in capsys.readouterr().err
+
+
 def test_cli_text(capsys):
     assert main(["sfc"]) == 0
     out = capsys.readouterr().out
@@ -414,3 +436,67 @@ def test_cli_plot(tmp_path, capsys):
     assert [p.name for p in pngs] == ["sfc_surface_joint1.png", "sfc_surface_joint2.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000 for p in pngs)
     assert not list((tmp_path / "plots").glob("*.tmp"))
+
+
+def _monotone_odd_tables():
+    """Every 5x5 table over five levels -2..2 that is non-decreasing along rows and columns, odd
+    (T[4-r][4-c] = -T[r][c]) and zero at the centre (backtracking; 2500 tables)."""
+    T = [[None] * 5 for _ in range(5)]
+    cells = [(r, c) for r in range(5) for c in range(5)]
+    out = []
+
+    def ok(r, c, v):
+        return ((c == 0 or T[r][c - 1] is None or T[r][c - 1] <= v)
+                and (r == 0 or T[r - 1][c] is None or T[r - 1][c] <= v)
+                and (T[4 - r][4 - c] is None or T[4 - r][4 - c] == -v) and ((r, c) != (2, 2) or v == 0))
+
+    def rec(i):
+        if i == 25:
+            out.append(tuple(tuple(row) for row in T))
+            return
+        r, c = cells[i]
+        if T[r][c] is not None:
+            if ok(r, c, T[r][c]):
+                rec(i + 1)
+            return
+        for v in range(-2, 3):
+            if ok(r, c, v):
+                T[r][c] = v
+                mirror = T[4 - r][4 - c] is None
+                if mirror:
+                    T[4 - r][4 - c] = -v
+                rec(i + 1)
+                if mirror:
+                    T[4 - r][4 - c] = None
+                T[r][c] = None
+    rec(0)
+    return out
+
+
+def test_guidelines_force_table_2_with_five_levels(spec):
+    """With five sets and five output levels, exactly one rule table meets every guideline: Table 2."""
+    import dataclasses
+
+    from sfc_verify.fuzzy import PAPER_RULES
+    from sfc_verify.fuzzy_guidelines import _adjacent, _monotone, check_joint
+
+    names = {-2: "NB", -1: "NS", 0: "Z", 1: "PS", 2: "PB"}
+    tables = _monotone_odd_tables()
+    assert len(tables) == 2500 and len(set(tables)) == 2500
+    j = spec.joints[0]
+    survivors = []
+    for t in tables:
+        jj = dataclasses.replace(j, rules=tuple(tuple(names[v] for v in row) for row in t))
+        if _monotone(jj).passed and _adjacent(jj).passed:
+            survivors.append(jj)
+    assert [s.rules for s in survivors] == [PAPER_RULES]
+    assert check_joint(survivors[0]).passed
+
+
+def test_p12_p13_p22_p23_do_not_change_the_paper_controller(raw_sfc, spec):
+    """Table 2 merges NB/NS and PS/PB, so only P11 and P21 (and Y1, Y2) shape phi."""
+    t = _bad(raw_sfc, joints__0__error_partition=[0.0, 6.518, 20.0, 300.0],
+             joints__0__rate_partition=[0.0, 122.2, 500.0, 501.0])
+    other = parse_sfc(t, 2, "x.toml").joints[0]
+    e, de = _grid(spec.joints[0])
+    assert np.allclose(phi(other, e, de), phi(spec.joints[0], e, de), rtol=0, atol=1e-12 * 204.5)
