@@ -27,7 +27,7 @@ from sfc_verify import lyapunov as L
 #: Inputs of the conditions and their units.
 INPUTS = {
     "lambda_min_M": "kg m^2", "lambda_max_M": "kg m^2", "k_C1": "kg m^2", "k_h1": "N m s/rad",
-    "k_h2": "N m/rad", "qd_dot_max": "rad/s", "lambda_min_A": "N m/rad", "lambda_min_AB": "N m/rad",
+    "k_h2": "N m", "qd_dot_max": "rad/s", "lambda_min_A": "N m", "lambda_min_AB": "N m",
     "lambda_max_Z": "N m s/rad", "lambda_min_Fv": "N m s/rad", "lambda_max_Fv": "N m s/rad",
     "gamma": "1/s", "n": "",
 }

@@ -25,7 +25,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-#: Symbols, in the paper's notation. Units: N m/rad for A, Z, k_h2; N m s/rad for F_v, k_h1;
+#: Symbols, in the paper's notation. Units: N m for A and k_h2 (they multiply tanh); N m s/rad for Z, F_v, k_h1;
 #: kg m^2 for lambda{M}, k_C1; rad/s for ||dq_d||_M; gamma in 1/s.
 gamma, lam_A, lam_Z, fv_min, fv_max, k_h1, k_h2, k_C1, qd_dot, lam_M_max, n = sp.symbols(
     "gamma lambda_A lambda_Z f_v_min f_v_max k_h1 k_h2 k_C1 qd_dot lambda_M_max n", positive=True)

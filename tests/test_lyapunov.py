@@ -31,16 +31,22 @@ def test_derived_80_equals_printed_80():
 
 
 def test_det_polynomial_sign_matches_80_where_78b_holds():
-    """4 gamma^2 det Q3 > 0 iff (80), at random points where (78b) holds."""
+    """4 gamma^2 det Q3 > 0 iff (80), in exact rational arithmetic at random points where (78b) holds."""
     der = L.derive()
     rnd = random.Random(7)
-    syms = list(L.SYMBOLS.values())
-    checked = 0
-    while checked < 200:
-        val = {s: sp.Rational(rnd.randint(1, 4000), rnd.randint(1, 40)) for s in syms}
+    excess80 = L.lam_A - der.rhs_80
+    agree = {True: 0, False: 0}
+    for _ in range(100):
+        val = {s: sp.Rational(rnd.randint(1, 4000), rnd.randint(1, 40)) for s in L.SYMBOLS.values()}
         val[L.n] = rnd.randint(1, 6)
-        if (der.d - L.gamma * der.e).subs(val) <= 0:
-            continue
-        checked += 1
-        lhs80 = (L.lam_A - der.rhs_80).subs(val) > 0
-        assert (der.det_poly.subs(val) > 0) == lhs80
+        val[L.fv_min] = val[L.k_h1] + sp.Rational(rnd.randint(1, 4000), rnd.randint(1, 40))
+        g_max = (der.d / der.e).xreplace(val)
+        val[L.gamma] = g_max * sp.Rational(rnd.randint(1, 999), 1000)  # so that (78b) holds
+        assert (der.d - L.gamma * der.e).xreplace(val) > 0
+        rhs = der.rhs_80.xreplace(val)  # independent of lambda_A
+        assert rhs.is_Rational
+        val[L.lam_A] = rhs * sp.Rational(rnd.choice([rnd.randint(500, 999), rnd.randint(1001, 1500)]), 1000)
+        holds80 = bool(excess80.xreplace(val) > 0)
+        assert bool(der.det_poly.xreplace(val) > 0) == holds80
+        agree[holds80] += 1
+    assert agree[True] > 0 and agree[False] > 0  # both outcomes were exercised
