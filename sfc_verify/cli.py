@@ -1,7 +1,12 @@
 """sfc-verify: do the sufficient stability conditions of the sectorial-fuzzy + adaptive-NN tracking
 controller (Pizarro-Lerma et al., Mathematics 2025, 13, 977) hold for my arm, gains and trajectory?
 
+Main job:  sfc-verify --report   (the same as ``sfc-verify report``: the gain-condition report of the
+           bundled default scenario, the paper's experiment, into ./reports)
+
 Sub-commands (``sfc-verify COMMAND --help`` explains each):
+  check      verdict on conditions (63), (78a), (78b), (80): margins, feasible gamma, what-if
+  report     write the report (Markdown, LaTeX, JSON, figures) into --out (default ./reports)
   model      joints, masses, friction, limits and M(q), g(q) of a URDF arm
   sfc        the fuzzy controller's design-guideline checks and constants (rho, zeta, alpha, ...)
 
@@ -20,7 +25,7 @@ from sfc_verify.errors import InputError
 
 #: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
 #: ``register`` sets ``func`` (args -> exit code) on its parser.
-COMMANDS = ["model", "sfc"]
+COMMANDS = ["check", "report", "model", "sfc"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -39,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (tests call this directly)."""
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--report"]:
+        argv[0] = "report"
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)

@@ -1,0 +1,44 @@
+"""``sfc-verify report`` (also ``sfc-verify --report``): the gain-condition report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
+DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE arm)
+and write into --out (default: ./reports):
+  sfc-verify-report.md / .tex / .json   one record rendered three ways (JSON schema sfc-verify/report/1)
+  figures/*.png                          lambda(M(q)) with certified bounds, SFC surfaces, simulation
+With --pdf the LaTeX is compiled with pdflatex (which must be installed).
+Exit codes: 0 report written and the conditions are proven, 1 written but not proven, 2 bad input
+(nothing is written)."""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("report", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment)")
+    p.add_argument("--out", default="reports", help="output folder (default: %(default)s)")
+    p.add_argument("--pdf", action="store_true", help="also compile the LaTeX to PDF with pdflatex")
+    p.add_argument("--no-simulate", action="store_true", help="skip the closed-loop simulation")
+    p.add_argument("--allow-non-sectorial", action="store_true",
+                   help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sfc_verify.commands.check import exit_code
+    from sfc_verify.report.render import write_report
+    from sfc_verify.verification import verify
+
+    v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial,
+               simulate=False if args.no_simulate else None,
+               progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr))
+    written = write_report(v, args.out, pdf=args.pdf)
+    out = Path(args.out)
+    print(f"wrote {len(written)} files to {out}/: " + ", ".join(str(p.relative_to(out)) for p in written
+                                                               if p.parent == out))
+    vd = v.record["verdict"]
+    print(f"verdict: {vd['status'].upper()} — {vd['reason']}")
+    return exit_code(vd["status"])
