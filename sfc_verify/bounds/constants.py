@@ -1,0 +1,264 @@
+"""All robot constants of the paper's stability conditions, each in two variants with an enclosure.
+
+``compute_constants(robot, trajectory)`` returns :class:`RobotConstants`; ``.get(name, variant)`` is a
+:class:`~sfc_verify.bounds.result.BoundResult`, ``.to_dict()`` the JSON record (schema
+``sfc-verify/bounds/1``). Names and units: :data:`~sfc_verify.bounds.spec.UNITS`.
+
+Definitions (paper notes section 5; Kelly, Santibanez & Loria, ch. 4):
+
+- lambda_min_M, lambda_max_M, g_max, qd_dot_max, qd_ddot_max, k_h1_necessary have one definition: the
+  ``book`` and ``tight`` entries are the same computation.
+- k_M, k_C1, k_C2, k_g: ``book`` = the element-wise formulas (n^2 max|dM_ij/dq_k|, n^2 max|c_ijk|,
+  n^3 max|dc_ijk/dq_l|, n max|dg_i/dq_j|), each max certified; ``tight`` = the supremum in the defining
+  inequality (:mod:`sfc_verify.bounds.forms`). The book values are valid constants too, so a tight
+  upper bound is never reported above the book one.
+- k_h1: residual dynamics (7) split as h = h0(t, q~) + C(q, dq~) dq_d (C is linear in its second
+  argument), so ||C(q, dq~) dq_d|| <= k_C1 ||dq_d||_M ||dq~||: k_h1 = k_C1 ||dq_d||_M, with the book or
+  the tight k_C1. This is the smallest value valid for every trajectory with the same ||dq_d||_M
+  (C(q, x) w attains k_C1 |x| |w| for some direction w, which such a trajectory may take); the
+  smallest value for this trajectory lies between k_h1_necessary and the tight k_h1.
+- k_h1_necessary = sup_t ||d/dx [C(q_d(t), x) dq_d(t)]||_2 (q~ = 0 in inequality (10)): any valid
+  k_h1 is at least this. Its certified end is the lower one (an attained witness t, evaluated in ball
+  arithmetic); its upper end is the tight k_h1 (valid, loose).
+- k_h2: h0 is Lipschitz in q~ with L = k_g + k_M ||ddq_d||_M + k_C2 ||dq_d||_M^2 (M, C, g Lipschitz;
+  C bilinear) and bounded by B, so ||h0|| <= min(L r, B) <= k_h2 tanh(r) <= k_h2 ||tanh q~|| (r = ||q~||,
+  ||tanh x|| >= tanh ||x||) with k_h2 = L s / tanh(s) = B / tanh(B / L), s = B / L (the ratio
+  min(L r, B) / tanh r peaks at r = s). k_h2 increases in both L and B, so enclosures of L and B give
+  one of k_h2. Bounds on B = sup_{t,q} ||h0||, by the triangle inequality:
+    book:  B = 2 g_max + 2 lambda_max{M} ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2 (||M(x) - M(y)|| <= 2 lambda_max),
+    tight: B = 2 g_max + (lambda_max{M} - lambda_min{M}) ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2, using that
+           M(x) - M(y) is the difference of two matrices with spectra in [lambda_min, lambda_max], and
+           the tight k_M, k_C2, k_g, k_C1 in L and B.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from flint import arb
+
+from sfc_verify.bounds import closed_form as _closed_form  # noqa: F401  (registers the method)
+from sfc_verify.bounds import interval_method as _interval  # noqa: F401
+from sfc_verify.bounds import sampled as _sampled
+from sfc_verify.bounds import sos as _sos  # noqa: F401
+from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
+from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
+from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
+from sfc_verify.bounds.trajectory_norms import trajectory_sup_norm
+from sfc_verify.bounds.trigpoly import cs_point, down, up
+
+SCHEMA = "sfc-verify/bounds/1"
+#: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
+MAX_TIGHT_POLY_DOF = 3
+_ROBOT = ("lambda_min_M", "lambda_max_M", "k_M", "k_C1", "k_C2", "k_g", "g_max")
+
+
+@dataclass
+class RobotConstants:
+    """Every constant, variant -> :class:`BoundResult`; plus what it was computed for."""
+
+    robot: str
+    dof: int
+    rel_tol: float
+    trajectory: str
+    results: dict[str, dict[str, BoundResult]] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    def get(self, name: str, variant: str = "tight") -> BoundResult:
+        if name not in UNITS:
+            raise KeyError(f"unknown constant {name!r} (known: {', '.join(NAMES)})")
+        if variant not in VARIANTS:
+            raise KeyError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)})")
+        return self.results[name][variant]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "schema": SCHEMA,
+            "robot": self.robot,
+            "dof": self.dof,
+            "rel_tol": self.rel_tol,
+            "trajectory": self.trajectory,
+            "seconds": self.seconds,
+            "constants": {name: {v: r.to_dict() for v, r in variants.items()} for name, variants in self.results.items()},
+        }
+
+
+def _better(a: BoundResult | None, b: BoundResult) -> bool:
+    """Whether b is a better result than a (certified first, then the tighter safe end)."""
+    if a is None:
+        return True
+    if a.certified != b.certified:
+        return b.certified
+    if not b.certified:
+        return False
+    return b.value < a.value if b.sense == "max" else b.value > a.value
+
+
+def _run(spec: ConstantSpec, methods: list[str], rel_tol: float, budget_s: float) -> BoundResult:
+    best: BoundResult | None = None
+    spent = 0.0
+    for name in methods:
+        if name == "sampled" and best is not None and best.certified:
+            continue
+        res = method(name)(spec, rel_tol, budget_s)
+        if res is None:
+            continue
+        spent += res.seconds
+        if _better(best, res):
+            best = res
+        if best.certified and best.rel_gap <= rel_tol:
+            break
+    if best is None:
+        raise RuntimeError(f"no method in {methods} applies to {spec.name} ({spec.variant})")
+    return best.with_(seconds=spent)
+
+
+def _copy(r: BoundResult, note: str) -> BoundResult:
+    return r.with_(note=(r.note + "; " if r.note else "") + note)
+
+
+def _mul(a: BoundResult, b: BoundResult, unit: str, what: str) -> BoundResult:
+    """Product of two non-negative constants (monotone), certified when both are."""
+    lo = None if a.lower is None or b.lower is None else down(arb(a.lower) * arb(b.lower))
+    cert = a.certified and b.certified
+    hi = up(arb(a.value) * arb(b.value)) if cert else None
+    est = up(arb(a.value) * arb(b.value))
+    if not cert:
+        return make_result("max", est, None, unit, "derived", False, 0.0, what + " (from uncertified inputs)")
+    return make_result("max", lo, hi, unit, "derived", True, 0.0, what)
+
+
+def _kh2(parts: dict[str, tuple[float, float]], variant: str, unit: str, certified: bool) -> BoundResult:
+    """k_h2 = B / tanh(B / L) from enclosures (lower, upper) of the inputs (see module docstring)."""
+
+    def ev(end: int) -> tuple[arb, arb, arb]:
+        x = {k: arb(v[end]) for k, v in parts.items()}
+        L = x["k_g"] + x["k_M"] * x["qd_ddot_max"] + x["k_C2"] * x["qd_dot_max"] * x["qd_dot_max"]
+        DM = 2 * x["lambda_max_M"] if variant == "book" else x["lambda_max_M"] - x["lambda_min_M"]
+        B = 2 * x["g_max"] + DM * x["qd_ddot_max"] + 2 * x["k_C1"] * x["qd_dot_max"] * x["qd_dot_max"]
+        k = L if B.is_zero() else B / (B / L).tanh()
+        return L, B, k
+
+    Ll, Bl, kl = ev(0)
+    Lu, Bu, ku = ev(1)
+    note = (f"L = {float(Lu.mid()):.6g} N m/rad, B = {float(Bu.mid()):.6g} N m, s = B/L = "
+            f"{float((Bu / Lu).mid()):.4g} ({'book' if variant == 'book' else 'tight'} inputs)")
+    if not certified:
+        return make_result("max", up(ku), None, unit, "derived", False, 0.0, note + "; uncertified inputs")
+    return make_result("max", down(kl), up(ku), unit, "derived", True, 0.0, note)
+
+
+def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 20000) -> BoundResult:
+    """k_h1_necessary: attained lower bound (ball arithmetic at the best sampled t); upper = tight k_h1."""
+    t0 = time.perf_counter()
+    n = polys.n
+    k = float(traj.slow_down)
+    S = max(max((math.log(1e12) / float(d)) ** (1 / 3), 1.0) for d in traj.d) * k
+    ts = np.linspace(0.0, 3.0 * S + 4.0 * math.pi * k, samples)
+    q, dq, _ = traj(ts)
+    c = np.array([[[polys.c[i][j][kk].eval_np(q.T) for kk in range(n)] for j in range(n)] for i in range(n)])
+    N = np.einsum("ijkt,jt->tki", c, dq)  # N[t, k, i] = sum_j c_ijk dq_j
+    norms = np.linalg.norm(N, 2, axis=(1, 2))
+    t_best = float(ts[int(np.argmax(norms))])
+    # rigorous value at t_best: q_d, dq_d in balls, then y' N x for the top singular pair
+    from sfc_verify.bounds.trajectory_norms import _joint_q_dq
+
+    qa, dqa = _joint_q_dq(traj, arb(t_best))
+    cs = {v: (qa[v].cos(), qa[v].sin()) for v in range(n)}
+    Na = [[sum((polys.c[i][j][kk].eval_arb(cs) * dqa[j] for j in range(n)), arb(0)) for i in range(n)] for kk in range(n)]
+    Nf = np.array([[float(x.mid()) for x in row] for row in Na])
+    U, s, Vt = np.linalg.svd(Nf)
+    y, x = U[:, 0], Vt[0]
+    val = sum((arb(float(y[kk])) * Na[kk][i] * arb(float(x[i])) for kk in range(n) for i in range(n)), arb(0))
+    lo = max(0.0, down(abs(val)) if not val.contains(0) else 0.0)
+    note = f"attained at t = {t_best:.6g} s; upper end = the tight k_h1 (valid, not tight)"
+    if upper.certified:
+        return make_result("min", lo, max(upper.value, lo), UNITS["k_h1_necessary"], "interval", True,
+                           time.perf_counter() - t0, note)
+    return make_result("min", lo, upper.value, UNITS["k_h1_necessary"], "interval", True, time.perf_counter() - t0,
+                       note + " (upper uncertified)")
+
+
+def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tuple[str, ...] | list[str] | None = None,
+                      budget_s: float = 10.0, trajectory_label: str = "") -> RobotConstants:
+    """Bound every constant for ``robot`` (a RobotModel) and ``trajectory`` (PaperTrajectory or None:
+    then the trajectory-dependent constants are left out).
+
+    Args:
+        rel_tol: requested relative gap (upper - lower) / upper of each certified enclosure.
+        methods: subset of :data:`~sfc_verify.bounds.result.METHODS` to try, in order (default: all).
+        budget_s: time budget per constant and method (s); a certified bound is still returned when it
+            runs out, with its wider gap and a note.
+    """
+    t_all = time.perf_counter()
+    methods = [m for m in (methods or METHODS) if m in registered()]
+    unknown = set(methods or []) - set(METHODS)
+    if unknown:
+        raise ValueError(f"unknown methods {sorted(unknown)}")
+    n = robot.n
+    polys = RobotPolys.from_tree(robot.tree)
+    out = RobotConstants(robot=robot.name, dof=n, rel_tol=rel_tol,
+                         trajectory=trajectory_label or ("none" if trajectory is None else "paper family"))
+    res = out.results
+    dom = joint_domain(n)
+    for name in _ROBOT:
+        t0 = time.perf_counter()
+        if n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M", "g_max"):
+            spec = ConstantSpec(name, "tight", polys, problem=tight_problem(polys, name))
+            tight = _run(spec, methods, rel_tol, budget_s)
+        else:
+            tight = None
+        if name in BOOK:
+            entries, mult = book_entries(polys, name)
+            book = _run(ConstantSpec(name, "book", polys, entries=entries, multiplier=mult, domain=dom),
+                        methods, rel_tol, budget_s)
+            if tight is None:
+                est = _sampled.numeric_tight_sample(robot, name, count=300)
+                if book.certified:
+                    tight = make_result("max", est, book.value, UNITS[name], "interval", True,
+                                        time.perf_counter() - t0,
+                                        f"n = {n} > {MAX_TIGHT_POLY_DOF}: upper = the certified book value; "
+                                        "lower = sampled (floating point)")
+                else:
+                    tight = make_result("max", est, None, UNITS[name], "sampled", False, time.perf_counter() - t0,
+                                        "sampled estimate")
+            elif tight.certified and book.certified and tight.value > book.value:
+                tight = _copy(tight.with_(value=book.value, upper=book.value),
+                              "upper capped by the certified book value")
+            res[name] = {"book": book, "tight": tight}
+        else:
+            res[name] = {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
+    if trajectory is not None:
+        for name, order in (("qd_dot_max", 1), ("qd_ddot_max", 2)):
+            t0 = time.perf_counter()
+            if "interval" in methods:
+                nb = trajectory_sup_norm(trajectory, order, rel_tol, budget_s)
+                r = make_result("max", nb.lower, nb.upper, UNITS[name], "interval", True, time.perf_counter() - t0,
+                                nb.note + ("" if nb.converged else "; budget exhausted"))
+            else:
+                ts = np.linspace(0, 200 * trajectory.slow_down, 400001)
+                vals = np.linalg.norm(trajectory(ts)[order], axis=0)
+                r = make_result("max", float(vals.max()), None, UNITS[name], "sampled", False, time.perf_counter() - t0,
+                                "sampled on t in [0, 200 kappa] s")
+            res[name] = {"book": _copy(r, "book = tight (one definition)"), "tight": r}
+        for variant in VARIANTS:
+            g = {k: res[k][variant] for k in _ROBOT + ("qd_dot_max", "qd_ddot_max")}
+            res.setdefault("k_h1", {})[variant] = _mul(g["k_C1"], g["qd_dot_max"], UNITS["k_h1"],
+                                                        f"k_C1 ({variant}) * ||dq_d||_M")
+            cert = all(r.certified for r in g.values())
+            parts = {}
+            for k, r in g.items():
+                lo = r.lower if r.lower is not None else r.value
+                hi = r.upper if r.upper is not None else r.value
+                parts[k] = (lo, hi) if k != "lambda_min_M" else (hi, lo)  # lambda_min enters B negatively
+            res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
+        nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
+        res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
+        out.results = {name: res[name] for name in NAMES if name in res}
+    out.seconds = time.perf_counter() - t_all
+    return out

@@ -1,0 +1,31 @@
+"""``interval``: rigorous branch and bound over the joint torus (and unit spheres)."""
+
+from __future__ import annotations
+
+import time
+
+from sfc_verify.bounds.interval import PolyObjective, maximize_abs_family, maximize_batch, sample_witness
+from sfc_verify.bounds.result import BoundResult, make_result, register
+from sfc_verify.bounds.spec import ConstantSpec, gap_ok_for, scale_enclosure, transform_enclosure
+
+
+@register("interval")
+def interval(spec: ConstantSpec, rel_tol: float = 1e-3, budget_s: float = 10.0) -> BoundResult | None:
+    t0 = time.perf_counter()
+    if spec.problem is not None:
+        pr = spec.problem
+        obj = PolyObjective(pr.f, pr.domain)
+        L, w = sample_witness(obj, 4096)
+        res = maximize_batch(obj, gap_ok_for(pr.transform, rel_tol), budget_s=budget_s, lower=L, witness=w)
+        lo, hi = transform_enclosure(pr.transform, res.lower, res.upper)
+        dims = len(obj.variables)
+    elif spec.entries is not None:
+        res = maximize_abs_family(spec.entries, spec.domain, rel_tol, budget_s)
+        lo, hi = scale_enclosure(res.lower, res.upper, spec.multiplier)
+        dims = len({v for p in spec.entries for v in p.variables()})
+    else:
+        return None
+    note = f"branch and bound, {res.boxes} boxes in {dims} dims"
+    if not res.converged:
+        note += f"; budget {budget_s:g} s exhausted before the requested gap {rel_tol:g}"
+    return make_result(spec.sense, lo, hi, spec.unit, "interval", True, time.perf_counter() - t0, note)

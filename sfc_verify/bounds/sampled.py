@@ -1,0 +1,104 @@
+"""``sampled``: dense random sampling plus local ascent. Never certified: a sampled maximum only
+under-estimates a supremum (the unsafe direction for a sufficient condition)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from sfc_verify.bounds.interval import PolyObjective, local_ascent
+from sfc_verify.bounds.result import BoundResult, make_result, register
+from sfc_verify.bounds.spec import ConstantSpec, scale_enclosure, transform_enclosure
+
+SAMPLES = 20_000
+
+
+def sampled_max(obj: PolyObjective, count: int = SAMPLES, seed: int = 0, refine: int = 64) -> float:
+    """Largest floating-point value of obj found by ``count`` samples + local ascent from the best."""
+    if not obj.variables:
+        return float(obj.value_np(np.zeros((1, 0)))[0])
+    rng = np.random.default_rng(seed)
+    X = obj.random(rng, count)
+    f = obj.value_np(X)
+    top = np.argsort(f)[-refine:]
+    _, fr = local_ascent(obj, X[top])
+    return float(max(f.max(), fr.max()))
+
+
+@register("sampled")
+def sampled(spec: ConstantSpec, rel_tol: float = 1e-3, budget_s: float = 10.0) -> BoundResult | None:
+    t0 = time.perf_counter()
+    if spec.problem is not None:
+        f = sampled_max(PolyObjective(spec.problem.f, spec.problem.domain))
+        lo, hi = transform_enclosure(spec.problem.transform, f, f)
+    elif spec.entries is not None:
+        f = max(max(sampled_max(PolyObjective(p, spec.domain), 4096), sampled_max(PolyObjective(-p, spec.domain), 4096))
+                for p in spec.entries)
+        lo, hi = scale_enclosure(f, f, spec.multiplier)
+    else:
+        return None
+    est = hi if spec.sense == "max" else lo
+    return make_result(spec.sense, est, est, spec.unit, "sampled", False, time.perf_counter() - t0,
+                       "sampled + local ascent: an estimate, not a bound")
+
+
+def _unit(x: np.ndarray) -> np.ndarray:
+    return x / np.linalg.norm(x)
+
+
+def _multilinear_max(T: np.ndarray, rng: np.random.Generator, starts: int = 8, iters: int = 50) -> float:
+    """Local maximum of T(x1, ..., xk) over unit vectors (alternating maximisation, several starts)."""
+    if T.ndim == 1:
+        return float(np.linalg.norm(T))
+    if T.ndim == 2:
+        return float(np.linalg.norm(T, 2))
+    best = 0.0
+    for _ in range(starts):
+        xs = [_unit(rng.standard_normal(d)) for d in T.shape]
+        for _ in range(iters):
+            for a in range(T.ndim):
+                R = T
+                for b in reversed(range(T.ndim)):
+                    if b != a:
+                        R = np.tensordot(R, xs[b], axes=([b], [0])) if b > a else R
+                for b in reversed(range(a)):
+                    R = np.tensordot(R, xs[b], axes=([0], [0]))
+                nr = np.linalg.norm(R)
+                if nr == 0:
+                    break
+                xs[a] = R / nr
+        val = T
+        for b in reversed(range(T.ndim)):
+            val = np.tensordot(val, xs[b], axes=([b], [0]))
+        best = max(best, abs(float(val)))
+    return best
+
+
+def numeric_tight_sample(robot, name: str, count: int = 2000, seed: int = 0) -> float:
+    """Sampled estimate of a tight constant from the numeric (Pinocchio) model, for arms too large for
+    the polynomial problems: random q, then the exact matrix norm / a local multilinear maximum."""
+    rng = np.random.default_rng(seed)
+    n = robot.n
+    best = -np.inf if name != "lambda_min_M" else np.inf
+    h = 1e-6
+    for _ in range(count):
+        q = rng.uniform(-np.pi, np.pi, n)
+        if name == "lambda_max_M":
+            best = max(best, float(np.linalg.eigvalsh(robot.M(q))[-1]))
+        elif name == "lambda_min_M":
+            best = min(best, float(np.linalg.eigvalsh(robot.M(q))[0]))
+        elif name == "g_max":
+            best = max(best, float(np.linalg.norm(robot.g(q))))
+        elif name == "k_g":
+            best = max(best, float(np.linalg.norm(robot.dg_dq(q), 2)))
+        elif name == "k_M":
+            best = max(best, _multilinear_max(robot.dM_dq(q), rng, starts=2))  # D[k, i, j]
+        elif name == "k_C1":
+            best = max(best, _multilinear_max(robot.christoffel(q), rng, starts=2))
+        elif name == "k_C2":
+            D = np.stack([(robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h) for e in np.eye(n)])
+            best = max(best, _multilinear_max(D, rng, starts=2))
+        else:
+            raise KeyError(name)
+    return best
