@@ -48,6 +48,23 @@ def sphere(first: int, n: int) -> tuple[list[TrigPoly], dict[int, tuple[float, f
     return comps, dom
 
 
+def sub_sphere(first: int, n: int, support: list[int]) -> tuple[list[TrigPoly], dict[int, tuple[float, float]]]:
+    """A unit vector in R^n that is zero outside the coordinates ``support`` (angles from ``first``).
+    Used when the multilinear map ignores the other coordinates: the supremum is the same, with fewer
+    angles to search."""
+    comps, dom = sphere(first, max(len(support), 1))
+    full = [TrigPoly() for _ in range(n)]
+    for k, idx in enumerate(support or [0]):
+        full[idx] = comps[k]
+    return full, dom
+
+
+def _nonzero(x) -> bool:
+    if isinstance(x, TrigPoly):
+        return not x.is_zero()
+    return any(_nonzero(y) for y in x)
+
+
 def _dot(a, b) -> TrigPoly:
     out = TrigPoly()
     for x, y in zip(a, b):
@@ -84,23 +101,24 @@ def tight_problem(P: RobotPolys, name: str) -> Problem:
     if name == "g_max":
         return Problem(_sqnorm(P.g), dom, "sqrt")
     if name == "k_g":
-        u, du = sphere(n, n)
+        u, du = sub_sphere(n, n, [j for j in range(n) if _nonzero([P.dg[i][j] for i in range(n)])])
         return Problem(_sqnorm([_dot(P.dg[i], u) for i in range(n)]), {**dom, **du}, "sqrt")
     if name == "k_M":
-        u, du = sphere(n, n)
+        u, du = sub_sphere(n, n, [k for k in range(n) if _nonzero(P.dM[k])])
         z, dz = sphere(2 * n - 1, n)
         A = [[_dot([P.dM[k][i][j] for k in range(n)], u) for j in range(n)] for i in range(n)]
         return Problem(_sqnorm([_dot(A[i], z) for i in range(n)]), {**dom, **du, **dz}, "sqrt")
     if name == "k_C1":
-        x, dx = sphere(n, n)
-        y, dy = sphere(2 * n - 1, n)
+        x, dx = sub_sphere(n, n, [i for i in range(n) if _nonzero(P.c[i])])
+        y, dy = sub_sphere(2 * n - 1, n, [j for j in range(n) if _nonzero([P.c[i][j] for i in range(n)])])
         # [C(q, x) y]_k = sum_ij c_ijk x_i y_j
         w = [_dot(x, [_dot([P.c[i][j][k] for j in range(n)], y) for i in range(n)]) for k in range(n)]
         return Problem(_sqnorm(w), {**dom, **dx, **dy}, "sqrt")
     if name == "k_C2":
-        u, du = sphere(n, n)
-        x, dx = sphere(2 * n - 1, n)
-        y, dy = sphere(3 * n - 2, n)
+        u, du = sub_sphere(n, n, [l for l in range(n) if _nonzero(P.dc[l])])
+        x, dx = sub_sphere(2 * n - 1, n, [i for i in range(n) if _nonzero([P.dc[l][i] for l in range(n)])])
+        y, dy = sub_sphere(3 * n - 2, n, [j for j in range(n)
+                                          if _nonzero([P.dc[l][i][j] for l in range(n) for i in range(n)])])
         w = []
         for k in range(n):
             total = TrigPoly()

@@ -1,0 +1,93 @@
+"""``sfc-verify bounds``: the robot constants of the stability conditions, certified where possible."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+
+from sfc_verify.errors import InputError
+from sfc_verify.resources import resolve_urdf
+from sfc_verify.robot.model import RobotModel
+from sfc_verify.scenario import load_scenario
+from sfc_verify.trajectory import PaperTrajectory
+
+HELP = "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, k_h2, ...)"
+DESCRIPTION = """Compute every robot constant the sufficient stability conditions use, in two variants
+(book: the element-wise formulas of Kelly et al.; tight: the supremum in the defining inequality),
+each with an enclosure [lower, upper], its unit, the method that produced it (closed_form, interval,
+sos, sampled, derived) and whether it is certified. Without --scenario or --urdf: the bundled paper
+scenario. With --urdf only, the trajectory is the paper's (section 6.5) with joint i using the paper's
+joint ((i - 1) mod 2) + 1 parameters, and the output says so."""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bounds", help=HELP, description=DESCRIPTION)
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper scenario)")
+    src.add_argument("--urdf", help="URDF file or bundled name (cicese_2dof, ur5_3dof, ur5_6dof)")
+    p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/bounds/1)")
+    p.add_argument("--rel-tol", type=float, default=1e-3, help="requested relative gap (default: %(default)g)")
+    p.add_argument("--budget", type=float, default=10.0, help="time budget per constant and method, s "
+                   "(default: %(default)g)")
+    p.add_argument("--methods", default=None, help="comma-separated subset of closed_form,interval,sos,sampled")
+    p.set_defaults(func=run)
+
+
+def paper_like_trajectory(n: int) -> PaperTrajectory:
+    """The paper's trajectory parameters (section 6.5) cycled over n joints (joint i uses paper joint
+    ((i - 1) mod 2) + 1)."""
+    a, b, c = [math.pi / 2, math.pi / 2], [math.pi / 4, math.pi / 3], [math.pi / 18, 25 * math.pi / 36]
+    d, w = [2.0, 1.8], [15.0, 3.5]
+    pick = [i % 2 for i in range(n)]
+    return PaperTrajectory(*(np.array([v[k] for k in pick]) for v in (a, b, c, d, w)))
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.6g}"
+
+
+def run(args: argparse.Namespace) -> int:
+    from sfc_verify.bounds import METHODS, compute_constants
+
+    if not (math.isfinite(args.rel_tol) and 0 < args.rel_tol < 1):
+        raise InputError("--rel-tol", "", f"must be in (0, 1), got {args.rel_tol}")
+    if not (math.isfinite(args.budget) and args.budget > 0):
+        raise InputError("--budget", "", f"must be > 0 s, got {args.budget}")
+    methods = None
+    if args.methods is not None:
+        methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+        bad = [m for m in methods if m not in METHODS]
+        if bad or not methods:
+            raise InputError("--methods", "", f"unknown method(s) {bad} (choose from {', '.join(METHODS)})")
+    if args.urdf is not None:
+        robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
+        traj = paper_like_trajectory(robot.n)
+        label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
+    else:
+        sc = load_scenario(args.scenario)
+        robot = RobotModel.from_urdf(sc.urdf)
+        traj = sc.trajectory
+        if traj.n != robot.n:
+            raise InputError(sc.path, "trajectory", f"has {traj.n} joints, the arm has {robot.n}")
+        label = f"scenario {sc.name} ({sc.path.name})"
+    rc = compute_constants(robot, traj, rel_tol=args.rel_tol, methods=methods, budget_s=args.budget,
+                           trajectory_label=label)
+    if args.json:
+        print(json.dumps(rc.to_dict(), indent=2))
+        return 0
+    print(f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap {rc.rel_tol:g}")
+    print(f"  {'name':<15}{'variant':<8}{'value':>13}  {'enclosure':<29}{'unit':<12}{'method':<12}{'certified':<10}{'s':>7}")
+    for name, variants in rc.results.items():
+        for v, r in variants.items():
+            enc = f"[{_fmt(r.lower)}, {_fmt(r.upper)}]"
+            print(f"  {name:<15}{v:<8}{r.value:>13.6g}  {enc:<29}{r.unit:<12}{r.method:<12}"
+                  f"{'yes' if r.certified else 'NO':<10}{r.seconds:>7.2f}")
+    notes = [(n, v, r.note) for n, vs in rc.results.items() for v, r in vs.items() if r.note and v == "tight"]
+    print("notes (tight):")
+    for n, v, note in notes:
+        print(f"  {n}: {note}")
+    print(f"total {rc.seconds:.2f} s")
+    return 0
