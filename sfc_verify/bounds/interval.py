@@ -39,9 +39,14 @@ class PolyObjective:
 
     def __post_init__(self) -> None:
         self.fv = self.f.absorb_residues()
+        full = dict(self.domain)
         used = self.fv.variables()
-        self.domain = {v: r for v, r in self.domain.items() if v in used}  # unused angles: no splitting
-        self.grads = {v: self.f.diff(v) for v in self.domain}
+        self.domain = {v: r for v, r in full.items() if v in used}  # unused angles: no splitting
+        self.grads = {v: self.f.diff(v).absorb_residues() for v in self.domain}
+        extra = set().union(*(g.variables() for g in self.grads.values())) - set(self.domain) if self.grads else set()
+        for v in extra:  # a variable kept alive by a derivative only (not expected, but stay sound)
+            self.domain[v] = full[v]
+            self.grads[v] = self.f.diff(v).absorb_residues()
 
     @property
     def variables(self) -> list[int]:

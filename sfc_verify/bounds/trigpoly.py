@@ -145,12 +145,13 @@ class TrigPoly:
         return TrigPoly(out)
 
     def absorb_residues(self, tol: float = 1e-12) -> TrigPoly:
-        """Move terms whose coefficient ball contains 0 with radius <= tol (round-off residues of exact
+        """Move terms whose coefficient ball contains 0 with radius <= tol times the largest coefficient (round-off residues of exact
         cancellations, such as c^2 + s^2 - 1) into the radius of the constant term. Valid for values on
         the torus (|monomial| <= 1), NOT for derivatives: differentiate the original polynomial."""
         out, extra = {}, arb(0)
+        scale = max([1.0] + [abs(float(c.mid())) for c in self.terms.values()])
         for m, c in self.terms.items():
-            if m and c.contains(0) and float(c.rad()) <= tol:
+            if m and c.contains(0) and float(c.rad()) <= tol * scale:
                 extra += arb(0, up(abs(c)))
             else:
                 out[m] = c
