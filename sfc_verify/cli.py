@@ -9,6 +9,7 @@ Sub-commands (``sfc-verify COMMAND --help`` explains each):
   report     write the report (Markdown, LaTeX, JSON, figures) into --out (default ./reports)
   model      joints, masses, friction, limits and M(q), g(q) of a URDF arm
   sfc        the fuzzy controller's design-guideline checks and constants (rho, zeta, alpha, ...)
+  bounds     the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, k_h1, k_h2, ...), certified
 
 Exit codes: 0 success (for ``check``: proven), 1 the verdict is not proven, 2 bad input.
 """
@@ -25,7 +26,7 @@ from sfc_verify.errors import InputError
 
 #: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
 #: ``register`` sets ``func`` (args -> exit code) on its parser.
-COMMANDS = ["check", "report", "model", "sfc"]
+COMMANDS = ["check", "report", "model", "sfc", "bounds"]
 
 
 class _Parser(argparse.ArgumentParser):
