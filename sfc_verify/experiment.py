@@ -38,9 +38,9 @@ class PretrainSpec:
 
     method: str = "offline-fit"    #: "offline-fit" (fit of tau_d along the trajectory) or "none"
     seed: int = 0                  #: seed of the random initial input weights
-    samples: int = 2000            #: sample instants in [0, horizon_s] (uniform grid)
+    samples: int = 500            #: sample instants in [0, horizon_s] (uniform grid)
     horizon_s: float = 10.0        #: time window of the fit (s)
-    iterations: int = 300          #: Levenberg-Marquardt iterations on (V, W) after the least-squares start
+    iterations: int = 100          #: Levenberg-Marquardt iterations on (V, W) after the least-squares start
     ridge: float = 1e-6            #: Tikhonov weight of the linear least-squares start for W
 
 
@@ -59,6 +59,8 @@ class SFCNNParams:
 
 @dataclass(frozen=True)
 class ControllerSpec:
+    """Parameters of the controllers; SFC+FF has none besides the [sfc] section (fuzzy.py)."""
+
     pd_ff: PDFFGains
     sfc_nn: SFCNNParams
 
@@ -94,7 +96,6 @@ class SimulationSpec:
     controller_float32: bool         #: emulate float32 controller arithmetic (discrete mode only)
     jit: str                         #: "auto" (JIT when a C compiler is found), "on", "off"
     convergence_band: np.ndarray     #: |q~_i| band for the convergence verdict (rad)
-    log_every: int = 1               #: log one sample every this many steps
 
     @property
     def steps(self) -> int:
@@ -226,7 +227,7 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
     table = _table(table, source, "simulation")
     w = "simulation"
     check_keys(table, {"horizon_s", "step_s", "integrator", "angle_unit", "q0", "dq0_per_s", "steady_from_s",
-                       "controller_rate_hz", "controller_float32", "jit", "convergence_band", "log_every"},
+                       "controller_rate_hz", "controller_float32", "jit", "convergence_band"},
                source, w, {"horizon_s", "step_s"})
     horizon = number(table["horizon_s"], source, f"{w}.horizon_s", positive=True)
     step = number(table["step_s"], source, f"{w}.step_s", positive=True)
@@ -260,7 +261,6 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         raise InputError(source, f"{w}.controller_float32",
                          "float32 controller arithmetic needs a discrete controller (set controller_rate_hz)")
     band = _diag(table.get("convergence_band", 1.0), n, source, f"{w}.convergence_band", positive=True) * s
-    log_every = _int(table.get("log_every", 1), source, f"{w}.log_every", 1)
     return SimulationSpec(
         horizon_s=horizon, step_s=step,
         integrator=_choice(table.get("integrator", "dopri5"), INTEGRATORS, source, f"{w}.integrator"),
@@ -268,7 +268,7 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         dq0=_diag(table.get("dq0_per_s", 0.0), n, source, f"{w}.dq0_per_s") * s,
         steady_from_s=steady, controller_rate_hz=rate, controller_float32=f32,
         jit=_choice(table.get("jit", "auto"), ("auto", "on", "off"), source, f"{w}.jit"),
-        convergence_band=band, log_every=log_every,
+        convergence_band=band,
     )
 
 
