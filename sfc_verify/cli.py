@@ -3,6 +3,7 @@ controller (Pizarro-Lerma et al., Mathematics 2025, 13, 977) hold for my arm, ga
 
 Sub-commands (``sfc-verify COMMAND --help`` explains each):
   model      joints, masses, friction, limits and M(q), g(q) of a URDF arm
+  simulate   closed-loop simulation of PD+FF, SFC+FF and SFC+ANN: RMS errors, torques, convergence
 
 Exit codes: 0 success (for ``check``: proven), 1 the verdict is not proven, 2 bad input.
 """
@@ -19,7 +20,7 @@ from sfc_verify.errors import InputError
 
 #: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
 #: ``register`` sets ``func`` (args -> exit code) on its parser.
-COMMANDS = ["model"]
+COMMANDS = ["model", "simulate"]
 
 
 class _Parser(argparse.ArgumentParser):

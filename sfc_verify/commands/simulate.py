@@ -1,0 +1,61 @@
+"""``sfc-verify simulate``: closed-loop simulation of PD+FF, SFC+FF and SFC+ANN (paper section 6.5)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from sfc_verify.experiment import CONTROLLERS
+
+HELP = "simulate PD+FF, SFC+FF and SFC+ANN on the scenario's experiment and print RMS errors"
+DESCRIPTION = """Simulate the closed loop of the scenario (default: the paper's experiment, sim/paper_cicese.toml)
+with a fixed-step integrator (CasADi, JIT-compiled when a C compiler is found) and print, per controller
+and joint, the RMS position error over the whole run and the steady-state window (degrees), max |tau|
+(N m), time in saturation (s), the convergence verdicts and the empirical k_omega of eq. (52)."""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help=HELP, description=DESCRIPTION)
+    p.add_argument("--scenario", default=None, help="scenario file or bundled name (default: paper_cicese)")
+    p.add_argument("--controller", default="all", choices=[*CONTROLLERS, "all"], help="controller (default: all)")
+    p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sim/1)")
+    p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots (errors, torques, weights) to DIR")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sfc_verify.simulate import run_scenario
+
+    controllers = CONTROLLERS if args.controller == "all" else (args.controller,)
+    res = run_scenario(args.scenario, controllers=controllers, plot_dir=args.plots)
+    d = res.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    integ = d["integration"]
+    print(f"scenario {d['scenario']}: {integ['method']} fixed step {integ['fixed_step_s'] * 1e3:g} ms, "
+          f"{integ['steps']} steps, controller {integ['controller']} ({integ['controller_arithmetic']}), "
+          f"{'JIT (' + str(integ['compiler']) + ')' if integ['jit'] else 'interpreted'}")
+    print(f"  {'controller':<10}{'joint':>6}{'RMS deg':>10}{'RMS ss deg':>12}{'max|e| ss':>11}{'max|tau| Nm':>13}"
+          f"{'sat s':>8}  convergence")
+    for name, m in d["controllers"].items():
+        for i in range(len(m["rms_deg"]["total"])):
+            cj = m["convergence"]["joints"][i]
+            print(f"  {name:<10}{i + 1:>6}{m['rms_deg']['total'][i]:>10.4f}{m['rms_deg']['steady'][i]:>12.4f}"
+                  f"{m['max_abs_error_steady_deg'][i]:>11.4f}{m['max_abs_tau_N_m'][i]:>13.3f}"
+                  f"{m['saturation_time_s'][i]:>8.3f}  {cj['verdict']}")
+        if "weights" in m["convergence"]:
+            w = m["convergence"]["weights"]
+            print(f"  {'':<10}weights: finite {w['finite']}, settled {w['settled']} "
+                  f"(drift %/s V {100 * w['relative_drift_per_s_last_20pct']['V']:.3g}, "
+                  f"W {100 * w['relative_drift_per_s_last_20pct']['W']:.3g})")
+    k = d["k_omega_empirical"]
+    if k:
+        print(f"  empirical k_omega (simulation, not a bound): NN residual {k['nn_only_N_m']:.4g} N m, with Coulomb "
+              f"friction {k['with_friction_N_m']:.4g} N m; lambda_min(Delta) = {k['lambda_min_delta_N_m']:g} N m")
+    p = d["pretrain"]
+    print(f"  NN pre-training: {p['method']}, seed {p['seed']}, fit RMS error "
+          f"{', '.join(f'{x:.3g}' for x in p['fit_rms_error_N_m'])} N m")
+    for f in d["plots"]:
+        print(f"  wrote {f}")
+    return 0
