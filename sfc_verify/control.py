@@ -113,9 +113,9 @@ def sfc_nn(params: SFCNNParams, phi: PhiFn, e: Sym, de: Sym, xd: Sym, V: Sym, W:
     nn = rnd(ca.mtimes(W.T, sigma))
     tau = rnd(nn + rnd(sfc_term(phi, e, de)) + ca.DM(params.delta) * sgn(r))
     # (35): R x_d (r^T W^T sigma'), a (3n+1) x L matrix
-    dV = rnd(params.r_gain * ca.mtimes(xd, (ca.mtimes(W, r) * dsigma).T))
+    dV = rnd(ca.mtimes(xd, (params.r_gain * ca.mtimes(W, r) * dsigma).T))
     # (36): F (sigma - sigma' V^T x_d) r^T, an L x n matrix
-    dW = rnd(params.f_gain * ca.mtimes(sigma - dsigma * s, r.T))
+    dW = rnd(ca.mtimes(params.f_gain * (sigma - dsigma * s), r.T))
     return NNOutput(tau=tau, dV=dV, dW=dW, r=r, sigma=sigma, nn=nn)
 
 
