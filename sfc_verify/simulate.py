@@ -378,11 +378,13 @@ class Run:
     wall_time_s: float
 
 
-def _simulate(compiled: Compiled, setup: Setup, plant: PlantSpec | None = None) -> Run:
+def _simulate(compiled: Compiled, setup: Setup, plant: PlantSpec | None = None,
+              q0_shift: float = 0.0) -> Run:
     sim = compiled.sim
     n = setup.n
     P = parameter_vector(setup, plant)
     x0 = initial_state(setup, compiled.controller, sim)
+    x0[0] += q0_shift
     t0 = time.perf_counter()
     X, Y, S = compiled.run(x0, P)
     wall = time.perf_counter() - t0
@@ -521,6 +523,25 @@ class SimulationResult:
                 "k_omega_empirical": self.k_omega, "plots": self.plots}
 
 
+def sensitivity(compiled: Compiled, setup: Setup, runs: int, delta_rad: float = 1e-9) -> dict:
+    """Spread of the RMS figures over the nominal run and runs with q_1(0) shifted by k * delta_rad,
+    k = 1..runs (empirical).
+
+    A closed loop whose RMS changes by more than round-off under a 1e-9 rad shift is sensitive (chaotic
+    on this horizon): its single-run RMS figures are then one sample of a distribution."""
+    sim = compiled.sim
+    st = compiled.t_log >= sim.steady_from_s
+    tot, ss = [], []
+    for k in range(0, runs + 1):
+        r = _simulate(compiled, setup, q0_shift=k * delta_rad)
+        tot.append(np.degrees(_rms(r.e)))
+        ss.append(np.degrees(_rms(r.e, st)))
+    tot, ss = np.array(tot), np.array(ss)
+    return {"perturbation": f"q_1(0) + k * {delta_rad:g} rad, k = 0..{runs}", "runs": runs + 1,
+            "total_min": tot.min(0).tolist(), "total_max": tot.max(0).tolist(),
+            "steady_min": ss.min(0).tolist(), "steady_max": ss.max(0).tolist()}
+
+
 def integration_record(setup: Setup, sim: SimulationSpec, compiled: Sequence[Compiled]) -> dict:
     return {
         "method": sim.integrator, "fixed_step_s": sim.step_s, "steps": sim.steps, "horizon_s": sim.horizon_s,
@@ -538,8 +559,10 @@ def integration_record(setup: Setup, sim: SimulationSpec, compiled: Sequence[Com
 
 def run_scenario(scenario: Scenario | str | Path | None = None,
                  controllers: Sequence[str] = CONTROLLERS, setup: Setup | None = None,
-                 sim: SimulationSpec | None = None, plot_dir: str | Path | None = None) -> SimulationResult:
-    """Simulate ``controllers`` on ``scenario`` (None: the paper's) and compute every metric."""
+                 sim: SimulationSpec | None = None, plot_dir: str | Path | None = None,
+                 sensitivity_runs: int = 4) -> SimulationResult:
+    """Simulate ``controllers`` on ``scenario`` (None: the paper's) and compute every metric; with
+    ``sensitivity_runs`` > 0 also the RMS spread under 1e-9 rad initial-condition shifts."""
     for c in controllers:
         if c not in CONTROLLERS:
             raise InputError("--controller", c, f"unknown controller (one of {', '.join(CONTROLLERS)})")
@@ -548,6 +571,9 @@ def run_scenario(scenario: Scenario | str | Path | None = None,
     comps = [compile_simulation(setup, c, sim) for c in controllers]
     runs = {c.controller: _simulate(c, setup) for c in comps}
     mets = {name: metrics(r, setup, sim) for name, r in runs.items()}
+    if sensitivity_runs > 0:
+        for c in comps:
+            mets[c.controller]["rms_deg_spread"] = sensitivity(c, setup, sensitivity_runs)
     kom = k_omega_empirical(runs["sfc-nn"], setup, sim) if "sfc-nn" in runs else None
     res = SimulationResult(setup.scenario.name, runs, mets, integration_record(setup, sim, comps),
                            setup.pretrained.to_dict(), kom)

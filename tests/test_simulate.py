@@ -199,3 +199,50 @@ def test_cli_json(tmp_path, capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["schema"] == "sfc-verify/sim/1" and list(d["controllers"]) == ["pd-ff"]
     assert d["integration"]["steps"] == 800
+
+
+def test_sensitivity_spread_reported(setup):
+    sim = _sim(setup, horizon_s=0.5, steady_from_s=0.25, jit="off")
+    m = run_scenario(setup=setup, controllers=("pd-ff",), sim=sim, sensitivity_runs=2).metrics["pd-ff"]
+    sp = m["rms_deg_spread"]
+    assert sp["runs"] == 3
+    assert sp["total_min"][0] <= m["rms_deg"]["total"][0] <= sp["total_max"][0]
+    assert max(b - a for a, b in zip(sp["total_min"], sp["total_max"])) < 1e-5  # PD-FF is not sensitive
+
+
+def test_k_omega_with_frozen_weights_is_the_fit_error(setup):
+    """R = F = 0: W~ = V~ = 0 for all t, so omega(t) = tau_d(x_d) - W^T sigma(V^T x_d) exactly (eq. 51);
+    the sampled sup must equal the NumPy evaluation of the fit error at the same instants."""
+    nn = setup.experiment.controllers.sfc_nn
+    ex = replace(setup.experiment, controllers=replace(setup.experiment.controllers,
+                                                       sfc_nn=replace(nn, r_gain=0.0, f_gain=0.0)))
+    s2 = replace(setup, experiment=ex)
+    sim = _sim(s2, horizon_s=1.0, steady_from_s=0.5, jit="off")
+    res = run_scenario(setup=s2, controllers=("sfc-nn",), sim=sim, sensitivity_runs=0)
+    ts = res.runs["sfc-nn"].t_slow
+    err = []
+    for t in ts:
+        qd, dqd, ddqd = ref.desired(t)
+        x = np.concatenate([qd, dqd, ddqd, [1.0]])
+        err.append(ref.tau_desired(qd, dqd, ddqd) - setup.pretrained.W0.T @ np.tanh(setup.pretrained.V0.T @ x))
+    assert res.k_omega["nn_only_N_m"] == pytest.approx(np.max(np.abs(err)), rel=1e-6)
+    # with friction: the Coulomb levels (8.049 N m on joint 1 for dq1 < 0) dominate
+    assert res.k_omega["with_friction_N_m"] > 7.0 and not res.k_omega["delta_dominates_with_friction"]
+
+
+def test_convergence_verdicts_on_synthetic_runs(setup):
+    from sfc_verify.simulate import Run, convergence
+    sim = _sim(setup)
+    t = np.arange(0, 10, 0.01)
+    band = np.radians(1.0)
+    settle = np.vstack([np.radians(90) * np.exp(-3 * t), 0.5 * band * np.sin(t)])   # joint 1 enters at ~1.5 s
+    late = np.vstack([np.where(t < 7, 2 * band, 0.1 * band), 2 * band * np.ones_like(t)])
+    z = np.zeros(2)
+    def run(e):
+        return Run("pd-ff", t, e, e, e, e, t[::10], e[:, ::10], e[:, ::10], t[::10], t[::10], z, 0.0)
+    c = convergence(run(settle), sim)
+    assert c["converged"] and c["joints"][0]["stays_in_band_from_s"] == pytest.approx(np.log(90) / 3, abs=0.02)
+    c = convergence(run(late), sim)
+    assert not c["converged"]
+    assert c["joints"][0]["stays_in_band_from_s"] == pytest.approx(7.0, abs=0.011)
+    assert c["joints"][1]["stays_in_band_from_s"] is None

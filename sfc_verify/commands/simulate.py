@@ -44,6 +44,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {name:<10}{i + 1:>6}{m['rms_deg']['total'][i]:>10.4f}{m['rms_deg']['steady'][i]:>12.4f}"
                   f"{m['max_abs_error_steady_deg'][i]:>11.4f}{m['max_abs_tau_N_m'][i]:>13.3f}"
                   f"{m['saturation_time_s'][i]:>8.3f}  {cj['verdict']}")
+        if "rms_deg_spread" in m:
+            sp = m["rms_deg_spread"]
+            rng = ", ".join(f"joint {i + 1} total {a:.3f}-{b:.3f}, steady {c:.3f}-{d:.3f}" for i, (a, b, c, d) in
+                            enumerate(zip(sp["total_min"], sp["total_max"], sp["steady_min"], sp["steady_max"])))
+            print(f"  {'':<10}RMS under {sp['perturbation']}: {rng}")
         if "weights" in m["convergence"]:
             w = m["convergence"]["weights"]
             print(f"  {'':<10}weights: finite {w['finite']}, settled {w['settled']} "
