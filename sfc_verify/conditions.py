@@ -205,7 +205,7 @@ def feasible_gamma(q: dict[str, Quantity]) -> GammaSet:
         roots = (float(r[0]), float(r[1]))
     why = []
     if not holds_78a:
-        why.append(f"(78a) fails for every gamma: lambda_min{{A}} = {v['lambda_min_A']:.6g} <= k_h2 = {v['k_h2']:.6g} N m/rad")
+        why.append(f"(78a) fails for every gamma: lambda_min{{A}} = {v['lambda_min_A']:.6g} <= k_h2 = {v['k_h2']:.6g} N m")
     if g78b is None:
         why.append(f"(78b) fails for every gamma > 0: lambda_min{{F_v}} = {v['lambda_min_Fv']:.6g} <= k_h1 = "
                    f"{v['k_h1']:.6g} N m s/rad")

@@ -20,13 +20,15 @@ from typing import Any
 import numpy as np
 
 from sfc_verify import __version__
-from sfc_verify.bounds.constants import compute_constants, residual_constants
+from sfc_verify.bounds.constants import compute_constants
+from sfc_verify.bounds.residual import residual_constants
 from sfc_verify.conditions import INPUTS, Quantity, evaluate, feasible_gamma, overall_verdict
 from sfc_verify.errors import InputError
 from sfc_verify.experiment import load_experiment
 from sfc_verify.fuzzy import load_sfc
 from sfc_verify.fuzzy_constants import spec_constants
 from sfc_verify.fuzzy_guidelines import check_guidelines, require_sectorial
+from sfc_verify.report.format import VOLATILE_KEYS  # noqa: F401  (re-exported for comparisons)
 from sfc_verify.resources import sim_dir, urdf_dir
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario import Scenario, check_keys, load_scenario, number
@@ -34,9 +36,6 @@ from sfc_verify import whatif
 
 SCHEMA = "sfc-verify/report/1"
 VARIANTS = ("book", "tight")
-#: Keys whose values change from run to run (wall times, timestamps); ignored when comparing records.
-VOLATILE_KEYS = frozenset({"generated_at", "seconds", "wall_s", "compile_s", "run_s", "elapsed_s", "timings",
-                           "wall_time_s", "compile_time_s", "platform"})
 
 
 @dataclass(frozen=True)
@@ -175,7 +174,8 @@ def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial
 
     delta_max = max(j.delta.value for j in sfc_consts.joints)
     what = [whatif.slow_down(q, residual), whatif.friction(q),
-            whatif.fuzzy_gain(q, delta_max, [float(x) for x in robot.effort_limit]), whatif.lambda_min_A_needed(q)]
+            whatif.fuzzy_gain(q, delta_max, [float(x) for x in robot.effort_limit]), whatif.lambda_min_A_needed(q),
+            whatif.necessary_ad_bc(q), whatif.fuzzy_gain_tradeoff(q, residual)]
 
     sim_record = sim_result = None
     do_sim = analysis.simulate if simulate is None else simulate

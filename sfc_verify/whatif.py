@@ -66,11 +66,13 @@ def _ok(q: dict[str, Quantity]) -> bool:
     return not feasible_gamma(q).empty
 
 
-def _first_feasible(pred: Callable[[float], bool], lo: float, hi: float) -> tuple[float | None, str]:
+def _first_feasible(pred: Callable[[float], bool], lo: float, hi: float,
+                    grid: int = GRID) -> tuple[float | None, str]:
     """Smallest x in [lo, hi] (log grid, then bisection to 1e-9 relative) with pred(x) True."""
     if pred(lo):
         return lo, "already feasible"
-    grid = np.geomspace(lo, hi, GRID)
+    GRID_ = grid
+    grid = np.geomspace(lo, hi, GRID_)
     prev = lo
     for x in grid[1:]:
         if pred(float(x)):
@@ -78,9 +80,9 @@ def _first_feasible(pred: Callable[[float], bool], lo: float, hi: float) -> tupl
             while b - a > 1e-9 * b:
                 m = math.sqrt(a * b)
                 a, b = (a, m) if pred(m) else (m, b)
-            return b, f"first feasible point on a {GRID}-point log grid in [{lo:.4g}, {hi:.4g}], refined by bisection"
+            return b, f"first feasible point on a {GRID_}-point log grid in [{lo:.4g}, {hi:.4g}], refined by bisection"
         prev = float(x)
-    return None, f"infeasible on every point of a {GRID}-point log grid in [{lo:.4g}, {hi:.4g}]"
+    return None, f"infeasible on every point of a {GRID_}-point log grid in [{lo:.4g}, {hi:.4g}]"
 
 
 def slow_down(q: dict[str, Quantity], residual: Callable[[float], tuple[float, float]]) -> WhatIf:
@@ -99,8 +101,9 @@ def slow_down(q: dict[str, Quantity], residual: Callable[[float], tuple[float, f
         return WhatIf("slow_down", "smallest slow-down factor kappa (q_d(t/kappa)) with a feasible gamma",
                       None, "", False, "exact limit kappa -> infinity",
                       "no slow-down suffices: even for kappa -> infinity (a trajectory at rest) "
-                      f"{gs_inf.explanation}; there k_h1 -> {kh1_inf:.4g} N m s/rad, k_h2 -> {kh2_inf:.4g} N m "
-                      "(the gravity and inertia terms of h that do not vanish with speed)", details)
+                      f"{gs_inf.explanation}; there k_h1 -> {kh1_inf:.4g} N m s/rad and k_h2 -> {kh2_inf:.4g} N m, "
+                      "which is then made of the gravity terms alone (k_g and g_max: g(q_d) - g(q) does not "
+                      "vanish with speed)", details)
     lo, hi = 1.0, 2.0
     if _ok(at(lo)):
         return WhatIf("slow_down", "smallest slow-down factor kappa with a feasible gamma", 1.0, "", True,
@@ -148,8 +151,15 @@ def fuzzy_gain(q: dict[str, Quantity], delta_max: float, effort_limits: list[flo
     s, how = _first_feasible(lambda x: _ok(at(x)), 1.0, MAX_FACTOR)
     if s is None:
         gs = feasible_gamma(at(MAX_FACTOR))
+        nec = necessary_ad_bc(q)
+        why = f"no scale up to {MAX_FACTOR:g} suffices; at that scale: {gs.explanation}"
+        d = nec.details
+        if d["d"] > 0 and A * d["d"] <= d["b"] * Z:
+            why += (f". Scaling cannot help: (80) needs a d > b c for some gamma, and with Y scaled by s this "
+                    f"needs lambda_min{{A}}/lambda_max{{Z}} = {A / Z:.4g} s/rad > k_h2/(lambda_min{{F_v}} - k_h1) = "
+                    f"{d['b'] / d['d']:.4g} s/rad, a ratio the scale does not change")
         return WhatIf("fuzzy_gain", "smallest scale s of the SFC output singletons Y with a feasible gamma", None,
-                      "", False, how, f"no scale up to {MAX_FACTOR:g} suffices; at that scale: {gs.explanation}", {})
+                      "", False, how, why, {})
     peak = s * delta_max
     over = [i + 1 for i, lim in enumerate(effort_limits) if peak > lim]
     note = (f"; the SFC alone would then command up to {peak:.4g} N m, beyond the torque limit of joint(s) "
@@ -157,6 +167,25 @@ def fuzzy_gain(q: dict[str, Quantity], delta_max: float, effort_limits: list[flo
     return WhatIf("fuzzy_gain", "smallest scale s of the SFC output singletons Y with a feasible gamma", s, "",
                   True, how, f"scale every Y by {s:.4g} (lambda_min{{A}} {A:.4g} -> {s * A:.4g} N m){note}",
                   {"lambda_min_A": s * A, "lambda_max_Z": s * Z, "peak_sfc_torque_N_m": peak})
+
+
+def necessary_ad_bc(q: dict[str, Quantity]) -> WhatIf:
+    """A gamma-free necessary condition for (78a), (78b) and (80) together: a d > b c.
+
+    From (b + gamma c)^2 >= 4 b gamma c (AM-GM), det Q3 > 0 implies a (d - gamma e) > b c, hence a d > b c
+    (with a = lambda_min{A} - k_h2, b = k_h2, c = lambda_max{Z} + lambda_max{F_v} + k_h1 + k_C1 ||dq_d||_M,
+    d = lambda_min{F_v} - k_h1; a, d > 0 by (78a), (78b))."""
+    v = {k: x.value for k, x in q.items()}
+    a = v["lambda_min_A"] - v["k_h2"]
+    b = v["k_h2"]
+    c = v["lambda_max_Z"] + v["lambda_max_Fv"] + v["k_h1"] + v["k_C1"] * v["qd_dot_max"]
+    d = v["lambda_min_Fv"] - v["k_h1"]
+    ok = a > 0 and d > 0 and a * d > b * c
+    parts = f"a = {a:.4g} N m, b = {b:.4g} N m, c = {c:.4g} N m s/rad, d = {d:.4g} N m s/rad"
+    return WhatIf("necessary_ad_bc", "gamma-free necessary condition a > 0, d > 0, a d > b c", a * d - b * c,
+                  "N^2 m^2 s/rad", bool(ok), "closed form (AM-GM on (80))",
+                  ("satisfied: " if ok else "violated, so no gamma can satisfy (78a), (78b), (80) together: ") + parts,
+                  {"a": a, "b": b, "c": c, "d": d})
 
 
 def lambda_min_A_needed(q: dict[str, Quantity]) -> WhatIf:
@@ -177,3 +206,46 @@ def lambda_min_A_needed(q: dict[str, Quantity]) -> WhatIf:
                   f"lambda_min{{A}} > {need:.4g} N m (now {v['lambda_min_A']:.4g}), reached at gamma* = {g_star:.4g} 1/s; "
                   "(63) must then hold at gamma* too",
                   {"gamma_star": g_star})
+
+
+def fuzzy_gain_tradeoff(q: dict[str, Quantity], residual: Callable[[float], tuple[float, float]],
+                        kappas: tuple[float, ...] = (1, 2, 5, 10, 20, 50, 100, math.inf),
+                        frictions: tuple[float, ...] = (1, 10, 100, 1000, 10000)) -> WhatIf:
+    """Two factors at a time: the smallest SFC output scale s with a feasible gamma, for each slow-down
+    kappa (friction as given) and for each raised viscous friction f (F_v -> max(F_v, f I), speed as given)."""
+    A, AB, Z = q["lambda_min_A"].value, q["lambda_min_AB"].value, q["lambda_max_Z"].value
+    v = q["qd_dot_max"].value
+    fmax = q["lambda_max_Fv"].value
+
+    def s_needed(base: dict[str, Quantity]) -> float | None:
+        def at(x: float) -> dict[str, Quantity]:
+            return _with(base, lambda_min_A=x * A, lambda_min_AB=x * AB, lambda_max_Z=x * Z)
+
+        return _first_feasible(lambda x: _ok(at(x)), 1.0, MAX_FACTOR, grid=200)[0]
+
+    rows = []
+    for kappa in kappas:
+        kh1, kh2 = residual(kappa)
+        base = _with(q, qd_dot_max=0.0 if math.isinf(kappa) else v / kappa, k_h1=kh1, k_h2=kh2)
+        rows.append({"kappa": kappa if math.isfinite(kappa) else "inf", "lambda_min_Fv": q["lambda_min_Fv"].value,
+                     "s": s_needed(base), "k_h1": kh1, "k_h2": kh2})
+    for kappa in (1.0, 10.0, math.inf):
+        kh1, kh2 = residual(kappa)
+        for f in frictions:
+            if f <= q["lambda_min_Fv"].value:
+                continue
+            base = _with(q, qd_dot_max=0.0 if math.isinf(kappa) else v / kappa, k_h1=kh1, k_h2=kh2,
+                         lambda_min_Fv=f, lambda_max_Fv=max(fmax, f))
+            rows.append({"kappa": kappa if math.isfinite(kappa) else "inf", "lambda_min_Fv": f, "s": s_needed(base),
+                         "k_h1": kh1, "k_h2": kh2})
+    ok = [r for r in rows if r["s"] is not None]
+    if ok:
+        best = min(ok, key=lambda r: r["s"])
+        expl = (f"feasible combinations exist; the smallest scale in this table is s = {best['s']:.4g} at kappa = "
+                f"{best['kappa']}, lambda_min{{F_v}} = {best['lambda_min_Fv']:.4g} N m s/rad")
+    else:
+        expl = "no combination in this table is feasible with a scale s <= 1e6"
+    return WhatIf("tradeoff", "smallest SFC output scale s with a feasible gamma, for given slow-down kappa or "
+                              "viscous friction lambda_min{F_v}", None if not ok else min(r["s"] for r in ok), "",
+                  bool(ok), f"per row: {GRID}-point log grid in s in [1, {MAX_FACTOR:g}] + bisection", expl,
+                  {"rows": rows})

@@ -12,8 +12,8 @@ and write into --out (default: ./reports):
   sfc-verify-report.md / .tex / .json   one record rendered three ways (JSON schema sfc-verify/report/1)
   figures/*.png                          lambda(M(q)) with certified bounds, SFC surfaces, simulation
 With --pdf the LaTeX is compiled with pdflatex (which must be installed).
-Exit codes: 0 report written and the conditions are proven, 1 written but not proven, 2 bad input
-(nothing is written)."""
+Exit codes: 0 report written and the conditions are proven, 1 written but not proven, 2 bad input,
+3 the PDF could not be made (pdflatex missing or failing); after 2 or 3 nothing is written."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,7 +35,11 @@ def run(args: argparse.Namespace) -> int:
     v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial,
                simulate=False if args.no_simulate else None,
                progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr))
-    written = write_report(v, args.out, pdf=args.pdf)
+    try:
+        written = write_report(v, args.out, pdf=args.pdf)
+    except RuntimeError as exc:  # pdflatex missing or failing: nothing was written
+        print(f"sfc-verify: error: {exc}", file=sys.stderr)
+        return 3
     out = Path(args.out)
     print(f"wrote {len(written)} files to {out}/: " + ", ".join(str(p.relative_to(out)) for p in written
                                                                if p.parent == out))

@@ -11,7 +11,20 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from sfc_verify.report.format import VOLATILE_KEYS as VOLATILE
 from sfc_verify.report.format import enclosure, num
+
+
+def _kv(d: dict) -> str:
+    return "; ".join(f"{k} = {_val(v)}" for k, v in d.items() if k not in VOLATILE)
+
+
+def _val(v: Any) -> str:
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {_val(x)}" for k, x in v.items() if k not in VOLATILE) + "}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_val(x) for x in v) + "]"
+    return num(v)
 
 
 @dataclass
@@ -60,6 +73,14 @@ def _cond_rows(conds: list[dict]) -> list[list[str]]:
         rows.append([f"({c['id']})", c["title"], num(c["lhs"]), c["relation"], num(c["rhs"]), num(c["margin"], 4),
                      num(c["relative_margin"], 3), c["display_status"]])
     return rows
+
+
+def _sim_caption(stem: str) -> str:
+    """'sim_error_joint1' -> 'Simulation: error, joint 1'."""
+    words = stem.removeprefix("sim_").split("_")
+    joint = [w for w in words if w.startswith("joint")]
+    rest = " ".join(w for w in words if not w.startswith("joint"))
+    return f"Simulation: {rest}" + (f", joint {joint[0][5:]}" if joint else "") + " (PD+FF, SFC+FF, SFC+ANN)"
 
 
 def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -> Document:
@@ -207,8 +228,7 @@ def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -
         s.blocks.append(Para("Not run (analysis.simulate = false or --no-simulate)."))
     else:
         integ = sim.get("integration", {})
-        s.blocks.append(Para("Integration: " + ", ".join(f"{k} = {num(v) if not isinstance(v, (dict, list)) else v}"
-                                                         for k, v in integ.items() if k not in ("compile_time_s",))))
+        s.blocks.append(Para("Integration: " + _kv(integ)))
         rows = []
         for name, m in sim["controllers"].items():
             conv = m["convergence"]
@@ -232,12 +252,10 @@ def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -
         s.blocks.append(Table(["controller", "joint", "band (deg)", "convergence (empirical, finite horizon)"], crow))
         pre = sim.get("pretrain")
         if pre:
-            s.blocks.append(Para("NN pre-training: " + "; ".join(f"{k} = {num(v) if not isinstance(v, (dict, list)) else v}"
-                                                                 for k, v in pre.items() if k not in ("seconds",))))
-        for key in ("errors", "torques", "weights"):
-            if key in figures:
-                s.blocks.append(Figure(figures[key], {"errors": "Tracking errors", "torques": "Applied torques",
-                                                      "weights": "NN weight norms"}[key]))
+            s.blocks.append(Para("NN pre-training: " + _kv(pre)))
+        for key, path in figures.items():
+            if key.startswith("sim:"):
+                s.blocks.append(Figure(path, _sim_caption(key[4:])))
     secs.append(s)
 
     rp = rec["reproducibility"]

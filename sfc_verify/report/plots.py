@@ -62,9 +62,6 @@ def draw_all(verification: Any, folder: Path) -> dict[str, str]:
     if verification.simulation is not None:
         from sfc_verify.sim_plots import plot_result
 
-        for p in plot_result(verification.simulation, figdir):
-            name = Path(p).name
-            for key in ("errors", "torques", "weights"):
-                if key in name and key not in out:
-                    out[key] = str(Path(p).relative_to(folder))
+        for p in sorted(plot_result(verification.simulation, figdir)):
+            out["sim:" + Path(p).stem] = str(Path(p).relative_to(folder))
     return out

@@ -48,9 +48,7 @@ def to_markdown(doc: Document) -> str:
 # -- LaTeX ------------------------------------------------------------------------------------------
 _PREAMBLE = r"""\documentclass[10pt]{article}
 \usepackage[a4paper,margin=1.6cm]{geometry}
-\usepackage[T1]{fontenc}
 \usepackage[utf8]{inputenc}
-\usepackage{lmodern}
 \usepackage{amsmath,amssymb}
 \usepackage{graphicx}
 \usepackage{longtable,booktabs,array}

@@ -1,0 +1,197 @@
+"""The verification record, its three renderings, the committed report, and bad input (exit 2,
+nothing written)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from sfc_verify.cli import main
+from sfc_verify.conditions import Quantity, evaluate
+from sfc_verify.report.document import build_document
+from sfc_verify.report.format import VOLATILE_KEYS, num
+from sfc_verify.report.render import REPORT_STEM, compile_pdf, to_latex, to_markdown, write_report
+from sfc_verify.resources import sim_dir
+from sfc_verify.verification import verify
+
+REPO = Path(__file__).resolve().parent.parent
+COMMITTED = REPO / "reports"
+
+
+@pytest.fixture(scope="module")
+def full(tmp_path_factory):
+    """The bundled scenario, with simulation, written as a report (what `sfc-verify --report` does)."""
+    v = verify(None)
+    out = tmp_path_factory.mktemp("report")
+    write_report(v, out)
+    return v, out
+
+
+def test_record_structure_and_paper_verdict(full):
+    rec = full[0].record
+    assert rec["schema"] == "sfc-verify/report/1"
+    assert set(rec["conditions"]) == {"book", "tight"}
+    assert [c["id"] for c in rec["conditions"]["tight"]] == ["63", "78a", "78b", "80"]
+    # Never assumed: computed. The paper's gains fail (78b) because lambda_min{F_v} = 0.175 N m s/rad
+    # is below any valid k_h1 (the necessary lower bound is ~0.99 N m s/rad).
+    assert rec["verdict"]["status"] == "fails"
+    nec = rec["constants"]["constants"]["k_h1_necessary"]["tight"]
+    assert nec["lower"] > rec["condition_inputs"]["tight"]["lambda_min_Fv"]["value"]
+    assert rec["gamma_set"]["tight"]["empty"]
+    assert rec["simulation"]["schema"] == "sfc-verify/sim/1"
+    assert rec["delta_condition"]["lambda_min_Delta"] == pytest.approx(0.69)
+
+
+def test_conditions_recomputed_from_the_recorded_inputs(full):
+    rec = full[0].record
+    for var in ("book", "tight"):
+        q = {k: Quantity(**x) for k, x in rec["condition_inputs"][var].items()}
+        again = [c.to_dict() for c in evaluate(q)]
+        assert again == rec["conditions"][var]
+        v = {k: x.value for k, x in q.items()}
+        c78b = rec["conditions"][var][2]
+        assert c78b["rhs"] == pytest.approx(v["gamma"] * (v["n"] * v["k_C1"] + v["lambda_max_M"]) + v["k_h1"])
+
+
+def test_markdown_latex_json_show_the_same_numbers(full):
+    v, out = full
+    md = (out / f"{REPORT_STEM}.md").read_text()
+    tx = (out / f"{REPORT_STEM}.tex").read_text()
+    js = json.loads((out / f"{REPORT_STEM}.json").read_text())
+    assert js["verdict"] == v.record["verdict"]
+    for var in ("book", "tight"):
+        for c in js["conditions"][var]:
+            for x in (c["lhs"], c["margin"]):
+                s = num(x) if x == c["lhs"] else num(x, 4)
+                if s != "—":
+                    assert s in md and s in tx.replace("-", "−") or s.replace("−", "-") in tx
+    for name, variants in js["constants"]["constants"].items():
+        assert num(variants["tight"]["value"]) in md
+        assert num(variants["tight"]["value"]) in tx
+    assert "FAILS" in md and "FAILS" in tx
+
+
+@pytest.mark.skipif(shutil.which("pdflatex") is None and not os.environ.get("CI"),
+                    reason="pdflatex not installed (CI installs it and runs this test)")
+def test_latex_compiles_with_pdflatex(full):
+    _, out = full
+    pdf = compile_pdf(out / f"{REPORT_STEM}.tex")
+    assert pdf.stat().st_size > 10_000
+    assert pdf.read_bytes()[:5] == b"%PDF-"
+
+
+def _strip(obj):
+    if isinstance(obj, dict):
+        return {k: _strip(v) for k, v in obj.items() if k not in VOLATILE_KEYS}
+    if isinstance(obj, list):
+        return [_strip(x) for x in obj]
+    return obj
+
+
+def _assert_close(a, b, path="$"):
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), f"{path}: keys {sorted(set(a) ^ set(b))}"
+        for k in a:
+            _assert_close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), f"{path}: lengths"
+        for i, (x, y) in enumerate(zip(a, b)):
+            _assert_close(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, (int, float)) and not isinstance(b, bool):
+        assert math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-9), f"{path}: {a} != {b}"
+    else:
+        assert a == b, f"{path}: {a!r} != {b!r}"
+
+
+def test_committed_report_matches_a_fresh_run(full):
+    _, out = full
+    fresh = _strip(json.loads((out / f"{REPORT_STEM}.json").read_text()))
+    committed = _strip(json.loads((COMMITTED / f"{REPORT_STEM}.json").read_text()))
+    _assert_close(fresh, committed)
+    for ext in (".md", ".tex"):
+        a = (out / f"{REPORT_STEM}{ext}").read_text()
+        b = (COMMITTED / f"{REPORT_STEM}{ext}").read_text()
+        ts = re.compile(r"generated \d{4}-\d\d-\d\dT[\d:]+\+00:00")
+        assert ts.sub("generated <time>", a) == ts.sub("generated <time>", b), f"reports/{REPORT_STEM}{ext} is stale"
+    assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
+        p.name for p in (COMMITTED / "figures").iterdir())
+
+
+def test_document_is_pure_rendering(full):
+    rec = full[0].record
+    doc = build_document(rec)
+    assert to_markdown(doc) == to_markdown(build_document(rec))
+    assert "\\begin{document}" in to_latex(doc)
+
+
+# -- bad input: exit 2, nothing written ------------------------------------------------------------
+DEFAULT = (sim_dir() / "paper_cicese.toml").read_text()
+
+BAD = {
+    "unknown key": (DEFAULT.replace("[robot]\n", "[robot]\ncolour = \"red\"\n"), "robot.colour"),
+    "negative gamma": (re.sub(r"gamma_per_s = [0-9.]+", "gamma_per_s = -0.4", DEFAULT), "gamma"),
+    "NaN gain": (re.sub(r"gamma_per_s = [0-9.]+", "gamma_per_s = nan", DEFAULT), "gamma"),
+    "missing trajectory key": (DEFAULT.replace("w = [15.0, 3.5]", ""), "trajectory.w"),
+    "bad schema": (DEFAULT.replace('schema = "sfc-verify/scenario/1"', 'schema = "x/1"'), "schema"),
+    "non-sectorial SFC": (DEFAULT.replace('  ["NS", "NS", "Z",  "PS", "PS"],', '  ["NS", "Z", "Z",  "PS", "PS"],'),
+                          "guideline"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_scenario_exits_2_and_writes_nothing(tmp_path, capsys, case):
+    text, fragment = BAD[case]
+    assert text != DEFAULT, "mutation did not apply"
+    scen = tmp_path / "bad.toml"
+    scen.write_text(text)  # urdf = "cicese_2dof.urdf" resolves to the bundled arm
+    out = tmp_path / "out"
+    assert main(["report", "--scenario", str(scen), "--out", str(out), "--no-simulate"]) == 2
+    err = capsys.readouterr().err
+    assert str(scen) in err and fragment in err and "Traceback" not in err
+    assert not out.exists()
+    assert main(["check", "--scenario", str(scen)]) == 2
+
+
+def test_check_exit_codes(capsys):
+    assert main(["check"]) == 1  # the paper's scenario fails
+    out = capsys.readouterr().out
+    assert "verdict: FAILS" in out and "(78b)" in out
+
+
+def test_report_alias(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert main(["--report", "--out", str(out), "--no-simulate"]) == 1
+    assert (out / f"{REPORT_STEM}.md").exists() and (out / f"{REPORT_STEM}.json").exists()
+    rec = json.loads((out / f"{REPORT_STEM}.json").read_text())
+    assert rec["simulation"] is None and rec["delta_condition"] is None
+
+
+def test_a_scenario_that_passes_is_proven(tmp_path, capsys):
+    """Heavy viscous friction (1000 N m s/rad) and SFC outputs scaled by 100: the conditions become
+    feasible; with gamma inside the computed set the verdict is proven (exit 0), outside it fails."""
+    from sfc_verify.resources import urdf_dir
+
+    urdf = (urdf_dir() / "cicese_2dof.urdf").read_text()
+    urdf = urdf.replace('damping="2.288"', 'damping="1000"').replace('damping="0.175"', 'damping="1000"')
+    (tmp_path / "heavy.urdf").write_text(urdf)
+    text = DEFAULT.replace('urdf = "cicese_2dof.urdf"', 'urdf = "heavy.urdf"')
+    text = text.replace("output = [0.0, 82.29, 204.5]", "output = [0.0, 8229.0, 20450.0]")
+    text = text.replace("output = [0.0, 15.0, 180.0]", "output = [0.0, 1500.0, 18000.0]")
+    assert "8229.0" in text and "1500.0" in text
+    scen = tmp_path / "heavy.toml"
+    scen.write_text(text)
+    gs = verify(scen, simulate=False).record["gamma_set"]["tight"]
+    assert not gs["empty"]
+    lo, hi = gs["intervals"][0]
+    inside = math.sqrt(lo * hi)
+    scen.write_text(re.sub(r"gamma_per_s = [0-9.]+", f"gamma_per_s = {inside!r}", text))
+    assert main(["check", "--scenario", str(scen)]) == 0
+    assert "verdict: PROVEN" in capsys.readouterr().out
+    scen.write_text(re.sub(r"gamma_per_s = [0-9.]+", f"gamma_per_s = {hi * 1.01!r}", text))
+    assert main(["check", "--scenario", str(scen)]) == 1
