@@ -124,6 +124,33 @@ def condition_inputs(constants, sfc_consts, robot: RobotModel, gamma: float, var
     return q
 
 
+#: Conditions that do not use k_h2 (whose smallest valid value is not bounded from below here).
+ROBUST_IDS = ("63", "78b")
+
+
+def robust_failures(constants, sfc_consts, robot: RobotModel, gamma: float) -> dict[str, Any]:
+    """(63) and (78b) evaluated on the attained ends of the tight enclosures (values some (t, q) reaches,
+    so every valid constant is at least as bad) and on the necessary lower bound of k_h1: a condition
+    that fails here fails for every valid choice of the constants, not only for the bounds used."""
+    q = condition_inputs(constants, sfc_consts, robot, gamma, "tight")
+    att: dict[str, Quantity] = dict(q)
+    for name in ("lambda_min_M", "lambda_max_M", "k_C1", "qd_dot_max"):
+        r = constants.get(name, "tight")
+        end = r.upper if r.sense == "min" else r.lower
+        att[name] = Quantity(name, float(end if end is not None else r.value), r.unit, r.method + " (attained)",
+                             end is not None, "tight", "attained end of the enclosure")
+    nec = constants.get("k_h1_necessary", "tight")
+    att["k_h1"] = Quantity("k_h1", float(nec.lower), nec.unit, nec.method, bool(nec.certified), "necessary",
+                           "necessary lower bound (q~ = 0 in (10))")
+    conds = {c.id: c for c in evaluate(att) if c.id in ROBUST_IDS}
+    fails = [i for i in ROBUST_IDS if conds[i].status == "fails"]
+    return {"ids": list(ROBUST_IDS), "fail_for_every_valid_bound": fails,
+            "conditions": [conds[i].to_dict() for i in ROBUST_IDS],
+            "explanation": ("evaluated with attained values (lower ends of the tight enclosures; k_h1 = "
+                            "k_h1_necessary) — a failure here does not depend on how the constants were bounded. "
+                            "(78a) and (80) use k_h2, for which no lower bound is computed.")}
+
+
 def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial: bool = False,
            simulate: bool | None = None, progress=None) -> Verification:
     """Run the pipeline on a scenario (``None``: the bundled default).
@@ -164,6 +191,8 @@ def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial
                                "1-8 behind the conditions are not guaranteed"
         if verdict_d["status"] == "proven":
             verdict_d["status"] = "unproven"
+
+    robust = robust_failures(constants, sfc_consts, robot, gamma)
 
     say("what-if")
     q = inputs["tight"]
@@ -213,6 +242,7 @@ def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial
         "conditions": {v: [c.to_dict() for c in conds[v]] for v in VARIANTS},
         "gamma_set": {v: gsets[v].to_dict() for v in VARIANTS},
         "verdict": verdict_d,
+        "robust_failures": robust,
         "whatif": {"variant": "tight", "items": [w.to_dict() for w in what]},
         "delta_condition": delta_check,
         "simulation": sim_record,

@@ -48,6 +48,17 @@ def test_record_structure_and_paper_verdict(full):
     assert rec["delta_condition"]["lambda_min_Delta"] == pytest.approx(0.69)
 
 
+def test_robust_failures_use_attained_values(full):
+    rec = full[0].record
+    rb = {c["id"]: c for c in rec["robust_failures"]["conditions"]}
+    tight = {c["id"]: c for c in rec["conditions"]["tight"]}
+    # attained values can only make (78b) and (63) easier than the certified bounds do
+    assert rb["78b"]["rhs"] <= tight["78b"]["rhs"]
+    assert rb["63"]["rhs"] >= tight["63"]["rhs"]
+    # lambda_min{F_v} = 0.175 is below k_h1_necessary: (78b) fails for any valid constants
+    assert "78b" in rec["robust_failures"]["fail_for_every_valid_bound"]
+
+
 def test_conditions_recomputed_from_the_recorded_inputs(full):
     rec = full[0].record
     for var in ("book", "tight"):
@@ -138,6 +149,7 @@ BAD = {
     "negative gamma": (re.sub(r"gamma_per_s = [0-9.]+", "gamma_per_s = -0.4", DEFAULT), "gamma"),
     "NaN gain": (re.sub(r"gamma_per_s = [0-9.]+", "gamma_per_s = nan", DEFAULT), "gamma"),
     "missing trajectory key": (DEFAULT.replace("w = [15.0, 3.5]", ""), "trajectory.w"),
+    "missing gains": (re.sub(r"gamma_per_s = [0-9.]+.*\n", "\n", DEFAULT), "controllers.sfc_nn.gamma_per_s"),
     "bad schema": (DEFAULT.replace('schema = "sfc-verify/scenario/1"', 'schema = "x/1"'), "schema"),
     "non-sectorial SFC": (DEFAULT.replace('  ["NS", "NS", "Z",  "PS", "PS"],', '  ["NS", "Z", "Z",  "PS", "PS"],'),
                           "guideline"),

@@ -185,6 +185,14 @@ def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -
     for var in rec["conditions"]:
         s.blocks.append(Table(["id", "condition", "lhs", "", "rhs", "margin", "rel. margin", "status"],
                               _cond_rows(rec["conditions"][var]), f"Conditions with the {var} constants"))
+    rb = rec.get("robust_failures")
+    if rb:
+        s.blocks.append(Table(["id", "condition", "lhs", "", "rhs", "margin", "rel. margin", "status"],
+                              _cond_rows(rb["conditions"]), "With attained values only: " + rb["explanation"]))
+        if rb["fail_for_every_valid_bound"]:
+            s.blocks.append(Para("Condition(s) " + ", ".join(f"({i})" for i in rb["fail_for_every_valid_bound"])
+                                 + " fail for every valid choice of the constants, not only for the bounds "
+                                 "used here.", strong=True))
     for c in rec["conditions"]["tight"]:
         s.blocks.append(Math(f"({c['id']})\\quad {c['latex']}"))
     q = rec["condition_inputs"]["tight"]
