@@ -246,3 +246,27 @@ def test_convergence_verdicts_on_synthetic_runs(setup):
     assert not c["converged"]
     assert c["joints"][0]["stays_in_band_from_s"] == pytest.approx(7.0, abs=0.011)
     assert c["joints"][1]["stays_in_band_from_s"] is None
+
+
+def test_mass_scale_deviation_scales_the_rigid_body_dynamics(setup):
+    """Scaling every body's inertia by s scales M, C, g by s: without friction, ddq(tau; s) = ddq(tau / s; 1)."""
+    loop = closed_loop(setup, "pd-ff")
+    zero = replace(setup.experiment.plant, coulomb_positive=np.zeros(2), coulomb_negative=np.zeros(2),
+                   viscous=np.zeros(2))
+    P1 = parameter_vector(setup, zero)
+    P2 = parameter_vector(setup, replace(zero, mass_scale=np.array([1.7, 1.7])))
+    P3 = parameter_vector(setup, replace(zero, mass_scale=np.array([1.0, 1.3])))
+    q, dq, tau = np.array([0.3, -1.1]), np.array([0.7, 0.2]), np.array([5.0, -3.0])
+    a1 = np.array(loop.accel(0.0, q, dq, tau / 1.7, P1)).ravel()
+    a2 = np.array(loop.accel(0.0, q, dq, tau, P2)).ravel()
+    assert a2 == pytest.approx(a1, rel=1e-12)
+    assert not np.allclose(np.array(loop.accel(0.0, q, dq, tau, P3)).ravel(), np.array(loop.accel(0.0, q, dq, tau, P1)).ravel())
+
+
+def test_plots_written(setup, tmp_path):
+    sim = _sim(setup, horizon_s=0.2, steady_from_s=0.1, jit="off")
+    res = run_scenario(setup=setup, sim=sim, plot_dir=tmp_path, sensitivity_runs=0)
+    names = sorted(Path(p).name for p in res.plots)
+    assert names == ["sim_error_joint1.png", "sim_error_joint2.png", "sim_torque_joint1.png",
+                     "sim_torque_joint2.png", "sim_weight_norms.png"]
+    assert all(Path(p).stat().st_size > 5000 for p in res.plots)
