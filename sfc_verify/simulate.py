@@ -260,6 +260,7 @@ def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, 
         y = loop.log(t, q, dq, tau)
         k1 = ca.vertcat(dq, loop.accel(t, q, dq, tau, P), dz)
         xn = rk_step(lambda xx, tt: rhs(xx, tt, P), x, t, h, sim.integrator, k1=k1)
+        xn, y = ca.cse([xn, y])   # common subexpressions (e.g. x_d at the shared stage times)
         return ca.Function("unit", [x, t, P], [xn, y], ["x", "t", "P"], ["x_next", "y"]), 1
     K = sim.substeps
     period = K * h
@@ -273,7 +274,8 @@ def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, 
                      sim.integrator)
     rnd = control.round_float32 if sim.controller_float32 else control.identity
     zn = rnd(z + period * dz) if loop.nz else z
-    return ca.Function("unit", [x, t, P], [ca.vertcat(xp, zn), ca.horzcat(*ys)], ["x", "t", "P"],
+    xn, y = ca.cse([ca.vertcat(xp, zn), ca.horzcat(*ys)])
+    return ca.Function("unit", [x, t, P], [xn, y], ["x", "t", "P"],
                        ["x_next", "y"]), K
 
 
