@@ -78,6 +78,12 @@ def rk_step(f: Callable, x, t, h: float, method: str, k1=None):
     return out
 
 
+#: gcc flags of the JIT. -fno-math-errno / -fno-trapping-math only drop errno and trap semantics and
+#: -ffp-contract=off forbids fused multiply-add, so results are bit-identical to plain -O2 (checked on a
+#: 2 s SFC+ANN run, whose sensitivity would expose any round-off change); about 25 % faster here.
+JIT_FLAGS = ["-O2", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-march=native"]
+
+
 def c_compiler() -> str | None:
     """Path of the system C compiler CasADi's "shell" JIT would use (None when absent)."""
     for name in ("gcc", "cc", "clang"):
@@ -279,6 +285,11 @@ def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, 
                        ["x_next", "y"]), K
 
 
+#: Steps per chunk of the nested unrolling (the slow log, omega and weight norms, is taken once per chunk):
+#: 40 steps = 10 ms at 0.25 ms. Measured on the SFC+ANN RK4 run: 10 steps 0.32 s, 40 steps 0.26 s, 200 0.25 s.
+CHUNK_STEPS = 40
+
+
 def _chunk(units: int, limit: int = 10) -> int:
     for k in range(min(units, limit), 0, -1):
         if units % k == 0:
@@ -316,7 +327,7 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
     loop = closed_loop(setup, controller, sgn=sgn, float32=sim.controller_float32)
     unit, K = unit_function(loop, sim)
     units = sim.steps // K
-    chunk = _chunk(units)
+    chunk = _chunk(units, max(1, CHUNK_STEPS // K))
     inner = unit.mapaccum("inner", chunk)
     xs, ts, Ps = ca.MX.sym("x", unit.size1_in(0)), ca.MX.sym("t", 1, chunk), ca.MX.sym("P", loop.np_)
     X, Y = inner(xs, ts, Ps)
@@ -334,7 +345,7 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
         xs, ts, Ps = ca.MX.sym("x", unit.size1_in(0)), ca.MX.sym("t", 1, units), ca.MX.sym("P", loop.np_)
         fn = ca.Function("sim_" + controller.replace("-", "_"), [xs, ts, Ps], list(outer(xs, ts, Ps)),
                          {"jit": True, "compiler": "shell",
-                          "jit_options": {"flags": ["-O2"], "verbose": False}})
+                          "jit_options": {"flags": JIT_FLAGS, "verbose": False}})
     else:
         fn = outer
     compile_time = time.perf_counter() - t1
@@ -552,7 +563,8 @@ def integration_record(setup: Setup, sim: SimulationSpec, compiled: Sequence[Com
                        f"discrete {sim.controller_rate_hz:g} Hz, zero-order hold, rectangular-rule weights"),
         "controller_arithmetic": "float32 (emulated by rounding)" if sim.controller_float32 else "float64",
         "jit": bool(compiled and compiled[0].jit), "compiler": compiled[0].compiler if compiled else None,
-        "jit_setting": sim.jit, "unrolled_with": "casadi mapaccum (nested: chunks of steps)",
+        "jit_setting": sim.jit, "jit_flags": JIT_FLAGS if compiled and compiled[0].jit else None,
+        "unrolled_with": "casadi mapaccum (nested: chunks of steps)",
         "build_time_s": {c.controller: c.build_time_s for c in compiled},
         "compile_time_s": {c.controller: c.compile_time_s for c in compiled},
         "casadi_version": ca.__version__,
