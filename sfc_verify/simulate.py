@@ -214,7 +214,7 @@ def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float
     qm, dqm, qdm, dqdm, ddqdm = (rnd(v) for v in (q, dq, qd, dqd, ddqd))
     e, de = rnd(qdm - qm), rnd(dqdm - dqm)
     if controller == "sfc-nn":
-        V, W = control.unpack_weights(z, n, nn.hidden)
+        V, W = control.unpack_weights(rnd(z), n, nn.hidden)      # weights as stored by the controller
         out = control.sfc_nn(nn, phi, e, de, control.nn_input(qdm, dqdm, ddqdm), V, W, sgn=sgn, rnd=rnd)
         tau, dz = out.tau, ca.vertcat(ca.vec(out.dV), ca.vec(out.dW))
     else:
@@ -582,6 +582,8 @@ def run_scenario(scenario: Scenario | str | Path | None = None,
             raise InputError("--controller", c, f"unknown controller (one of {', '.join(CONTROLLERS)})")
     setup = setup or load_setup(scenario)
     sim = sim or setup.experiment.simulation
+    if not 0 <= sim.steady_from_s < sim.horizon_s:
+        raise ValueError(f"steady_from_s = {sim.steady_from_s:g} must lie in [0, horizon_s = {sim.horizon_s:g})")
     comps = [compile_simulation(setup, c, sim) for c in controllers]
     runs = {c.controller: _simulate(c, setup) for c in comps}
     mets = {name: metrics(r, setup, sim) for name, r in runs.items()}
