@@ -20,13 +20,11 @@ when one is found (``jit = "auto"``), interpreted otherwise; the choice is recor
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import shutil
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
