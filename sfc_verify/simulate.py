@@ -20,13 +20,11 @@ when one is found (``jit = "auto"``), interpreted otherwise; the choice is recor
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import shutil
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property
 from pathlib import Path
 
 import casadi as ca
@@ -76,6 +74,12 @@ def rk_step(f: Callable, x, t, h: float, method: str, k1=None):
         if bi != 0.0:
             out = out + (h * bi) * k
     return out
+
+
+#: gcc flags of the JIT. -fno-math-errno / -fno-trapping-math only drop errno and trap semantics and
+#: -ffp-contract=off forbids fused multiply-add, so results are bit-identical to plain -O2 (checked on a
+#: 2 s SFC+ANN run, whose sensitivity would expose any round-off change); about 25 % faster here.
+JIT_FLAGS = ["-O2", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-march=native"]
 
 
 def c_compiler() -> str | None:
@@ -208,7 +212,7 @@ def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float
     qm, dqm, qdm, dqdm, ddqdm = (rnd(v) for v in (q, dq, qd, dqd, ddqd))
     e, de = rnd(qdm - qm), rnd(dqdm - dqm)
     if controller == "sfc-nn":
-        V, W = control.unpack_weights(z, n, nn.hidden)
+        V, W = control.unpack_weights(rnd(z), n, nn.hidden)      # weights as stored by the controller
         out = control.sfc_nn(nn, phi, e, de, control.nn_input(qdm, dqdm, ddqdm), V, W, sgn=sgn, rnd=rnd)
         tau, dz = out.tau, ca.vertcat(ca.vec(out.dV), ca.vec(out.dW))
     else:
@@ -260,6 +264,7 @@ def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, 
         y = loop.log(t, q, dq, tau)
         k1 = ca.vertcat(dq, loop.accel(t, q, dq, tau, P), dz)
         xn = rk_step(lambda xx, tt: rhs(xx, tt, P), x, t, h, sim.integrator, k1=k1)
+        xn, y = ca.cse([xn, y])   # common subexpressions (e.g. x_d at the shared stage times)
         return ca.Function("unit", [x, t, P], [xn, y], ["x", "t", "P"], ["x_next", "y"]), 1
     K = sim.substeps
     period = K * h
@@ -273,8 +278,14 @@ def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, 
                      sim.integrator)
     rnd = control.round_float32 if sim.controller_float32 else control.identity
     zn = rnd(z + period * dz) if loop.nz else z
-    return ca.Function("unit", [x, t, P], [ca.vertcat(xp, zn), ca.horzcat(*ys)], ["x", "t", "P"],
+    xn, y = ca.cse([ca.vertcat(xp, zn), ca.horzcat(*ys)])
+    return ca.Function("unit", [x, t, P], [xn, y], ["x", "t", "P"],
                        ["x_next", "y"]), K
+
+
+#: Steps per chunk of the nested unrolling (the slow log, omega and weight norms, is taken once per chunk):
+#: 40 steps = 10 ms at 0.25 ms. Measured on the SFC+ANN RK4 run: 10 steps 0.32 s, 40 steps 0.26 s, 200 0.25 s.
+CHUNK_STEPS = 40
 
 
 def _chunk(units: int, limit: int = 10) -> int:
@@ -314,7 +325,7 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
     loop = closed_loop(setup, controller, sgn=sgn, float32=sim.controller_float32)
     unit, K = unit_function(loop, sim)
     units = sim.steps // K
-    chunk = _chunk(units)
+    chunk = _chunk(units, max(1, CHUNK_STEPS // K))
     inner = unit.mapaccum("inner", chunk)
     xs, ts, Ps = ca.MX.sym("x", unit.size1_in(0)), ca.MX.sym("t", 1, chunk), ca.MX.sym("P", loop.np_)
     X, Y = inner(xs, ts, Ps)
@@ -332,7 +343,7 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
         xs, ts, Ps = ca.MX.sym("x", unit.size1_in(0)), ca.MX.sym("t", 1, units), ca.MX.sym("P", loop.np_)
         fn = ca.Function("sim_" + controller.replace("-", "_"), [xs, ts, Ps], list(outer(xs, ts, Ps)),
                          {"jit": True, "compiler": "shell",
-                          "jit_options": {"flags": ["-O2"], "verbose": False}})
+                          "jit_options": {"flags": JIT_FLAGS, "verbose": False}})
     else:
         fn = outer
     compile_time = time.perf_counter() - t1
@@ -550,7 +561,8 @@ def integration_record(setup: Setup, sim: SimulationSpec, compiled: Sequence[Com
                        f"discrete {sim.controller_rate_hz:g} Hz, zero-order hold, rectangular-rule weights"),
         "controller_arithmetic": "float32 (emulated by rounding)" if sim.controller_float32 else "float64",
         "jit": bool(compiled and compiled[0].jit), "compiler": compiled[0].compiler if compiled else None,
-        "jit_setting": sim.jit, "unrolled_with": "casadi mapaccum (nested: chunks of steps)",
+        "jit_setting": sim.jit, "jit_flags": JIT_FLAGS if compiled and compiled[0].jit else None,
+        "unrolled_with": "casadi mapaccum (nested: chunks of steps)",
         "build_time_s": {c.controller: c.build_time_s for c in compiled},
         "compile_time_s": {c.controller: c.compile_time_s for c in compiled},
         "casadi_version": ca.__version__,
@@ -568,6 +580,8 @@ def run_scenario(scenario: Scenario | str | Path | None = None,
             raise InputError("--controller", c, f"unknown controller (one of {', '.join(CONTROLLERS)})")
     setup = setup or load_setup(scenario)
     sim = sim or setup.experiment.simulation
+    if not 0 <= sim.steady_from_s < sim.horizon_s:
+        raise ValueError(f"steady_from_s = {sim.steady_from_s:g} must lie in [0, horizon_s = {sim.horizon_s:g})")
     comps = [compile_simulation(setup, c, sim) for c in controllers]
     runs = {c.controller: _simulate(c, setup) for c in comps}
     mets = {name: metrics(r, setup, sim) for name, r in runs.items()}
