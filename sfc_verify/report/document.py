@@ -238,9 +238,21 @@ def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -
         integ = sim.get("integration", {})
         s.blocks.append(Para("Integration: " + _kv(integ)))
         rows = []
+        spread_note = ""
         for name, m in sim["controllers"].items():
             conv = m["convergence"]
-            rows.append([name] + [num(x, 4) for x in m["rms_deg"]["total"]] + [num(x, 4) for x in m["rms_deg"]["steady"]]
+            sp = m.get("rms_deg_spread")
+
+            def cell(key, i, x):
+                if sp is None:
+                    return num(x, 4)
+                return f"{num(x, 4)} ({num(sp[key + '_min'][i], 4)}–{num(sp[key + '_max'][i], 4)})"
+
+            if sp is not None:
+                spread_note = (f" In parentheses: the range over {sp['runs']} runs with {sp['perturbation']} "
+                               "(a sensitive closed loop: quote the range, not the single run).")
+            rows.append([name] + [cell("total", i, x) for i, x in enumerate(m["rms_deg"]["total"])]
+                        + [cell("steady", i, x) for i, x in enumerate(m["rms_deg"]["steady"])]
                         + [", ".join(num(x, 4) for x in m["max_abs_tau_N_m"]),
                            ", ".join(num(x, 3) for x in m["saturation_time_s"]),
                            "yes" if conv["converged"] else "no"])
@@ -248,7 +260,7 @@ def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -
         s.blocks.append(Table(["controller"] + [f"RMS q~{i + 1} total (deg)" for i in range(n)]
                               + [f"RMS q~{i + 1} steady (deg)" for i in range(n)]
                               + ["max |tau| (N m)", "saturated (s)", "in band"], rows,
-                              "RMS of the tracking error over the whole run and the steady-state window"))
+                              "RMS of the tracking error over the whole run and the steady-state window." + spread_note))
         crow = []
         for name, m in sim["controllers"].items():
             for i, j in enumerate(m["convergence"]["joints"]):
