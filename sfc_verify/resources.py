@@ -18,13 +18,11 @@ DEFAULT_URDF = "cicese_2dof.urdf"
 
 
 def _data_dir(kind: str) -> Path:
-    """The folder holding bundled files of ``kind`` ("urdf" or "sim")."""
-    try:
-        path = Path(str(importlib.resources.files(f"sfc_verify.{kind}")))
-        if path.is_dir():
-            return path
-    except ModuleNotFoundError:
-        pass
+    """The folder holding bundled files of ``kind`` ("urdf" or "sim"): inside the installed package,
+    else the repository's top-level folder."""
+    path = Path(str(importlib.resources.files("sfc_verify"))) / kind
+    if path.is_dir():
+        return path
     path = _REPO_ROOT / kind
     if path.is_dir():
         return path
