@@ -178,7 +178,7 @@ def test_check_exit_codes(capsys):
 
 def test_report_alias(tmp_path, capsys):
     out = tmp_path / "r"
-    assert main(["--report", "--out", str(out), "--no-simulate"]) == 1
+    assert main(["--report", "--out", str(out), "--no-simulate"]) == 0  # written; the verdict is in the files
     assert (out / f"{REPORT_STEM}.md").exists() and (out / f"{REPORT_STEM}.json").exists()
     rec = json.loads((out / f"{REPORT_STEM}.json").read_text())
     assert rec["simulation"] is None and rec["delta_condition"] is None

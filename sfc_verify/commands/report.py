@@ -12,8 +12,8 @@ and write into --out (default: ./reports):
   sfc-verify-report.md / .tex / .json   one record rendered three ways (JSON schema sfc-verify/report/1)
   figures/*.png                          lambda(M(q)) with certified bounds, SFC surfaces, simulation
 With --pdf the LaTeX is compiled with pdflatex (which must be installed).
-Exit codes: 0 report written and the conditions are proven, 1 written but not proven, 2 bad input,
-3 the PDF could not be made (pdflatex missing or failing); after 2 or 3 nothing is written."""
+Exit codes: 0 report written (whatever the verdict: `sfc-verify check` exits with the verdict), 2 bad
+input, 3 the PDF could not be made (pdflatex missing or failing); after 2 or 3 nothing is written."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,7 +28,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sfc_verify.commands.check import exit_code
     from sfc_verify.report.render import write_report
     from sfc_verify.verification import verify
 
@@ -45,4 +44,4 @@ def run(args: argparse.Namespace) -> int:
                                                                if p.parent == out))
     vd = v.record["verdict"]
     print(f"verdict: {vd['status'].upper()} — {vd['reason']}")
-    return exit_code(vd["status"])
+    return 0
