@@ -55,6 +55,11 @@ from sfc_verify.bounds.trigpoly import cs_point, down, up
 SCHEMA = "sfc-verify/bounds/1"
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
 MAX_TIGHT_POLY_DOF = 3
+#: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and bound;
+#: beyond, a certified Frobenius-norm relaxation (or the book value) bounds them.
+MAX_SPHERE_DOF = 2
+#: Order in which methods are tried (cheapest exact first; sampled only when nothing certified).
+TRY_ORDER = ("closed_form", "interval", "sos", "sampled")
 _ROBOT = ("lambda_min_M", "lambda_max_M", "k_M", "k_C1", "k_C2", "k_g", "g_max")
 
 
@@ -184,6 +189,59 @@ def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 2
                        note + " (upper uncertified)")
 
 
+def _frobenius_upper(polys: RobotPolys, name: str, n: int, rel_tol: float, budget_s: float) -> tuple[float, str]:
+    """Certified upper bound of sup_q ||T(q)||_F for the tensor behind ``name`` (a valid bound of the
+    tight constant): branch and bound on sum_e T_e^2 for n <= 3, otherwise sqrt(sum_e (sum |coef_e|)^2)."""
+    from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
+    from sfc_verify.bounds.spec import gap_ok_for
+
+    family, _ = BOOK[name]
+    arr = getattr(polys, family)
+
+    def flat(x):
+        if hasattr(x, "terms"):
+            yield x
+        else:
+            for y in x:
+                yield from flat(y)
+
+    entries = [p for p in flat(arr) if not p.is_zero()]
+    if n <= MAX_TIGHT_POLY_DOF:
+        f = entries[0] * entries[0]
+        for p in entries[1:]:
+            f = f + p * p
+        obj = PolyObjective(f, joint_domain(n))
+        L, w = sample_witness(obj, 2048)
+        res = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s, lower=L, witness=w)
+        return up(arb(res.upper).sqrt()), "(branch and bound on its square)"
+    total = arb(0)
+    for p in entries:
+        b = arb(p.sup_abs_coefs())
+        total += b * b
+    return up(total.sqrt()), "(entries bounded by their coefficient sums)"
+
+
+def _g_max_componentwise(robot, polys: RobotPolys, methods: list[str], rel_tol: float, budget_s: float) -> BoundResult:
+    """g_max for large arms, where ||g||^2 is too big a polynomial: sup ||g|| <= sqrt(sum_i sup g_i^2),
+    each sup |g_i| certified by branch and bound; the lower end is sampled (floating point)."""
+    t0 = time.perf_counter()
+    est = _sampled.numeric_tight_sample(robot, "g_max", count=20000)
+    if "interval" not in methods:
+        return make_result("max", est, None, UNITS["g_max"], "sampled", False, time.perf_counter() - t0,
+                           "sampled estimate")
+    from sfc_verify.bounds.interval import maximize_abs_family
+
+    total = arb(0)
+    for gi in polys.g:
+        if gi.is_zero():
+            continue
+        r = maximize_abs_family([gi], joint_domain(polys.n), rel_tol, budget_s / polys.n)
+        total += arb(r.upper) * arb(r.upper)
+    hi = max(up(total.sqrt()), est)
+    return make_result("max", est, hi, UNITS["g_max"], "interval", True, time.perf_counter() - t0,
+                       "upper = sqrt(sum_i (sup |g_i|)^2), each sup certified (valid, not tight); lower sampled")
+
+
 def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tuple[str, ...] | list[str] | None = None,
                       budget_s: float = 10.0, trajectory_label: str = "") -> RobotConstants:
     """Bound every constant for ``robot`` (a RobotModel) and ``trajectory`` (PaperTrajectory or None:
@@ -196,10 +254,10 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
             runs out, with its wider gap and a note.
     """
     t_all = time.perf_counter()
-    methods = [m for m in (methods or METHODS) if m in registered()]
     unknown = set(methods or []) - set(METHODS)
     if unknown:
         raise ValueError(f"unknown methods {sorted(unknown)}")
+    methods = [m for m in TRY_ORDER if m in (methods or METHODS) and m in registered()]
     n = robot.n
     polys = RobotPolys.from_tree(robot.tree)
     out = RobotConstants(robot=robot.name, dof=n, rel_tol=rel_tol,
@@ -208,9 +266,13 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
     dom = joint_domain(n)
     for name in _ROBOT:
         t0 = time.perf_counter()
-        if n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M", "g_max"):
+        if name in BOOK and n > MAX_SPHERE_DOF and not (name == "k_g" and n <= MAX_TIGHT_POLY_DOF):
+            tight = None  # relaxation below, once the book value is known
+        elif n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M"):
             spec = ConstantSpec(name, "tight", polys, problem=tight_problem(polys, name))
             tight = _run(spec, methods, rel_tol, budget_s)
+        elif name == "g_max":
+            tight = _g_max_componentwise(robot, polys, methods, rel_tol, budget_s)
         else:
             tight = None
         if name in BOOK:
@@ -220,10 +282,14 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
             if tight is None:
                 est = _sampled.numeric_tight_sample(robot, name, count=300)
                 if book.certified:
-                    tight = make_result("max", est, book.value, UNITS[name], "interval", True,
+                    fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s)
+                    hi = min(book.value, fro)
+                    src = "the Frobenius norm " + how if fro < book.value else "the certified book value"
+                    tight = make_result("max", est, max(hi, est), UNITS[name], "interval", True,
                                         time.perf_counter() - t0,
-                                        f"n = {n} > {MAX_TIGHT_POLY_DOF}: upper = the certified book value; "
-                                        "lower = sampled (floating point)")
+                                        f"n = {n}: upper = {src} (valid, not tight: the operator norm is "
+                                        "<= the Frobenius norm); lower = best local maximum of sampled "
+                                        "multilinear forms (floating point)")
                 else:
                     tight = make_result("max", est, None, UNITS[name], "sampled", False, time.perf_counter() - t0,
                                         "sampled estimate")

@@ -208,6 +208,8 @@ def _compiled(obj: PolyObjective):
 def batch_upper(obj: PolyObjective, lo: np.ndarray, hi: np.ndarray):
     """Vectorised rigorous bounds over boxes [lo, hi] (shape (N, d)): (upper, split column, rigorous
     lower value at the midpoint, midpoints)."""
+    if hasattr(obj, "batch"):
+        return obj.batch(lo, hi)
     full, fonly = _compiled(obj)
     mid = 0.5 * (lo + hi)
     r = np.nextafter(np.maximum(hi - mid, mid - lo), np.inf)

@@ -1,0 +1,123 @@
+"""Soundness on the UR5 3-DOF and 6-DOF arms: every certified upper bound (lower, for lambda_min) holds
+against 10^5 random samples plus local ascent. Slow: the constants of these arms take tens of seconds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sfc_verify.bounds import compute_constants
+from sfc_verify.bounds.forms import book_entries, joint_domain, tight_problem
+from sfc_verify.bounds.interval import PolyObjective, local_ascent
+from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.spec import NAMES, VARIANTS
+from sfc_verify.commands.bounds import paper_like_trajectory
+from sfc_verify.resources import resolve_urdf
+from sfc_verify.robot.model import RobotModel
+
+SAMPLES = 100_000
+
+
+def _unit(X):
+    return X / np.linalg.norm(X, axis=-1, keepdims=True)
+
+
+def multilinear_samples(T: np.ndarray, rng, iters: int = 15) -> float:
+    """T: (N, d1, ..., dk) tensors at N sampled q; random unit vectors refined by alternating ascent
+    (a local optimiser in the unit vectors, one per sample); returns the largest |T(x1..xk)| found."""
+    N, dims = T.shape[0], T.shape[1:]
+    xs = [_unit(rng.standard_normal((N, d))) for d in dims]
+    letters = "abcdefgh"[: len(dims)]
+    for _ in range(iters):
+        for a in range(len(dims)):
+            others = ",".join(f"n{letters[b]}" for b in range(len(dims)) if b != a)
+            spec = f"n{letters}," + others + f"->n{letters[a]}"
+            R = np.einsum(spec, T, *[xs[b] for b in range(len(dims)) if b != a])
+            xs[a] = _unit(R + 1e-300)
+    spec = f"n{letters}," + ",".join(f"n{l}" for l in letters) + "->n"
+    return float(np.abs(np.einsum(spec, T, *xs)).max())
+
+
+def tensors(robot, P, name, Q):
+    n = robot.n
+    if name == "k_M":
+        return np.array([robot.dM_dq(q) for q in Q])
+    if name == "k_C1":
+        return np.array([robot.christoffel(q) for q in Q])
+    if name == "k_C2":
+        h = 1e-6
+        return np.array([np.stack([(robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
+                                   for e in np.eye(n)]) for q in Q])
+    if name == "k_g":
+        return np.array([robot.dg_dq(q) for q in Q])
+    raise KeyError(name)
+
+
+@pytest.fixture(scope="module", params=["ur5_3dof", "ur5_6dof"])
+def arm(request):
+    robot = RobotModel.from_urdf(resolve_urdf(request.param))
+    rc = compute_constants(robot, paper_like_trajectory(robot.n), budget_s=2.0)
+    return robot, RobotPolys.from_tree(robot.tree), rc
+
+
+@pytest.mark.slow
+def test_all_present_certified_and_book_at_least_tight(arm):
+    _, _, rc = arm
+    for name in NAMES:
+        for v in VARIANTS:
+            r = rc.get(name, v)
+            assert r.certified and r.lower is not None and r.upper is not None and r.lower <= r.upper, (name, v)
+    for name in ("k_M", "k_C1", "k_C2", "k_g", "k_h1", "k_h2"):
+        assert rc.get(name, "book").value >= rc.get(name, "tight").value
+
+
+@pytest.mark.slow
+def test_lambda_and_gravity_bounds_hold_on_samples(arm):
+    robot, P, rc = arm
+    rng = np.random.default_rng(11)
+    Q = rng.uniform(-np.pi, np.pi, size=(SAMPLES // 10 if robot.n > 3 else SAMPLES, robot.n))
+    lam = np.array([np.linalg.eigvalsh(robot.M(q))[[0, -1]] for q in Q[:20000]])
+    g = np.array([np.linalg.norm(robot.g(q)) for q in Q[:20000]])
+    assert rc.get("lambda_max_M").upper >= lam[:, 1].max()
+    assert rc.get("lambda_min_M").lower <= lam[:, 0].min()
+    assert rc.get("g_max").upper >= g.max()
+    if robot.n <= 3:  # plus 10^5 samples and local ascent on the polynomial problems
+        for name in ("lambda_max_M", "lambda_min_M", "g_max", "k_g"):
+            pr = tight_problem(P, name)
+            obj = PolyObjective(pr.f, pr.domain)
+            X = obj.random(rng, SAMPLES)
+            _, f = local_ascent(obj, X, steps=25)
+            best = float(f.max())
+            r = rc.get(name, "tight")
+            if pr.transform == "sqrt":
+                assert r.upper >= math.sqrt(best)
+            elif pr.transform == "neg":
+                assert r.lower <= -best
+            else:
+                assert r.upper >= best
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["k_M", "k_C1", "k_C2", "k_g"])
+def test_tensor_bounds_hold_on_samples(arm, name):
+    robot, P, rc = arm
+    rng = np.random.default_rng(5)
+    count = 20_000 if robot.n <= 3 else 3_000
+    Q = rng.uniform(-np.pi, np.pi, size=(count, robot.n))
+    T = tensors(robot, P, name, Q)
+    tight = multilinear_samples(T, rng)
+    assert rc.get(name, "tight").upper >= tight
+    mult = {"k_M": robot.n**2, "k_C1": robot.n**2, "k_C2": robot.n**3, "k_g": robot.n}[name]
+    assert rc.get(name, "book").upper >= mult * np.abs(T).max()
+    if robot.n <= 3:  # the book maxima: 10^5 samples + local ascent per entry
+        entries, mult = book_entries(P, name)
+        best = 0.0
+        for p in entries:
+            for s in (1, -1):
+                obj = PolyObjective(s * p, joint_domain(P.n))
+                X = obj.random(rng, SAMPLES // 10)
+                _, f = local_ascent(obj, X, steps=20)
+                best = max(best, float(f.max()))
+        assert rc.get(name, "book").upper >= mult * best
