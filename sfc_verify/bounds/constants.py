@@ -280,7 +280,7 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
             book = _run(ConstantSpec(name, "book", polys, entries=entries, multiplier=mult, domain=dom),
                         methods, rel_tol, budget_s)
             if tight is None:
-                est = _sampled.numeric_tight_sample(robot, name, count=300)
+                est = _sampled.numeric_tensor_sample(robot, name, count=4000 if n <= 3 else 1500)
                 if book.certified:
                     fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s)
                     hi = min(book.value, fro)

@@ -102,3 +102,42 @@ def numeric_tight_sample(robot, name: str, count: int = 2000, seed: int = 0) -> 
         else:
             raise KeyError(name)
     return best
+
+
+def _unit_rows(X: np.ndarray) -> np.ndarray:
+    return X / np.linalg.norm(X, axis=-1, keepdims=True)
+
+
+def multilinear_sup_samples(T: np.ndarray, rng: np.random.Generator, iters: int = 25) -> float:
+    """Largest |T_q(x_1, ..., x_k)| found over sampled tensors T (shape (N, d_1, ..., d_k)) by alternating
+    ascent in the unit vectors from one random start per sample (vectorised); floating point."""
+    N, dims = T.shape[0], T.shape[1:]
+    xs = [_unit_rows(rng.standard_normal((N, d))) for d in dims]
+    letters = "abcdefgh"[: len(dims)]
+    for _ in range(iters):
+        for a in range(len(dims)):
+            others = ",".join(f"n{letters[b]}" for b in range(len(dims)) if b != a)
+            R = np.einsum(f"n{letters}," + others + f"->n{letters[a]}", T, *[xs[b] for b in range(len(dims)) if b != a])
+            xs[a] = _unit_rows(R + 1e-300)
+    vals = np.einsum(f"n{letters}," + ",".join(f"n{x}" for x in letters) + "->n", T, *xs)
+    return float(np.abs(vals).max())
+
+
+def numeric_tensor_sample(robot, name: str, count: int, seed: int = 0) -> float:
+    """Sampled estimate of tight k_M, k_C1, k_C2 (multilinear sup) or k_g from the numeric model."""
+    rng = np.random.default_rng(seed)
+    n = robot.n
+    Q = rng.uniform(-np.pi, np.pi, size=(count, n))
+    h = 1e-6
+    if name == "k_M":
+        T = np.array([robot.dM_dq(q) for q in Q])
+    elif name == "k_C1":
+        T = np.array([robot.christoffel(q) for q in Q])
+    elif name == "k_C2":
+        T = np.array([np.stack([(robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
+                                for e in np.eye(n)]) for q in Q])
+    elif name == "k_g":
+        return float(max(np.linalg.norm(robot.dg_dq(q), 2) for q in Q))
+    else:
+        raise KeyError(name)
+    return multilinear_sup_samples(T, rng)
