@@ -155,3 +155,15 @@ def test_sampled_only_is_never_certified():
         r = rc.get(name, "tight")
         assert not r.certified, name
         assert (r.upper if name != "lambda_min_M" else r.lower) is None
+
+
+def test_mass_matrix_diameter_closed_form():
+    """CICESE: M(x) - M(y) = t2 (cos x2 - cos y2) [[2, 1], [1, 0]], so sup ||.|| = 2 t2 (1 + sqrt 2)."""
+    from sfc_verify.bounds.eig_interval import mass_matrix_diameter
+
+    robot = RobotModel.from_urdf(load_scenario().urdf)
+    M0, Mpi = robot.M(np.array([0.0, 0.0])), robot.M(np.array([0.0, np.pi]))
+    t2 = (M0[0, 1] - Mpi[0, 1]) / 2
+    r = mass_matrix_diameter(RobotPolys.from_tree(robot.tree).M, 1e-3, 10.0)
+    exact = 2 * t2 * (1 + math.sqrt(2))
+    assert r.converged and r.lower <= exact * (1 + 1e-12) and exact <= r.upper <= exact * (1 + 1e-3)

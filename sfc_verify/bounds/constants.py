@@ -26,9 +26,10 @@ Definitions (paper notes section 5; Kelly, Santibanez & Loria, ch. 4):
   min(L r, B) / tanh r peaks at r = s). k_h2 increases in both L and B, so enclosures of L and B give
   one of k_h2. Bounds on B = sup_{t,q} ||h0||, by the triangle inequality:
     book:  B = 2 g_max + 2 lambda_max{M} ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2 (||M(x) - M(y)|| <= 2 lambda_max),
-    tight: B = 2 g_max + (lambda_max{M} - lambda_min{M}) ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2, using that
-           M(x) - M(y) is the difference of two matrices with spectra in [lambda_min, lambda_max], and
-           the tight k_M, k_C2, k_g, k_C1 in L and B.
+    tight: B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with the certified suprema
+           D_M = sup_{x,y} ||M(x) - M(y)||_2 (<= lambda_max - lambda_min) and
+           k_Cd = sup_{q,|v|=1} ||C(q, v) v|| (<= k_C1), as the C-term of h0 is C(q_d, v)v - C(q, v)v
+           with v = dq_d; and the tight k_M, k_C2, k_g in L.
 """
 
 from __future__ import annotations
@@ -144,8 +145,11 @@ def _kh2(parts: dict[str, tuple[float, float]], variant: str, unit: str, certifi
     def ev(end: int) -> tuple[arb, arb, arb]:
         x = {k: arb(v[end]) for k, v in parts.items()}
         L = x["k_g"] + x["k_M"] * x["qd_ddot_max"] + x["k_C2"] * x["qd_dot_max"] * x["qd_dot_max"]
-        DM = 2 * x["lambda_max_M"] if variant == "book" else x["lambda_max_M"] - x["lambda_min_M"]
-        B = 2 * x["g_max"] + DM * x["qd_ddot_max"] + 2 * x["k_C1"] * x["qd_dot_max"] * x["qd_dot_max"]
+        if variant == "book":
+            DM, kc = 2 * x["lambda_max_M"], x["k_C1"]
+        else:
+            DM, kc = x["D_M"], x["k_C_diag"]
+        B = 2 * x["g_max"] + DM * x["qd_ddot_max"] + 2 * kc * x["qd_dot_max"] * x["qd_dot_max"]
         k = L if B.is_zero() else B / (B / L).tanh()
         return L, B, k
 
@@ -187,6 +191,35 @@ def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 2
                            time.perf_counter() - t0, note)
     return make_result("min", lo, upper.value, UNITS["k_h1_necessary"], "interval", True, time.perf_counter() - t0,
                        note + " (upper uncertified)")
+
+
+def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float) -> tuple[dict, str]:
+    """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v|| for the
+    tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and k_C1)."""
+    from sfc_verify.bounds.eig_interval import mass_matrix_diameter
+    from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
+    from sfc_verify.bounds.spec import gap_ok_for
+
+    lmax, lmin, kc1 = res["lambda_max_M"]["tight"], res["lambda_min_M"]["tight"], res["k_C1"]["tight"]
+    if not (lmax.certified and lmin.certified and kc1.certified):
+        dmv = lmax.value - lmin.value
+        return ({"D_M": (dmv, dmv), "k_C_diag": (kc1.value, kc1.value)},
+                "B from uncertified lambda_max - lambda_min and k_C1")
+    cap_dm = up(arb(lmax.upper) - arb(lmin.lower))
+    r = mass_matrix_diameter(polys.M, rel_tol, budget_s)
+    dm = (min(r.lower, cap_dm), min(r.upper, cap_dm))
+    if polys.n <= MAX_TIGHT_POLY_DOF:
+        pr = tight_problem(polys, "k_C_diag")
+        obj = PolyObjective(pr.f, pr.domain)
+        L, w = sample_witness(obj, 4096)
+        rr = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s, lower=L, witness=w)
+        kd = (down(arb(max(rr.lower, 0.0)).sqrt()), min(up(arb(rr.upper).sqrt()), kc1.upper))
+    else:
+        kd = (0.0, kc1.upper)
+    kd = (min(kd), kd[1])
+    note = (f"B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with D_M = sup||M(x) - M(y)|| in "
+            f"[{dm[0]:.5g}, {dm[1]:.5g}] kg m^2, k_Cd = sup||C(q,v)v||/|v|^2 in [{kd[0]:.5g}, {kd[1]:.5g}] kg m^2")
+    return {"D_M": dm, "k_C_diag": kd}, note
 
 
 def _frobenius_upper(polys: RobotPolys, name: str, n: int, rel_tol: float, budget_s: float) -> tuple[float, str]:
@@ -322,7 +355,14 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
                 lo = r.lower if r.lower is not None else r.value
                 hi = r.upper if r.upper is not None else r.value
                 parts[k] = (lo, hi) if k != "lambda_min_M" else (hi, lo)  # lambda_min enters B negatively
+            t_b = time.perf_counter()
+            if variant == "tight":
+                extra, extra_note = _tight_B_parts(polys, res, rel_tol, budget_s)
+                parts.update(extra)
             res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
+            if variant == "tight":
+                res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
+                    seconds=time.perf_counter() - t_b)
         nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
         res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
         out.results = {name: res[name] for name in NAMES if name in res}

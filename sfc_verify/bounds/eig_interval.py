@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.trigpoly import TrigPoly
 from sfc_verify.bounds.npinterval import CompiledFamily
 
 _EPS = np.finfo(float).eps
@@ -62,15 +62,16 @@ def eig_enclosure(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 class EigObjective:
     """Maximise sign * lambda_{max|min}(M(q)) (sign +1: lambda_max; -1: -lambda_min) over joint boxes."""
 
-    def __init__(self, polys: RobotPolys, which: str) -> None:
+    def __init__(self, S: list[list[TrigPoly]], which: str) -> None:
+        """``S``: a symmetric matrix of polynomials (for example M(q), or M(x) - M(y))."""
         if which not in ("max", "min"):
             raise ValueError(which)
         self.which = which
-        n = polys.n
+        n = len(S)
         self.n = n
         self.pairs = [(i, j) for i in range(n) for j in range(i, n)]
-        entries = [polys.M[i][j] for i, j in self.pairs]
-        self.variables = polys.depends_on(polys.M)
+        entries = [S[i][j] for i, j in self.pairs]
+        self.variables = sorted(set().union(*(p.absorb_residues().variables() for p in entries)))
         self.domain = {v: (-np.pi, np.pi) for v in self.variables}
         grads = [p.diff(v).absorb_residues() for p in entries for v in self.variables]
         vals = [p.absorb_residues() for p in entries]
@@ -113,3 +114,15 @@ class EigObjective:
         if self.which == "max":
             return _up(lmax_hi + eps), split, _dn(lmax_lo - eps0), mid
         return _up(-(lmin_lo - eps)), split, _dn(-(lmin_hi + eps0)), mid
+
+
+def mass_matrix_diameter(M: list[list[TrigPoly]], rel_tol: float, budget_s: float):
+    """sup_{x, y} ||M(x) - M(y)||_2 (kg m^2): lambda_max of M(x) - M(y) over two copies of the joint
+    torus (the spectral norm, as swapping x and y negates the matrix). Returns the BnBResult."""
+    from sfc_verify.bounds.interval import maximize_batch
+
+    n = len(M)
+    shift = {v: v + n for v in range(n)}
+    D = [[M[i][j] - M[i][j].rename(shift) for j in range(n)] for i in range(n)]
+    obj = EigObjective(D, "max")
+    return maximize_batch(obj, lambda l, u: u - l <= rel_tol * max(abs(l), abs(u)), budget_s=budget_s)

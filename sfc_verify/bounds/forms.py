@@ -114,6 +114,10 @@ def tight_problem(P: RobotPolys, name: str) -> Problem:
         # [C(q, x) y]_k = sum_ij c_ijk x_i y_j
         w = [_dot(x, [_dot([P.c[i][j][k] for j in range(n)], y) for i in range(n)]) for k in range(n)]
         return Problem(_sqnorm(w), {**dom, **dx, **dy}, "sqrt")
+    if name == "k_C_diag":  # sup_{q,|v|=1} ||C(q, v) v||: the bound on ||C(q, v) v|| / ||v||^2 used in B
+        v, dv = sphere(n, n)
+        w = [_dot(v, [_dot([P.c[i][j][k] for j in range(n)], v) for i in range(n)]) for k in range(n)]
+        return Problem(_sqnorm(w), {**dom, **dv}, "sqrt")
     if name == "k_C2":
         u, du = sub_sphere(n, n, [l for l in range(n) if _nonzero(P.dc[l])])
         x, dx = sub_sphere(2 * n - 1, n, [i for i in range(n) if _nonzero([P.dc[l][i] for l in range(n)])])

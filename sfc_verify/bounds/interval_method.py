@@ -15,7 +15,7 @@ def interval(spec: ConstantSpec, rel_tol: float = 1e-3, budget_s: float = 10.0) 
     t0 = time.perf_counter()
     if spec.name in ("lambda_max_M", "lambda_min_M") and spec.polys.n >= 3:
         which = "max" if spec.name == "lambda_max_M" else "min"
-        obj = EigObjective(spec.polys, which)
+        obj = EigObjective(spec.polys.M, which)
         res = maximize_batch(obj, gap_ok_for("id", rel_tol), budget_s=budget_s)
         lo, hi = (res.lower, res.upper) if which == "max" else (-res.upper, -res.lower)
         note = f"Weyl + Gershgorin/Ostrowski bounds on joint boxes, {res.boxes} boxes in {len(obj.variables)} dims"

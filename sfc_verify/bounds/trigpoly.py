@@ -159,6 +159,14 @@ class TrigPoly:
             out[_ONE] = out.get(_ONE, arb(0)) + extra
         return TrigPoly(out)
 
+    def rename(self, mapping: dict[int, int]) -> TrigPoly:
+        """The same polynomial in renamed angle variables (``mapping``: old -> new index)."""
+        out: dict[Mono, arb] = {}
+        for m, c in self.terms.items():
+            key = tuple(sorted((mapping.get(v, v), cp, sp) for v, cp, sp in m))
+            out[key] = out[key] + c if key in out else c
+        return TrigPoly(out)
+
     def variables(self) -> set[int]:
         """Indices of the angles the polynomial depends on."""
         return {v for m in self.terms for v, _, _ in m}
