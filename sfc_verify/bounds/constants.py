@@ -51,7 +51,7 @@ from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
 from sfc_verify.bounds.trajectory_norms import trajectory_sup_norm
-from sfc_verify.bounds.trigpoly import cs_point, down, up
+from sfc_verify.bounds.trigpoly import down, up
 
 SCHEMA = "sfc-verify/bounds/1"
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
@@ -193,7 +193,7 @@ def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 2
                        note + " (upper uncertified)")
 
 
-def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float) -> tuple[dict, str]:
+def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float, search: bool = True) -> tuple[dict, str]:
     """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v|| for the
     tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and k_C1)."""
     from sfc_verify.bounds.eig_interval import mass_matrix_diameter
@@ -206,6 +206,9 @@ def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float) -> t
         return ({"D_M": (dmv, dmv), "k_C_diag": (kc1.value, kc1.value)},
                 "B from uncertified lambda_max - lambda_min and k_C1")
     cap_dm = up(arb(lmax.upper) - arb(lmin.lower))
+    if not search:  # the interval method is not allowed: the valid caps only
+        return ({"D_M": (0.0, cap_dm), "k_C_diag": (0.0, kc1.upper)},
+                "B with D_M <= lambda_max - lambda_min and k_Cd <= k_C1 (interval search not requested)")
     r = mass_matrix_diameter(polys.M, rel_tol, budget_s)
     dm = (min(r.lower, cap_dm), min(r.upper, cap_dm))
     if polys.n <= MAX_TIGHT_POLY_DOF:
@@ -357,7 +360,7 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
                 parts[k] = (lo, hi) if k != "lambda_min_M" else (hi, lo)  # lambda_min enters B negatively
             t_b = time.perf_counter()
             if variant == "tight":
-                extra, extra_note = _tight_B_parts(polys, res, rel_tol, budget_s)
+                extra, extra_note = _tight_B_parts(polys, res, rel_tol, budget_s, "interval" in methods)
                 parts.update(extra)
             res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
             if variant == "tight":
