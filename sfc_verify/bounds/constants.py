@@ -184,7 +184,9 @@ def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 2
     U, s, Vt = np.linalg.svd(Nf)
     y, x = U[:, 0], Vt[0]
     val = sum((arb(float(y[kk])) * Na[kk][i] * arb(float(x[i])) for kk in range(n) for i in range(n)), arb(0))
-    lo = max(0.0, down(abs(val)) if not val.contains(0) else 0.0)
+    norms = sum((arb(float(v)) * arb(float(v)) for v in x), arb(0)).sqrt() * sum(
+        (arb(float(v)) * arb(float(v)) for v in y), arb(0)).sqrt()  # ||x|| ||y||, = 1 up to rounding
+    lo = max(0.0, down(abs(val) / norms) if not val.contains(0) else 0.0)
     note = f"attained at t = {t_best:.6g} s; upper end = the tight k_h1 (valid, not tight)"
     if upper.certified:
         return make_result("min", lo, max(upper.value, lo), UNITS["k_h1_necessary"], "interval", True,
