@@ -211,13 +211,13 @@ def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float, sear
     if not search:  # the interval method is not allowed: the valid caps only
         return ({"D_M": (0.0, cap_dm), "k_C_diag": (0.0, kc1.upper)},
                 "B with D_M <= lambda_max - lambda_min and k_Cd <= k_C1 (interval search not requested)")
-    r = mass_matrix_diameter(polys.M, rel_tol, budget_s)
+    r = mass_matrix_diameter(polys.M, rel_tol, budget_s / 2)
     dm = (min(r.lower, cap_dm), min(r.upper, cap_dm))
     if polys.n <= MAX_TIGHT_POLY_DOF:
         pr = tight_problem(polys, "k_C_diag")
         obj = PolyObjective(pr.f, pr.domain)
         L, w = sample_witness(obj, 4096)
-        rr = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s, lower=L, witness=w)
+        rr = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s / 2, lower=L, witness=w)
         kd = (down(arb(max(rr.lower, 0.0)).sqrt()), min(up(arb(rr.upper).sqrt()), kc1.upper))
     else:
         kd = (0.0, kc1.upper)
