@@ -167,3 +167,13 @@ def test_mass_matrix_diameter_closed_form():
     r = mass_matrix_diameter(RobotPolys.from_tree(robot.tree).M, 1e-3, 10.0)
     exact = 2 * t2 * (1 + math.sqrt(2))
     assert r.converged and r.lower <= exact * (1 + 1e-12) and exact <= r.upper <= exact * (1 + 1e-3)
+
+
+def test_necessary_k_h2_below_the_certified_one(cicese):
+    """Any valid k_h2 is >= ||h0||/||tanh q~|| at every (t, q~); the sampled maximum of that ratio
+    must therefore stay below the certified tight k_h2."""
+    from sfc_verify.bounds.constants import k_h2_necessary_sampled
+
+    robot, traj, rc = cicese
+    nec, _, _ = k_h2_necessary_sampled(robot, traj, seed=4)
+    assert 0 < nec <= rc.get("k_h2", "tight").upper

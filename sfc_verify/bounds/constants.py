@@ -227,6 +227,38 @@ def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float, sear
     return {"D_M": dm, "k_C_diag": kd}, note
 
 
+def k_h2_necessary_sampled(robot, traj, count_t: int = 60, count_q: int = 40, seed: int = 0) -> tuple[float, float, np.ndarray]:
+    """Largest ||h0(t, q~)|| / ||tanh q~|| found by sampling (t, q~) and refining with Nelder-Mead:
+    q~' = 0 in inequality (10) shows that ANY valid k_h2 is at least this (floating point, sampled).
+    Returns (ratio, t, q~)."""
+    from scipy.optimize import minimize
+
+    rng = np.random.default_rng(seed)
+    n = robot.n
+    T = 3.0 * float(traj.slow_down) * max((math.log(1e12) / float(d)) ** (1 / 3) for d in traj.d) + 4 * math.pi
+
+    def ratio(t: float, qt: np.ndarray) -> float:
+        qd, dqd, ddqd = traj(t)
+        q = qd - qt
+        h0 = ((robot.M(qd) - robot.M(q)) @ ddqd + (robot.C(qd, dqd) - robot.C(q, dqd)) @ dqd
+              + robot.g(qd) - robot.g(q))
+        den = np.linalg.norm(np.tanh(qt))
+        return float(np.linalg.norm(h0) / den) if den > 0 else 0.0
+
+    cands = []
+    for t in rng.uniform(0.0, T, count_t):
+        for qt in rng.uniform(-np.pi, np.pi, (count_q, n)) * rng.uniform(0.05, 1.0, (count_q, 1)):
+            cands.append((ratio(t, qt), t, qt))
+    cands.sort(key=lambda c: -c[0])
+    best = cands[0]
+    for _, t, qt in cands[:4]:
+        res = minimize(lambda z: -ratio(z[0], z[1:]), np.concatenate([[t], qt]), method="Nelder-Mead",
+                       options={"maxiter": 300, "xatol": 1e-8, "fatol": 1e-10})
+        if -res.fun > best[0] and res.x[0] >= 0:
+            best = (-res.fun, res.x[0], res.x[1:])
+    return best
+
+
 def _frobenius_upper(polys: RobotPolys, name: str, n: int, rel_tol: float, budget_s: float) -> tuple[float, str]:
     """Certified upper bound of sup_q ||T(q)||_F for the tensor behind ``name`` (a valid bound of the
     tight constant): branch and bound on sum_e T_e^2 for n <= 3, otherwise sqrt(sum_e (sum |coef_e|)^2)."""
@@ -366,6 +398,9 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
                 parts.update(extra)
             res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
             if variant == "tight":
+                nec, t_n, q_n = k_h2_necessary_sampled(robot, trajectory)
+                extra_note += (f"; any valid k_h2 >= {nec:.5g} N m (||h0||/||tanh q~|| at t = {t_n:.4g} s, "
+                               f"q~ = {np.array2string(q_n, precision=3)} rad; sampled, floating point)")
                 res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
                     seconds=time.perf_counter() - t_b)
         nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
