@@ -26,9 +26,10 @@ Definitions (paper notes section 5; Kelly, Santibanez & Loria, ch. 4):
   min(L r, B) / tanh r peaks at r = s). k_h2 increases in both L and B, so enclosures of L and B give
   one of k_h2. Bounds on B = sup_{t,q} ||h0||, by the triangle inequality:
     book:  B = 2 g_max + 2 lambda_max{M} ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2 (||M(x) - M(y)|| <= 2 lambda_max),
-    tight: B = 2 g_max + (lambda_max{M} - lambda_min{M}) ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2, using that
-           M(x) - M(y) is the difference of two matrices with spectra in [lambda_min, lambda_max], and
-           the tight k_M, k_C2, k_g, k_C1 in L and B.
+    tight: B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with the certified suprema
+           D_M = sup_{x,y} ||M(x) - M(y)||_2 (<= lambda_max - lambda_min) and
+           k_Cd = sup_{q,|v|=1} ||C(q, v) v|| (<= k_C1), as the C-term of h0 is C(q_d, v)v - C(q, v)v
+           with v = dq_d; and the tight k_M, k_C2, k_g in L.
 """
 
 from __future__ import annotations
@@ -50,11 +51,16 @@ from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
 from sfc_verify.bounds.trajectory_norms import trajectory_sup_norm
-from sfc_verify.bounds.trigpoly import cs_point, down, up
+from sfc_verify.bounds.trigpoly import down, up
 
 SCHEMA = "sfc-verify/bounds/1"
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
 MAX_TIGHT_POLY_DOF = 3
+#: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and bound;
+#: beyond, a certified Frobenius-norm relaxation (or the book value) bounds them.
+MAX_SPHERE_DOF = 2
+#: Order in which methods are tried (cheapest exact first; sampled only when nothing certified).
+TRY_ORDER = ("closed_form", "interval", "sos", "sampled")
 _ROBOT = ("lambda_min_M", "lambda_max_M", "k_M", "k_C1", "k_C2", "k_g", "g_max")
 
 
@@ -139,8 +145,11 @@ def _kh2(parts: dict[str, tuple[float, float]], variant: str, unit: str, certifi
     def ev(end: int) -> tuple[arb, arb, arb]:
         x = {k: arb(v[end]) for k, v in parts.items()}
         L = x["k_g"] + x["k_M"] * x["qd_ddot_max"] + x["k_C2"] * x["qd_dot_max"] * x["qd_dot_max"]
-        DM = 2 * x["lambda_max_M"] if variant == "book" else x["lambda_max_M"] - x["lambda_min_M"]
-        B = 2 * x["g_max"] + DM * x["qd_ddot_max"] + 2 * x["k_C1"] * x["qd_dot_max"] * x["qd_dot_max"]
+        if variant == "book":
+            DM, kc = 2 * x["lambda_max_M"], x["k_C1"]
+        else:
+            DM, kc = x["D_M"], x["k_C_diag"]
+        B = 2 * x["g_max"] + DM * x["qd_ddot_max"] + 2 * kc * x["qd_dot_max"] * x["qd_dot_max"]
         k = L if B.is_zero() else B / (B / L).tanh()
         return L, B, k
 
@@ -175,13 +184,132 @@ def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 2
     U, s, Vt = np.linalg.svd(Nf)
     y, x = U[:, 0], Vt[0]
     val = sum((arb(float(y[kk])) * Na[kk][i] * arb(float(x[i])) for kk in range(n) for i in range(n)), arb(0))
-    lo = max(0.0, down(abs(val)) if not val.contains(0) else 0.0)
+    norms = sum((arb(float(v)) * arb(float(v)) for v in x), arb(0)).sqrt() * sum(
+        (arb(float(v)) * arb(float(v)) for v in y), arb(0)).sqrt()  # ||x|| ||y||, = 1 up to rounding
+    lo = max(0.0, down(abs(val) / norms) if not val.contains(0) else 0.0)
     note = f"attained at t = {t_best:.6g} s; upper end = the tight k_h1 (valid, not tight)"
     if upper.certified:
         return make_result("min", lo, max(upper.value, lo), UNITS["k_h1_necessary"], "interval", True,
                            time.perf_counter() - t0, note)
     return make_result("min", lo, upper.value, UNITS["k_h1_necessary"], "interval", True, time.perf_counter() - t0,
                        note + " (upper uncertified)")
+
+
+def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float, search: bool = True) -> tuple[dict, str]:
+    """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v|| for the
+    tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and k_C1)."""
+    from sfc_verify.bounds.eig_interval import mass_matrix_diameter
+    from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
+    from sfc_verify.bounds.spec import gap_ok_for
+
+    lmax, lmin, kc1 = res["lambda_max_M"]["tight"], res["lambda_min_M"]["tight"], res["k_C1"]["tight"]
+    if not (lmax.certified and lmin.certified and kc1.certified):
+        dmv = lmax.value - lmin.value
+        return ({"D_M": (dmv, dmv), "k_C_diag": (kc1.value, kc1.value)},
+                "B from uncertified lambda_max - lambda_min and k_C1")
+    cap_dm = up(arb(lmax.upper) - arb(lmin.lower))
+    if not search:  # the interval method is not allowed: the valid caps only
+        return ({"D_M": (0.0, cap_dm), "k_C_diag": (0.0, kc1.upper)},
+                "B with D_M <= lambda_max - lambda_min and k_Cd <= k_C1 (interval search not requested)")
+    r = mass_matrix_diameter(polys.M, rel_tol, budget_s / 2)
+    dm = (min(r.lower, cap_dm), min(r.upper, cap_dm))
+    if polys.n <= MAX_TIGHT_POLY_DOF:
+        pr = tight_problem(polys, "k_C_diag")
+        obj = PolyObjective(pr.f, pr.domain)
+        L, w = sample_witness(obj, 4096)
+        rr = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s / 2, lower=L, witness=w)
+        kd = (down(arb(max(rr.lower, 0.0)).sqrt()), min(up(arb(rr.upper).sqrt()), kc1.upper))
+    else:
+        kd = (0.0, kc1.upper)
+    kd = (min(kd), kd[1])
+    note = (f"B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with D_M = sup||M(x) - M(y)|| in "
+            f"[{dm[0]:.5g}, {dm[1]:.5g}] kg m^2, k_Cd = sup||C(q,v)v||/|v|^2 in [{kd[0]:.5g}, {kd[1]:.5g}] kg m^2")
+    return {"D_M": dm, "k_C_diag": kd}, note
+
+
+def k_h2_necessary_sampled(robot, traj, count_t: int = 60, count_q: int = 40, seed: int = 0) -> tuple[float, float, np.ndarray]:
+    """Largest ||h0(t, q~)|| / ||tanh q~|| found by sampling (t, q~) and refining with Nelder-Mead:
+    q~' = 0 in inequality (10) shows that ANY valid k_h2 is at least this (floating point, sampled).
+    Returns (ratio, t, q~)."""
+    from scipy.optimize import minimize
+
+    rng = np.random.default_rng(seed)
+    n = robot.n
+    T = 3.0 * float(traj.slow_down) * max((math.log(1e12) / float(d)) ** (1 / 3) for d in traj.d) + 4 * math.pi
+
+    def ratio(t: float, qt: np.ndarray) -> float:
+        qd, dqd, ddqd = traj(t)
+        q = qd - qt
+        h0 = ((robot.M(qd) - robot.M(q)) @ ddqd + (robot.C(qd, dqd) - robot.C(q, dqd)) @ dqd
+              + robot.g(qd) - robot.g(q))
+        den = np.linalg.norm(np.tanh(qt))
+        return float(np.linalg.norm(h0) / den) if den > 0 else 0.0
+
+    cands = []
+    for t in rng.uniform(0.0, T, count_t):
+        for qt in rng.uniform(-np.pi, np.pi, (count_q, n)) * rng.uniform(0.05, 1.0, (count_q, 1)):
+            cands.append((ratio(t, qt), t, qt))
+    cands.sort(key=lambda c: -c[0])
+    best = cands[0]
+    for _, t, qt in cands[:4]:
+        res = minimize(lambda z: -ratio(z[0], z[1:]), np.concatenate([[t], qt]), method="Nelder-Mead",
+                       options={"maxiter": 300, "xatol": 1e-8, "fatol": 1e-10})
+        if -res.fun > best[0] and res.x[0] >= 0:
+            best = (-res.fun, res.x[0], res.x[1:])
+    return best
+
+
+def _frobenius_upper(polys: RobotPolys, name: str, n: int, rel_tol: float, budget_s: float) -> tuple[float, str]:
+    """Certified upper bound of sup_q ||T(q)||_F for the tensor behind ``name`` (a valid bound of the
+    tight constant): branch and bound on sum_e T_e^2 for n <= 3, otherwise sqrt(sum_e (sum |coef_e|)^2)."""
+    from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
+    from sfc_verify.bounds.spec import gap_ok_for
+
+    family, _ = BOOK[name]
+    arr = getattr(polys, family)
+
+    def flat(x):
+        if hasattr(x, "terms"):
+            yield x
+        else:
+            for y in x:
+                yield from flat(y)
+
+    entries = [p for p in flat(arr) if not p.is_zero()]
+    if n <= MAX_TIGHT_POLY_DOF:
+        f = entries[0] * entries[0]
+        for p in entries[1:]:
+            f = f + p * p
+        obj = PolyObjective(f, joint_domain(n))
+        L, w = sample_witness(obj, 2048)
+        res = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s, lower=L, witness=w)
+        return up(arb(res.upper).sqrt()), "(branch and bound on its square)"
+    total = arb(0)
+    for p in entries:
+        b = arb(p.sup_abs_coefs())
+        total += b * b
+    return up(total.sqrt()), "(entries bounded by their coefficient sums)"
+
+
+def _g_max_componentwise(robot, polys: RobotPolys, methods: list[str], rel_tol: float, budget_s: float) -> BoundResult:
+    """g_max for large arms, where ||g||^2 is too big a polynomial: sup ||g|| <= sqrt(sum_i sup g_i^2),
+    each sup |g_i| certified by branch and bound; the lower end is sampled (floating point)."""
+    t0 = time.perf_counter()
+    est = _sampled.numeric_tight_sample(robot, "g_max", count=20000)
+    if "interval" not in methods:
+        return make_result("max", est, None, UNITS["g_max"], "sampled", False, time.perf_counter() - t0,
+                           "sampled estimate")
+    from sfc_verify.bounds.interval import maximize_abs_family
+
+    total = arb(0)
+    for gi in polys.g:
+        if gi.is_zero():
+            continue
+        r = maximize_abs_family([gi], joint_domain(polys.n), rel_tol, budget_s / polys.n)
+        total += arb(r.upper) * arb(r.upper)
+    hi = max(up(total.sqrt()), est)
+    return make_result("max", est, hi, UNITS["g_max"], "interval", True, time.perf_counter() - t0,
+                       "upper = sqrt(sum_i (sup |g_i|)^2), each sup certified (valid, not tight); lower sampled")
 
 
 def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tuple[str, ...] | list[str] | None = None,
@@ -196,10 +324,10 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
             runs out, with its wider gap and a note.
     """
     t_all = time.perf_counter()
-    methods = [m for m in (methods or METHODS) if m in registered()]
     unknown = set(methods or []) - set(METHODS)
     if unknown:
         raise ValueError(f"unknown methods {sorted(unknown)}")
+    methods = [m for m in TRY_ORDER if m in (methods or METHODS) and m in registered()]
     n = robot.n
     polys = RobotPolys.from_tree(robot.tree)
     out = RobotConstants(robot=robot.name, dof=n, rel_tol=rel_tol,
@@ -208,9 +336,13 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
     dom = joint_domain(n)
     for name in _ROBOT:
         t0 = time.perf_counter()
-        if n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M", "g_max"):
+        if name in BOOK and n > MAX_SPHERE_DOF and not (name == "k_g" and n <= MAX_TIGHT_POLY_DOF):
+            tight = None  # relaxation below, once the book value is known
+        elif n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M"):
             spec = ConstantSpec(name, "tight", polys, problem=tight_problem(polys, name))
             tight = _run(spec, methods, rel_tol, budget_s)
+        elif name == "g_max":
+            tight = _g_max_componentwise(robot, polys, methods, rel_tol, budget_s)
         else:
             tight = None
         if name in BOOK:
@@ -218,12 +350,16 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
             book = _run(ConstantSpec(name, "book", polys, entries=entries, multiplier=mult, domain=dom),
                         methods, rel_tol, budget_s)
             if tight is None:
-                est = _sampled.numeric_tight_sample(robot, name, count=300)
+                est = _sampled.numeric_tensor_sample(robot, name, count=4000 if n <= 3 else 1500)
                 if book.certified:
-                    tight = make_result("max", est, book.value, UNITS[name], "interval", True,
+                    fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s)
+                    hi = min(book.value, fro)
+                    src = "the Frobenius norm " + how if fro < book.value else "the certified book value"
+                    tight = make_result("max", est, max(hi, est), UNITS[name], "interval", True,
                                         time.perf_counter() - t0,
-                                        f"n = {n} > {MAX_TIGHT_POLY_DOF}: upper = the certified book value; "
-                                        "lower = sampled (floating point)")
+                                        f"n = {n}: upper = {src} (valid, not tight: the operator norm is "
+                                        "<= the Frobenius norm); lower = best local maximum of sampled "
+                                        "multilinear forms (floating point)")
                 else:
                     tight = make_result("max", est, None, UNITS[name], "sampled", False, time.perf_counter() - t0,
                                         "sampled estimate")
@@ -256,7 +392,17 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
                 lo = r.lower if r.lower is not None else r.value
                 hi = r.upper if r.upper is not None else r.value
                 parts[k] = (lo, hi) if k != "lambda_min_M" else (hi, lo)  # lambda_min enters B negatively
+            t_b = time.perf_counter()
+            if variant == "tight":
+                extra, extra_note = _tight_B_parts(polys, res, rel_tol, budget_s, "interval" in methods)
+                parts.update(extra)
             res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
+            if variant == "tight":
+                nec, t_n, q_n = k_h2_necessary_sampled(robot, trajectory)
+                extra_note += (f"; any valid k_h2 >= {nec:.5g} N m (||h0||/||tanh q~|| at t = {t_n:.4g} s, "
+                               f"q~ = {np.array2string(q_n, precision=3)} rad; sampled, floating point)")
+                res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
+                    seconds=time.perf_counter() - t_b)
         nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
         res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
         out.results = {name: res[name] for name in NAMES if name in res}
