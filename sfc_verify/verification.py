@@ -21,7 +21,6 @@ import numpy as np
 
 from sfc_verify import __version__
 from sfc_verify.bounds.constants import compute_constants
-from sfc_verify.bounds.residual import residual_constants
 from sfc_verify.conditions import INPUTS, Quantity, evaluate, feasible_gamma, overall_verdict
 from sfc_verify.errors import InputError
 from sfc_verify.experiment import load_experiment
@@ -198,7 +197,7 @@ def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial
     q = inputs["tight"]
 
     def residual(kappa: float) -> tuple[float, float]:
-        r = residual_constants(constants, "tight", kappa)
+        r = constants.residual_at(kappa, "tight")
         return r["k_h1"], r["k_h2"]
 
     delta_max = max(j.delta.value for j in sfc_consts.joints)

@@ -5,7 +5,7 @@ Each question is answered with the exact feasibility test of :func:`sfc_verify.c
 
 - ``slow_down``: the trajectory traversed kappa times slower, q_d(t / kappa): ||dq_d||_M / kappa,
   ||ddq_d||_M / kappa^2, and k_h1, k_h2 recomputed from the robot constants by the same monotone
-  formulas as the bounds module (:func:`sfc_verify.bounds.constants.residual_k_h2`). Every condition
+  formulas as the bounds module (:meth:`sfc_verify.bounds.constants.RobotConstants.residual_at`). Every condition
   gets easier as kappa grows, so the smallest sufficient kappa is found by bisection; the limit
   kappa -> infinity is evaluated exactly, and when even it fails, no slow-down helps.
 - ``friction``: the smallest lambda_min{F_v} (raising every joint's viscous friction to at least that

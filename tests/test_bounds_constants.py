@@ -177,3 +177,21 @@ def test_necessary_k_h2_below_the_certified_one(cicese):
     robot, traj, rc = cicese
     nec, _, _ = k_h2_necessary_sampled(robot, traj, seed=4)
     assert 0 < nec <= rc.get("k_h2", "tight").upper
+
+
+def test_residual_at_kappa_one_reproduces_k_h1_k_h2_and_decreases():
+    """Re-evaluating k_h1, k_h2 for q_d(t / kappa) from the stored enclosures: kappa = 1 gives back the
+    computed values, and both decrease with kappa (the what-if analysis relies on this)."""
+    from sfc_verify.robot.model import RobotModel
+    from sfc_verify.scenario import load_scenario
+    from sfc_verify.bounds.constants import compute_constants
+
+    sc = load_scenario()
+    rc = compute_constants(RobotModel.from_urdf(sc.urdf), sc.trajectory)
+    for variant in ("book", "tight"):
+        r1 = rc.residual_at(1.0, variant)
+        assert r1["k_h1"] == pytest.approx(rc.get("k_h1", variant).value, rel=1e-12)
+        assert r1["k_h2"] == pytest.approx(rc.get("k_h2", variant).value, rel=1e-12)
+        vals = [rc.residual_at(k, variant) for k in (1.0, 2.0, 10.0, float("inf"))]
+        assert all(a["k_h2"] > b["k_h2"] for a, b in zip(vals, vals[1:]))
+        assert vals[-1]["k_h1"] == 0.0

@@ -74,6 +74,9 @@ class RobotConstants:
     trajectory: str
     results: dict[str, dict[str, BoundResult]] = field(default_factory=dict)
     seconds: float = 0.0
+    #: variant -> the enclosures (lower, upper) k_h2 was computed from (see :func:`_kh2`), kept so that
+    #: k_h2 can be re-evaluated for a slowed-down trajectory (:meth:`residual_at`).
+    kh2_parts: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict, repr=False)
 
     def get(self, name: str, variant: str = "tight") -> BoundResult:
         if name not in UNITS:
@@ -81,6 +84,24 @@ class RobotConstants:
         if variant not in VARIANTS:
             raise KeyError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)})")
         return self.results[name][variant]
+
+    def residual_at(self, kappa: float, variant: str = "tight") -> dict[str, float | bool]:
+        """k_h1 and k_h2 (same formulas, same robot enclosures) for the trajectory traversed kappa >= 1
+        times slower, q_d(t / kappa): ||dq_d||_M / kappa, ||ddq_d||_M / kappa^2 exactly; kappa = inf is
+        the trajectory at rest. Returns {"k_h1", "k_h2", "certified"}."""
+        if not kappa >= 1.0:
+            raise ValueError("kappa must be >= 1")
+        if variant not in self.kh2_parts:
+            raise KeyError(f"no trajectory-dependent constants for variant {variant!r}")
+        s1 = 0.0 if math.isinf(kappa) else 1.0 / kappa
+        s2 = s1 * s1
+        parts = dict(self.kh2_parts[variant])
+        parts["qd_dot_max"] = tuple(x * s1 for x in parts["qd_dot_max"])
+        parts["qd_ddot_max"] = tuple(x * s2 for x in parts["qd_ddot_max"])
+        k_h1 = self.results["k_h1"][variant]
+        k_h2 = self.results["k_h2"][variant]
+        r = _kh2(parts, variant, UNITS["k_h2"], k_h2.certified)
+        return {"k_h1": float(k_h1.value) * s1, "k_h2": float(r.value), "certified": bool(k_h2.certified)}
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -397,6 +418,7 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
                 extra, extra_note = _tight_B_parts(polys, res, rel_tol, budget_s, "interval" in methods)
                 parts.update(extra)
             res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
+            out.kh2_parts[variant] = dict(parts)
             if variant == "tight":
                 nec, t_n, q_n = k_h2_necessary_sampled(robot, trajectory)
                 extra_note += (f"; any valid k_h2 >= {nec:.5g} N m (||h0||/||tanh q~|| at t = {t_n:.4g} s, "
