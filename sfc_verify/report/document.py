@@ -204,11 +204,19 @@ def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -
 
     s = Section("Feasible gamma")
     for var, gs in rec["gamma_set"].items():
-        iv = " ∪ ".join(f"({num(a)}, {num(b)})" for a, b in gs["intervals"]) or "empty"
-        s.blocks.append(Para(f"{var}: gamma ∈ {iv} 1/s. {gs['explanation']}. (63) needs gamma < {num(gs['gamma_63'])}; "
-                             f"(78b) needs gamma < {num(gs['gamma_78b'])}; (80) holds for gamma in "
-                             f"{'(' + num(gs['roots_80'][0]) + ', ' + num(gs['roots_80'][1]) + ')' if gs['roots_80'] else 'no interval'}. "
-                             f"Method: {gs['method']}."))
+        iv = " ∪ ".join(f"({num(a)}, {num(b)})" for a, b in gs["intervals"])
+        head = f"gamma ∈ {iv} 1/s" if iv else "no gamma > 0 satisfies all four conditions"
+        g78 = (f"(78b) needs gamma < {num(gs['gamma_78b'])}" if gs["gamma_78b"] is not None
+               else "(78b) holds for no gamma > 0")
+        if gs["roots_80"] and gs["roots_80"][1] > 0:
+            r80 = f"(80) holds for gamma in ({num(gs['roots_80'][0])}, {num(gs['roots_80'][1])})"
+        elif gs["roots_80"]:
+            r80 = (f"(80) holds for no gamma > 0 (its quadratic is positive only on ({num(gs['roots_80'][0])}, "
+                   f"{num(gs['roots_80'][1])}))")
+        else:
+            r80 = "(80) holds for no gamma"
+        s.blocks.append(Para(f"{var} constants: {head}. {gs['explanation']}. (63) needs gamma < {num(gs['gamma_63'])}; "
+                             f"{g78}; {r80} (where (78b) holds). Method: {gs['method']}."))
     secs.append(s)
 
     s = Section("What would have to change")
@@ -216,6 +224,14 @@ def build_document(rec: dict[str, Any], figures: dict[str, str] | None = None) -
                           [[w["question"], num(w["value"]) if w["feasible"] else "nothing in range", w["unit"],
                             w["explanation"], w["method"]] for w in rec["whatif"]["items"]],
                           f"One factor at a time, the others as given ({rec['whatif']['variant']} constants)"))
+    for w in rec["whatif"]["items"]:
+        if w["id"] == "tradeoff":
+            s.blocks.append(Table(["slow-down kappa", "lambda_min{F_v} (N m s/rad)", "k_h1 (N m s/rad)", "k_h2 (N m)",
+                                   "SFC output scale s needed"],
+                                  [[num(r["kappa"]), num(r["lambda_min_Fv"]), num(r["k_h1"], 4), num(r["k_h2"], 4),
+                                    num(r["s"], 4) if r["s"] is not None else "none up to 1e6"]
+                                   for r in w["details"]["rows"]],
+                                  "Two factors at a time: the SFC output scale s that a feasible gamma needs"))
     secs.append(s)
 
     s = Section("Delta and k_omega")

@@ -19,7 +19,10 @@ def num(x: Any, digits: int = 6) -> str:
     if isinstance(x, bool):
         return "yes" if x else "no"
     if isinstance(x, str):
-        return x
+        if x in ("nan", "inf", "-inf"):  # non-finite numbers are stored as strings in the JSON record
+            x = float(x)
+        else:
+            return x
     x = float(x)
     if math.isnan(x):
         return "—"

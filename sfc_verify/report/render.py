@@ -58,11 +58,16 @@ _PREAMBLE = r"""\documentclass[10pt]{article}
 
 
 def _colspec(t: Table, width_cm: float = 17.5) -> str:
+    """Left-aligned columns; when the text is too wide, paragraph columns sized by content that fit
+    the text width including the inter-column space (2 x 6 pt per column)."""
     lens = [max([len(str(h))] + [len(str(r[i])) for r in t.rows]) for i, h in enumerate(t.header)]
     total = sum(lens)
     if total <= 95:
         return "".join("l" for _ in lens)
-    return "".join(f">{{\\raggedright\\arraybackslash}}p{{{max(1.0, width_cm * n / total - 0.2):.2f}cm}}" for n in lens)
+    usable = width_cm - 0.43 * len(lens)
+    widths = [max(1.2, usable * n / total) for n in lens]
+    scale = usable / sum(widths)
+    return "".join(f">{{\\raggedright\\arraybackslash}}p{{{w * scale:.2f}cm}}" for w in widths)
 
 
 def to_latex(doc: Document) -> str:
