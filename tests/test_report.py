@@ -134,6 +134,13 @@ def test_committed_report_matches_a_fresh_run(full):
         p.name for p in (COMMITTED / "figures").iterdir())
 
 
+def test_record_holds_no_machine_specific_path(full):
+    """Bundled files are named `bundled:NAME`, so the committed report does not depend on where the
+    checkout or the installation lives."""
+    text = json.dumps(full[0].record)
+    assert str(REPO) not in text and "site-packages" not in text
+
+
 def test_document_is_pure_rendering(full):
     rec = full[0].record
     doc = build_document(rec)
