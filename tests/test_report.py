@@ -124,10 +124,13 @@ def test_committed_report_matches_a_fresh_run(full):
     _, out = full
     fresh = _strip(json.loads((out / f"{REPORT_STEM}.json").read_text()))
     committed = _strip(json.loads((COMMITTED / f"{REPORT_STEM}.json").read_text()))
+    # package versions describe the environment of the run, not the result
+    fresh["reproducibility"].pop("versions")
+    committed["reproducibility"].pop("versions")
     _assert_close(fresh, committed)
-    for ext in (".md", ".tex"):
-        a = (out / f"{REPORT_STEM}{ext}").read_text()
-        b = (COMMITTED / f"{REPORT_STEM}{ext}").read_text()
+    for ext, marker in ((".md", "## Reproducibility"), (".tex", "\\section{Reproducibility}")):
+        a = (out / f"{REPORT_STEM}{ext}").read_text().split(marker)[0]
+        b = (COMMITTED / f"{REPORT_STEM}{ext}").read_text().split(marker)[0]
         ts = re.compile(r"generated \d{4}-\d\d-\d\dT[\d:]+\+00:00")
         assert ts.sub("generated <time>", a) == ts.sub("generated <time>", b), f"reports/{REPORT_STEM}{ext} is stale"
     assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
