@@ -67,22 +67,20 @@ def _ok(q: dict[str, Quantity]) -> bool:
 
 
 def _first_feasible(pred: Callable[[float], bool], lo: float, hi: float,
-                    grid: int = GRID) -> tuple[float | None, str]:
-    """Smallest x in [lo, hi] (log grid, then bisection to 1e-9 relative) with pred(x) True."""
+                    points: int = GRID) -> tuple[float | None, str]:
+    """Smallest x in [lo, hi] (log grid of ``points``, then bisection to 1e-9 relative) with pred(x) True."""
     if pred(lo):
         return lo, "already feasible"
-    GRID_ = grid
-    grid = np.geomspace(lo, hi, GRID_)
     prev = lo
-    for x in grid[1:]:
+    for x in np.geomspace(lo, hi, points)[1:]:
         if pred(float(x)):
             a, b = prev, float(x)
             while b - a > 1e-9 * b:
                 m = math.sqrt(a * b)
                 a, b = (a, m) if pred(m) else (m, b)
-            return b, f"first feasible point on a {GRID_}-point log grid in [{lo:.4g}, {hi:.4g}], refined by bisection"
+            return b, f"first feasible point on a {points}-point log grid in [{lo:.4g}, {hi:.4g}], refined by bisection"
         prev = float(x)
-    return None, f"infeasible on every point of a {GRID_}-point log grid in [{lo:.4g}, {hi:.4g}]"
+    return None, f"infeasible on every point of a {points}-point log grid in [{lo:.4g}, {hi:.4g}]"
 
 
 def slow_down(q: dict[str, Quantity], residual: Callable[[float], tuple[float, float]]) -> WhatIf:
@@ -221,7 +219,7 @@ def fuzzy_gain_tradeoff(q: dict[str, Quantity], residual: Callable[[float], tupl
         def at(x: float) -> dict[str, Quantity]:
             return _with(base, lambda_min_A=x * A, lambda_min_AB=x * AB, lambda_max_Z=x * Z)
 
-        return _first_feasible(lambda x: _ok(at(x)), 1.0, MAX_FACTOR, grid=200)[0]
+        return _first_feasible(lambda x: _ok(at(x)), 1.0, MAX_FACTOR, points=200)[0]
 
     rows = []
     for kappa in kappas:
