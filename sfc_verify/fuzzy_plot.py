@@ -39,7 +39,9 @@ def plot_control_surface(joint: SFCJoint, path: str | Path, error_unit: str = "d
     ax.set_zlabel("phi [N m]")
     ax.set_title(f"SFC joint {joint.index + 1}: control surface")
     ax2 = fig.add_subplot(1, 2, 2)
-    cs = ax2.contourf(E * ke, DE * kr, Z, levels=25, cmap="viridis")
+    # pcolormesh, not contourf: contour levels leave plateaus that sit exactly on the top/bottom level
+    # (phi = +-Y2 up to round-off) unfilled.
+    cs = ax2.pcolormesh(E * ke, DE * kr, Z, cmap="viridis", shading="auto", rasterized=True)
     fig.colorbar(cs, ax=ax2, label="phi [N m]")
     bp_e = joint.error.breakpoints() * ke
     bp_r = joint.rate.breakpoints() * kr
