@@ -16,12 +16,17 @@ from typing import Any
 import numpy as np
 
 from sfc_verify.errors import InputError
-from sfc_verify.scenario import ANGLE_UNITS, Scenario, check_keys, number, vector
+from sfc_verify.scenario import ANGLE_UNITS, Scenario, check_keys, choice, number, vector
 
 CONTROLLERS = ("pd-ff", "sfc-ff", "sfc-nn")
 INTEGRATORS = ("rk4", "dopri5")
 ACTIVATIONS = ("tanh",)
 PRETRAIN_METHODS = ("offline-fit", "none")
+#: Largest number of integration steps a scenario may ask for (the paper's run is 40 000); beyond it the
+#: stored trajectories would not fit in memory.
+MAX_STEPS = 10**8
+#: Largest number of hidden neurons L (the paper uses 20); the NN weights are dense L x (3n + 1) matrices.
+MAX_HIDDEN = 10**5
 
 
 @dataclass(frozen=True)
@@ -135,23 +140,19 @@ def _diag(value: Any, n: int, source: Path, key: str, **kw) -> np.ndarray:
     return np.full(n, number(value, source, key, **kw))
 
 
-def _int(value: Any, source: Path, key: str, minimum: int) -> int:
+def _int(value: Any, source: Path, key: str, minimum: int, maximum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise InputError(source, key, f"expected an integer, got {value!r}")
     if value < minimum:
         raise InputError(source, key, f"must be >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise InputError(source, key, f"must be <= {maximum}, got {value}")
     return value
 
 
 def _bool(value: Any, source: Path, key: str) -> bool:
     if not isinstance(value, bool):
         raise InputError(source, key, f"expected true or false, got {value!r}")
-    return value
-
-
-def _choice(value: Any, choices: tuple[str, ...], source: Path, key: str) -> str:
-    if value not in choices:
-        raise InputError(source, key, f"{value!r} is not one of {', '.join(choices)}")
     return value
 
 
@@ -174,16 +175,16 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
     check_keys(pre, {"method", "seed", "samples", "horizon_s", "iterations", "ridge"}, source, wp)
     d = PretrainSpec()
     pretrain = PretrainSpec(
-        method=_choice(pre.get("method", d.method), PRETRAIN_METHODS, source, f"{wp}.method"),
-        seed=_int(pre.get("seed", d.seed), source, f"{wp}.seed", 0),
-        samples=_int(pre.get("samples", d.samples), source, f"{wp}.samples", 10),
+        method=choice(pre.get("method", d.method), PRETRAIN_METHODS, source, f"{wp}.method"),
+        seed=_int(pre.get("seed", d.seed), source, f"{wp}.seed", 0, 2**63 - 1),
+        samples=_int(pre.get("samples", d.samples), source, f"{wp}.samples", 10, MAX_STEPS),
         horizon_s=number(pre.get("horizon_s", d.horizon_s), source, f"{wp}.horizon_s", positive=True),
         iterations=_int(pre.get("iterations", d.iterations), source, f"{wp}.iterations", 0),
         ridge=number(pre.get("ridge", d.ridge), source, f"{wp}.ridge", nonneg=True),
     )
     sfc_nn = SFCNNParams(
-        hidden=_int(nn["hidden_neurons"], source, f"{w}.hidden_neurons", 1),
-        activation=_choice(nn.get("activation", "tanh"), ACTIVATIONS, source, f"{w}.activation"),
+        hidden=_int(nn["hidden_neurons"], source, f"{w}.hidden_neurons", 1, MAX_HIDDEN),
+        activation=choice(nn.get("activation", "tanh"), ACTIVATIONS, source, f"{w}.activation"),
         gamma=number(nn["gamma_per_s"], source, f"{w}.gamma_per_s", positive=True),
         delta=_diag(nn["delta_N_m"], n, source, f"{w}.delta_N_m", nonneg=True),
         r_gain=number(nn["r_gain"], source, f"{w}.r_gain", nonneg=True),
@@ -236,15 +237,18 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         raise InputError(source, f"{w}.step_s", f"horizon_s = {horizon:g} is not a whole number of steps of {step:g} s")
     if round(steps) < 2:
         raise InputError(source, f"{w}.step_s", "the horizon must hold at least two steps")
-    unit = table.get("angle_unit", "deg")
-    if unit not in ANGLE_UNITS:
-        raise InputError(source, f"{w}.angle_unit", f"{unit!r} is not one of {sorted(ANGLE_UNITS)}")
-    s = ANGLE_UNITS[unit]
+    if round(steps) > MAX_STEPS:
+        raise InputError(source, f"{w}.step_s", f"horizon_s / step_s = {steps:.3g} steps; at most {MAX_STEPS:.0e} "
+                         "are simulated (every step is stored)")
+    s = ANGLE_UNITS[choice(table.get("angle_unit", "deg"), ANGLE_UNITS, source, f"{w}.angle_unit")]
     steady = number(table.get("steady_from_s", 5.0), source, f"{w}.steady_from_s", nonneg=True)
     if not steady < horizon:
         raise InputError(source, f"{w}.steady_from_s", f"must be < horizon_s = {horizon:g}")
     rate_raw = table.get("controller_rate_hz", "none")
     rate: float | None
+    if isinstance(rate_raw, str) and rate_raw != "none":
+        raise InputError(source, f"{w}.controller_rate_hz",
+                         f"expected a rate in Hz or 'none' (a continuous controller), got {rate_raw!r}")
     if rate_raw == "none":
         rate = None
     else:
@@ -263,11 +267,11 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
     band = _diag(table.get("convergence_band", 1.0), n, source, f"{w}.convergence_band", positive=True) * s
     return SimulationSpec(
         horizon_s=horizon, step_s=step,
-        integrator=_choice(table.get("integrator", "dopri5"), INTEGRATORS, source, f"{w}.integrator"),
+        integrator=choice(table.get("integrator", "dopri5"), INTEGRATORS, source, f"{w}.integrator"),
         q0=_diag(table.get("q0", 0.0), n, source, f"{w}.q0") * s,
         dq0=_diag(table.get("dq0_per_s", 0.0), n, source, f"{w}.dq0_per_s") * s,
         steady_from_s=steady, controller_rate_hz=rate, controller_float32=f32,
-        jit=_choice(table.get("jit", "auto"), ("auto", "on", "off"), source, f"{w}.jit"),
+        jit=choice(table.get("jit", "auto"), ("auto", "on", "off"), source, f"{w}.jit"),
         convergence_band=band,
     )
 

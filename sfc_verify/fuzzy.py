@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from sfc_verify.errors import InputError
+from sfc_verify.scenario import choice
 
 #: Units accepted for each quantity and their factor to SI/radians.
 ERROR_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
@@ -242,9 +243,7 @@ def _num(value: Any, source: Any, key: str) -> float:
 def _unit(table: dict, key: str, allowed: dict[str, float], source: Any) -> tuple[str, float]:
     if key not in table:
         raise InputError(source, f"sfc.{key}", f"required key is missing (one of {sorted(allowed)})")
-    u = table[key]
-    if u not in allowed:
-        raise InputError(source, f"sfc.{key}", f"{u!r} is not one of {sorted(allowed)}")
+    u = choice(table[key], sorted(allowed), source, f"sfc.{key}")
     return u, allowed[u]
 
 
@@ -254,7 +253,21 @@ def _partition(value: Any, source: Any, key: str, scale: float) -> tuple[float, 
     p = [_num(v, source, f"{key}[{k}]") for k, v in enumerate(value)]
     if not (0.0 <= p[0] and p[0] < p[1] < p[2] < p[3]):
         raise InputError(source, key, f"need 0 <= P0 < P1 < P2 < P3, got {p}")
-    return tuple(v * scale for v in p)
+    si = tuple(v * scale for v in p)
+    _check_resolvable((-si[3], -si[2], -si[1], si[1], si[2], si[3]) + ((si[0],) if si[0] > 0 else ()), source, key)
+    return si
+
+
+def _check_resolvable(xs: Sequence[float], source: Any, key: str) -> None:
+    """Breakpoints (SI) whose spacing or span overflows double precision make every slope, hence rho,
+    zeta and alpha, infinite or NaN: an InputError instead of silently non-finite constants."""
+    with np.errstate(over="ignore", divide="ignore"):
+        gaps = np.diff(np.asarray(xs, dtype=float))
+        bad = (len(xs) > 1 and not np.all(np.isfinite(1.0 / gaps))) or not np.isfinite(xs[-1] - xs[0]) \
+            or not np.isfinite(xs[-1] + xs[0])
+    if bad:
+        raise InputError(source, key, f"breakpoints {list(xs)} (SI) are too close together or too large for "
+                                      "double precision (a membership slope overflows)")
 
 
 def five_sets(p: Sequence[float]) -> tuple[Membership, ...]:
@@ -285,6 +298,7 @@ def _explicit_sets(value: Any, source: Any, key: str, scale: float) -> tuple[Mem
             raise InputError(source, k, "breakpoints x must be strictly increasing")
         if any(not 0.0 <= m <= 1.0 for m in mus):
             raise InputError(source, k, "membership values must lie in [0, 1]")
+        _check_resolvable(xs, source, k)
         if len(xs) == 1:  # a constant membership
             xs, mus = [xs[0], xs[0] + 1.0], [mus[0], mus[0]]
         sets.append(Membership(str(name), tuple(xs), tuple(mus)))
@@ -309,7 +323,7 @@ def _rules(value: Any, source: Any, key: str, rows: tuple[str, ...], cols: tuple
         if not isinstance(row, list) or len(row) != len(cols):
             raise InputError(source, f"{key}[{r}]", f"expected {len(cols)} entries (error sets {', '.join(cols)})")
         for c, name in enumerate(row):
-            if name not in outputs:
+            if not isinstance(name, str) or name not in outputs:
                 raise InputError(source, f"{key}[{r}][{c}]", f"{name!r} is not an output set ({', '.join(outputs)})")
         out.append(tuple(row))
     return tuple(out)
@@ -335,13 +349,8 @@ def parse_sfc(table: dict, n_joints: int, source: Any) -> SFCSpec:
     eu, es = _unit(table, "error_unit", ERROR_UNITS, source)
     ru, rs = _unit(table, "rate_unit", RATE_UNITS, source)
     ou, os_ = _unit(table, "output_unit", OUTPUT_UNITS, source)
-    inference = table.get("inference", "product")
-    if inference not in INFERENCES:
-        raise InputError(source, "sfc.inference", f"{inference!r} is not one of {list(INFERENCES)}")
-    defuzz = table.get("defuzzification", "centre_average")
-    if defuzz not in DEFUZZIFICATIONS:
-        raise InputError(source, "sfc.defuzzification",
-                         f"{defuzz!r} is not supported (supported: {list(DEFUZZIFICATIONS)})")
+    inference = choice(table.get("inference", "product"), INFERENCES, source, "sfc.inference")
+    defuzz = choice(table.get("defuzzification", "centre_average"), DEFUZZIFICATIONS, source, "sfc.defuzzification")
     joints_raw = table.get("joints")
     if not isinstance(joints_raw, list) or not all(isinstance(j, dict) for j in joints_raw):
         raise InputError(source, "sfc.joints", "expected an array of tables [[sfc.joints]], one per joint")
@@ -381,6 +390,9 @@ def parse_sfc(table: dict, n_joints: int, source: Any) -> SFCSpec:
             if not isinstance(ot, dict) or not ot:
                 raise InputError(source, f"{where}.outputs", "expected a table NAME = singleton value")
             outputs = tuple((str(k), _num(v, source, f"{where}.outputs.{k}") * os_) for k, v in ot.items())
+        okey = f"{where}.output" if "output" in jt else f"{where}.outputs"
+        if not math.isfinite(2.0 * max(abs(v) for _, v in outputs)):
+            raise InputError(source, okey, "singletons too large for double precision (their differences overflow)")
         err = SFCInput("error", "rad", err_sets)
         rate = SFCInput("rate", "rad/s", rate_sets)
         _check_coverage(err, source, f"{where}.error")

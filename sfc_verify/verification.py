@@ -30,7 +30,9 @@ from sfc_verify.fuzzy_guidelines import check_guidelines, require_sectorial
 from sfc_verify.report.format import VOLATILE_KEYS  # noqa: F401  (re-exported for comparisons)
 from sfc_verify.resources import sim_dir, urdf_dir
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.scenario import Scenario, check_keys, load_scenario, number
+from sfc_verify.analysis import AnalysisSpec, parse_analysis  # noqa: F401  (re-exported)
+from sfc_verify.inputs import load_checked
+from sfc_verify.scenario import Scenario
 from sfc_verify import whatif
 
 SCHEMA = "sfc-verify/report/1"
@@ -47,28 +49,6 @@ class Verification:
     sfc: Any
     constants: Any
     simulation: Any | None
-
-
-@dataclass(frozen=True)
-class AnalysisSpec:
-    """The ``[analysis]`` section: how hard to work on the constants, and whether to simulate."""
-
-    rel_tol: float = 1e-3      #: requested relative gap of each certified enclosure
-    budget_s: float = 10.0     #: time budget per constant and method (s)
-    simulate: bool = True      #: run the closed-loop simulation for the report
-
-
-def parse_analysis(table: dict, source: Path) -> AnalysisSpec:
-    check_keys(table, {"rel_tol", "budget_s", "simulate"}, source, "analysis")
-    spec = AnalysisSpec()
-    rel_tol = number(table.get("rel_tol", spec.rel_tol), source, "analysis.rel_tol", positive=True)
-    if rel_tol >= 1:
-        raise InputError(source, "analysis.rel_tol", f"must be < 1, got {rel_tol:g}")
-    budget = number(table.get("budget_s", spec.budget_s), source, "analysis.budget_s", positive=True)
-    sim = table.get("simulate", spec.simulate)
-    if not isinstance(sim, bool):
-        raise InputError(source, "analysis.simulate", f"expected true or false, got {sim!r}")
-    return AnalysisSpec(rel_tol=rel_tol, budget_s=budget, simulate=sim)
 
 
 def display_path(path: Path) -> str:
@@ -161,11 +141,8 @@ def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial
         progress: optional callable(str) told about each stage.
     """
     say = progress or (lambda _msg: None)
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc, robot = load_checked(scenario)
     analysis = parse_analysis(sc.section("analysis"), sc.path)
-    robot = RobotModel.from_urdf(sc.urdf)
-    if sc.trajectory.n != robot.n:
-        raise InputError(sc.path, "trajectory", f"has {sc.trajectory.n} joints, the arm {robot.n}")
     spec = load_sfc(sc)
     guidelines = check_guidelines(spec)
     if not allow_non_sectorial:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 import numpy as np
@@ -11,8 +10,9 @@ import numpy as np
 from sfc_verify.errors import InputError
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.scenario import load_scenario
+from sfc_verify.inputs import load_checked
 from sfc_verify.trajectory import PaperTrajectory
+from sfc_verify import jsonout
 
 HELP = "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, k_h2, ...)"
 DESCRIPTION = """Compute every robot constant the sufficient stability conditions use, in two variants
@@ -61,22 +61,20 @@ def run(args: argparse.Namespace) -> int:
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
         bad = [m for m in methods if m not in METHODS]
         if bad or not methods:
-            raise InputError("--methods", "", f"unknown method(s) {bad} (choose from {', '.join(METHODS)})")
+            raise InputError("--methods", "", (f"unknown method(s) {bad}" if bad else "no method given")
+                             + f" (choose from {', '.join(METHODS)})")
     if args.urdf is not None:
         robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
         traj = paper_like_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
     else:
-        sc = load_scenario(args.scenario)
-        robot = RobotModel.from_urdf(sc.urdf)
+        sc, robot = load_checked(args.scenario)
         traj = sc.trajectory
-        if traj.n != robot.n:
-            raise InputError(sc.path, "trajectory", f"has {traj.n} joints, the arm has {robot.n}")
         label = f"scenario {sc.name} ({sc.path.name})"
     rc = compute_constants(robot, traj, rel_tol=args.rel_tol, methods=methods, budget_s=args.budget,
                            trajectory_label=label)
     if args.json:
-        print(json.dumps(rc.to_dict(), indent=2))
+        print(jsonout.dumps(rc.to_dict(), indent=2))
         return 0
     print(f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap {rc.rel_tol:g}")
     print(f"  {'name':<15}{'variant':<8}{'value':>13}  {'enclosure':<29}{'unit':<12}{'method':<12}{'certified':<10}{'s':>7}")

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from sfc_verify.report.format import num
+from sfc_verify import jsonout
 
 HELP = "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven, 2 bad input"
 DESCRIPTION = """Compute every constant (robot: book and tight variants with certified enclosures; fuzzy
@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial, simulate=args.simulate)
     rec = v.record
     if args.json:
-        print(json.dumps(rec, indent=1))
+        print(jsonout.dumps(rec, indent=1))
         return exit_code(rec["verdict"]["status"])
     print(f"scenario {rec['scenario']['name']} ({rec['scenario']['path']}), arm {rec['arm']['robot']}")
     if not rec["sfc"]["sectorial"]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 import numpy as np
@@ -11,6 +10,7 @@ import numpy as np
 from sfc_verify.errors import InputError
 from sfc_verify.resources import DEFAULT_URDF, resolve_urdf
 from sfc_verify.robot.model import RobotModel
+from sfc_verify import jsonout
 
 HELP = "print the joints, masses, friction, limits and M(q), g(q) of a URDF arm"
 DESCRIPTION = """Load a URDF (a path, or the name of a bundled arm: cicese_2dof, ur5_3dof, ur5_6dof),
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         q = np.radians(args.q) if args.deg else np.array(args.q)
     info = robot.summary(q)
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(jsonout.dumps(info, indent=2))
         return 0
     print(f"robot {info['robot']} ({info['dof']} DOF) from {info['urdf']}")
     print(f"  sha256 {info['urdf_sha256']}")

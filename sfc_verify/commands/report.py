@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from sfc_verify.outdir import check_output_dir
+
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
 DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE arm)
 and write into --out (default: ./reports):
@@ -31,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from sfc_verify.report.render import write_report
     from sfc_verify.verification import verify
 
+    check_output_dir(args.out, "--out")
     v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial,
                simulate=False if args.no_simulate else None,
                progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr))

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
-from sfc_verify.errors import InputError
 from sfc_verify.fuzzy import load_sfc
 from sfc_verify.fuzzy_constants import ClosedFormUnavailable, compute_constants
 from sfc_verify.fuzzy_guidelines import check_guidelines, require_sectorial
-from sfc_verify.scenario import load_scenario
+from sfc_verify.inputs import load_checked
+from sfc_verify.outdir import check_output_dir
+from sfc_verify import jsonout
 
 HELP = "check the SFC design guidelines and compute its constants rho, zeta, alpha, varphi, delta, beta"
 DESCRIPTION = """Read the [sfc] section of a scenario (default: the paper's experiment), check every design
@@ -42,7 +42,9 @@ def _fmt(v: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario)
+    if args.plot:
+        check_output_dir(args.plot, "--plot")
+    scenario, _robot = load_checked(args.scenario)
     spec = load_sfc(scenario)
     report = check_guidelines(spec)
     if not args.allow_non_sectorial:
@@ -56,8 +58,6 @@ def run(args: argparse.Namespace) -> int:
     written = []
     if args.plot:
         out = Path(args.plot)
-        if out.exists() and not out.is_dir():
-            raise InputError(out, "--plot", "is not a directory")
         from sfc_verify.fuzzy_plot import plot_control_surface
 
         eu = "deg" if spec.units.get("error") == "deg" else "rad"
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
                "constants": None if unavailable else {"sectorial": sectorial, "method": "closed_form (cell-wise)",
                                                       "joints": [c.to_dict() for c in consts]},
                "constants_unavailable": unavailable, "plots": written}
-        print(json.dumps(doc, indent=2))
+        print(jsonout.dumps(doc, indent=2))
         return 0 if sectorial else 1
     print(f"SFC of scenario {scenario.name} ({scenario.path})")
     print(f"  units as written: error {spec.units['error']}, rate {spec.units['rate']}, output "

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from sfc_verify.experiment import CONTROLLERS
+from sfc_verify.inputs import load_checked
+from sfc_verify.outdir import check_output_dir
+from sfc_verify import jsonout
 
 HELP = "simulate PD+FF, SFC+FF and SFC+ANN on the scenario's experiment and print RMS errors"
 DESCRIPTION = """Simulate the closed loop of the scenario (default: the paper's experiment, sim/paper_cicese.toml)
@@ -26,11 +28,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.simulate import run_scenario
 
+    if args.plots is not None:
+        check_output_dir(args.plots, "--plots")
+    scenario, _robot = load_checked(args.scenario)
     controllers = CONTROLLERS if args.controller == "all" else (args.controller,)
-    res = run_scenario(args.scenario, controllers=controllers, plot_dir=args.plots)
+    res = run_scenario(scenario, controllers=controllers, plot_dir=args.plots)
     d = res.to_dict()
     if args.json:
-        print(json.dumps(d, indent=2))
+        print(jsonout.dumps(d, indent=2))
         return 0
     integ = d["integration"]
     print(f"scenario {d['scenario']}: {integ['method']} fixed step {integ['fixed_step_s'] * 1e3:g} ms, "

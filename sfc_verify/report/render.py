@@ -6,7 +6,6 @@ same :class:`~sfc_verify.report.document.Document`).
 
 from __future__ import annotations
 
-import json
 import shutil
 import subprocess
 import tempfile
@@ -14,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sfc_verify.report.document import Document, Figure, Math, Para, Table, build_document
+from sfc_verify import jsonout
 from sfc_verify.report.format import tex
 
 REPORT_STEM = "sfc-verify-report"
@@ -124,18 +124,20 @@ def make_figures(verification: Any, folder: Path) -> dict[str, str]:
 def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> list[Path]:
     """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) into ``out_dir``.
 
-    Everything is first written into a temporary folder beside ``out_dir`` and moved into place only
-    when complete, so a failure leaves no half-written report."""
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out_dir.parent, prefix=".sfc-verify-") as tmp:
+    Everything is first written into a temporary folder in the nearest existing ancestor of ``out_dir``
+    and moved into place only when complete, so a failure leaves no half-written report and creates no
+    folder."""
+    from sfc_verify.outdir import check_output_dir, nearest_existing
+
+    out_dir = check_output_dir(out_dir, "--out")
+    with tempfile.TemporaryDirectory(dir=nearest_existing(out_dir.parent), prefix=".sfc-verify-") as tmp:
         tmpd = Path(tmp)
         figures = make_figures(verification, tmpd)
         rec = verification.record
         doc = build_document(rec, figures)
         (tmpd / f"{REPORT_STEM}.md").write_text(to_markdown(doc), encoding="utf-8")
         (tmpd / f"{REPORT_STEM}.tex").write_text(to_latex(doc), encoding="utf-8")
-        (tmpd / f"{REPORT_STEM}.json").write_text(json.dumps(rec, indent=1, allow_nan=False, default=_json_default) + "\n",
+        (tmpd / f"{REPORT_STEM}.json").write_text(jsonout.dumps(rec, indent=1) + "\n",
                                                   encoding="utf-8")
         if pdf:
             compile_pdf(tmpd / f"{REPORT_STEM}.tex")
@@ -149,13 +151,3 @@ def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> l
             shutil.move(str(p), dest)
             written.append(dest)
     return written
-
-
-def _json_default(o: Any) -> Any:
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")

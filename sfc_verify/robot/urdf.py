@@ -9,9 +9,13 @@ q is always a vector of n angles (rad) — Pinocchio's own continuous joint uses
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
 import math
+import os
+import sys
+import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +31,24 @@ _REJECTED = {
     "floating": "floating joints are not supported (fixed-base serial arms only)",
     "planar": "planar joints are not supported (fixed-base serial arms only)",
 }
+
+
+#: Plausibility limits: far beyond any arm, but below the magnitudes at which M(q), g(q) and their
+#: interval enclosures under- or overflow double precision (products like m l^2 dq^2 must stay finite).
+MIN_MASS_KG = 1e-9
+MAX_MASS_KG = 1e9
+MAX_INERTIA_KG_M2 = 1e9
+MAX_LENGTH_M = 1e3
+
+
+def _origin(source: Path, el: ET.Element | None, what: str, max_xyz: float) -> None:
+    """``<origin xyz rpy>``: three finite numbers each (urdfdom would otherwise drop the element)."""
+    if el is None:
+        return
+    xyz = _vec(source, el, "xyz", what, "0 0 0")
+    _vec(source, el, "rpy", what, "0 0 0")
+    if np.max(np.abs(xyz)) > max_xyz:
+        raise InputError(source, what, f"xyz offset {np.max(np.abs(xyz)):g} m exceeds {max_xyz:g} m")
 
 
 @dataclass(frozen=True)
@@ -94,15 +116,28 @@ def _check_inertial(source: Path, link: ET.Element) -> None:
     mass = _num(source, mass_el, "value", what + " <mass>")
     if mass <= 0.0:
         raise InputError(source, what, f"mass {mass:g} kg is not positive")
+    if not MIN_MASS_KG <= mass <= MAX_MASS_KG:
+        raise InputError(source, what, f"mass {mass:g} kg is outside [{MIN_MASS_KG:g}, {MAX_MASS_KG:g}] kg "
+                                       "(the certified bounds would under- or overflow double precision)")
+    _origin(source, inertial.find("origin"), what + " <origin>", MAX_LENGTH_M)
     inertia_el = inertial.find("inertia")
     if inertia_el is None:
         raise InputError(source, what, "has no <inertia>")
-    vals = {k: _num(source, inertia_el, k, what + " <inertia>", 0.0 if k[1] != k[2] else None)
-            for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    # All six are required by the URDF specification; urdfdom (Pinocchio's parser) silently drops the
+    # rotational inertia when an off-diagonal one is missing, so a default of 0 here would hide that.
+    names = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    absent = [k for k in names if inertia_el.get(k) is None]
+    if absent:
+        raise InputError(source, what + " <inertia>", f"attribute '{absent[0]}' is missing (the URDF "
+                                                      "specification requires all six: ixx ixy ixz iyy iyz izz)")
+    vals = {k: _num(source, inertia_el, k, what + " <inertia>") for k in names}
     I = np.array([[vals["ixx"], vals["ixy"], vals["ixz"]],
                   [vals["ixy"], vals["iyy"], vals["iyz"]],
                   [vals["ixz"], vals["iyz"], vals["izz"]]])
     eig = np.linalg.eigvalsh(I)
+    if eig[-1] > MAX_INERTIA_KG_M2:
+        raise InputError(source, what, f"inertia {eig[-1]:g} kg m^2 exceeds {MAX_INERTIA_KG_M2:g} kg m^2 "
+                                       "(the certified bounds would overflow double precision)")
     if eig[0] <= 0.0:
         raise InputError(source, what, f"inertia tensor is not positive definite "
                                        f"(eigenvalues {', '.join(f'{e:.6g}' for e in eig)} kg m^2)")
@@ -144,9 +179,19 @@ def load_urdf(path: str | Path) -> UrdfArm:
     joints = root.findall("joint")
     children_of: dict[str, list[ET.Element]] = {}
     parent_of: dict[str, str] = {}
+    joint_names: set[str] = set()
     for j in joints:
-        jname = j.get("name") or "?"
+        jname = j.get("name")
+        if not jname:
+            raise InputError(source, "<joint>", "a joint has no name")
         what = f"joint '{jname}'"
+        if jname in joint_names:
+            raise InputError(source, what, "defined twice")
+        joint_names.add(jname)
+        if j.find("mimic") is not None:
+            raise InputError(source, what + " <mimic>", "mimic joints are not supported (every joint is an "
+                                                         "independent degree of freedom in the analysis)")
+        _origin(source, j.find("origin"), what + " <origin>", MAX_LENGTH_M)
         jtype = j.get("type")
         if jtype in _REJECTED:
             raise InputError(source, what, f"type '{jtype}': {_REJECTED[jtype]}")
@@ -189,9 +234,9 @@ def load_urdf(path: str | Path) -> UrdfArm:
         link = child
     if not specs:
         raise InputError(source, "<robot>", "has no revolute or continuous joint")
-    moving_mass = _subtree_has_mass(links, children_of, specs[0].child)
-    if not moving_mass:
-        raise InputError(source, f"joint '{specs[0].name}'", "moves no link with mass")
+    for spec in specs:  # a joint that moves no mass makes M(q) singular
+        if not _subtree_has_mass(links, children_of, spec.child):
+            raise InputError(source, f"joint '{spec.name}'", "moves no link with mass (M(q) would be singular)")
 
     model = _build_pinocchio(source, root)
     if model.nq != len(specs) or model.nv != len(specs):
@@ -200,6 +245,7 @@ def load_urdf(path: str | Path) -> UrdfArm:
     names = list(model.names)[1:]
     if names != [s.name for s in specs]:
         raise InputError(source, "<robot>", f"Pinocchio joint order {names} differs from the chain")
+    _check_dynamics(source, model)
     return UrdfArm(path=source, name=root.get("name") or source.stem, joints=tuple(specs),
                    model=model, sha256=hashlib.sha256(data).hexdigest())
 
@@ -237,7 +283,9 @@ def _joint_spec(source: Path, j: ET.Element) -> JointSpec:
             lower = _num(source, lim, "lower", what + " <limit>", 0.0)
             upper = _num(source, lim, "upper", what + " <limit>", 0.0)
             if not lower < upper:
-                raise InputError(source, what + " <limit>", f"lower {lower:g} rad is not below upper {upper:g} rad")
+                absent = [a for a in ("lower", "upper") if lim.get(a) is None]
+                raise InputError(source, what + " <limit>", f"lower {lower:g} rad is not below upper {upper:g} rad"
+                                 + (f" ({' and '.join(absent)} absent: 0 by the URDF specification)" if absent else ""))
     dyn = j.find("dynamics")
     damping = _num(source, dyn, "damping", what + " <dynamics>", 0.0) if dyn is not None else 0.0
     friction = _num(source, dyn, "friction", what + " <dynamics>", 0.0) if dyn is not None else 0.0
@@ -259,7 +307,55 @@ def _build_pinocchio(source: Path, root: ET.Element) -> pin.Model:
                 lim = ET.SubElement(j, "limit", {"effort": "1e30", "velocity": "1e30"})
             lim.set("lower", "-1e30")
             lim.set("upper", "1e30")
-    try:
-        return pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
-    except Exception as exc:  # noqa: BLE001 - Pinocchio raises plain RuntimeError/ValueError
-        raise InputError(source, "<robot>", f"Pinocchio could not build the model: {exc}") from None
+    xml = ET.tostring(root, encoding="unicode")
+    with _captured_stderr() as log:
+        try:
+            model = pin.buildModelFromXML(xml)
+        except Exception as exc:  # noqa: BLE001 - Pinocchio raises plain RuntimeError/ValueError
+            model, failure = None, str(exc)
+    # urdfdom reports elements it could not read on stderr and carries on without them (an inertial
+    # dropped means wrong dynamics), so any message from it is an error.
+    messages = [ln.strip() for ln in log.text.splitlines() if ln.strip() and not ln.strip().startswith("at line")]
+    if messages:
+        raise InputError(source, "<robot>", "urdfdom (Pinocchio's URDF parser) rejected it: " + "; ".join(
+            m.removeprefix("Error:").strip() for m in messages[:3]))
+    if model is None:
+        raise InputError(source, "<robot>", f"Pinocchio could not build the model: {failure}")
+    return model
+
+
+class _Log:
+    text = ""
+
+
+@contextlib.contextmanager
+def _captured_stderr():
+    """Capture what C++ code writes on file descriptor 2 (urdfdom's console bridge) into ``.text``."""
+    log = _Log()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield log
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            log.text = tmp.read().decode("utf-8", "replace")
+
+
+def _check_dynamics(source: Path, model: pin.Model) -> None:
+    """M(0) finite and positive definite, g(0) finite: a last guard against magnitudes that overflow."""
+    data = model.createData()
+    q = np.zeros(model.nq)
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    g = pin.computeGeneralizedGravity(model, data, q)
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(g))):
+        raise InputError(source, "<robot>", "M(q) or g(q) at q = 0 is not finite: masses, inertias or lengths "
+                                            "are too large for double precision")
+    lam = np.linalg.eigvalsh(M)
+    if not lam[0] > 1e-12 * lam[-1]:
+        raise InputError(source, "<robot>", f"M(q) at q = 0 is singular (eigenvalues {lam[0]:.3g} .. {lam[-1]:.3g} "
+                                            "kg m^2): a joint moves no inertia about its axis")
