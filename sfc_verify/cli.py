@@ -12,7 +12,9 @@ Sub-commands (``sfc-verify COMMAND --help`` explains each):
   bounds     the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, k_h1, k_h2, ...), certified
   simulate   closed-loop simulation of PD+FF, SFC+FF and SFC+ANN: RMS errors, torques, convergence
 
-Exit codes: 0 success (for ``check``: proven), 1 the verdict is not proven, 2 bad input.
+Exit codes: 0 success (for ``check``: proven); 1 ``check``: the verdict is fails or unproven, ``sfc``: analysed
+with --allow-non-sectorial although a guideline fails; 2 bad input (named with its file and key, nothing
+written); 3 ``report --pdf``: the PDF could not be made.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ COMMANDS = ["check", "report", "model", "sfc", "bounds", "simulate"]
 
 
 class _Parser(argparse.ArgumentParser):
-    """Argument errors exit with code 2 and the sub-command's usage (argparse's default too)."""
+    """Argument errors exit with code 2 and the sub-command's usage (see :func:`parse_args`)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,7 +42,19 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"sfc_verify.commands.{name}").register(sub)
+    parser.set_defaults(_subparsers=sub)
     return parser
+
+
+def parse_args(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
+    """Parse ``argv``; an unknown option is reported with the usage of the sub-command it was given to
+    (argparse alone reports it against the top-level usage, which does not list the command's options)."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = getattr(args, "_subparsers", None)
+        target = sub.choices.get(args.command, parser) if sub is not None and args.command else parser
+        target.error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -49,7 +63,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--report"]:
         argv[0] = "report"
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2

@@ -41,3 +41,34 @@ def test_scenario_and_urdf_are_exclusive(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["bounds", "--scenario", "x.toml", "--urdf", "y.urdf"])
     assert exc.value.code == 2
+
+
+class _Stop(Exception):
+    pass
+
+
+@pytest.mark.parametrize("argv, rel_tol, budget", [
+    (["--scenario", "{scenario}"], 0.02, 3.0),                        # the scenario's [analysis]
+    (["--scenario", "{scenario}", "--rel-tol", "0.1", "--budget", "1"], 0.1, 1.0),   # flags win
+    (["--urdf", "cicese_2dof"], 1e-3, 10.0),                            # no scenario: the defaults
+])
+def test_rel_tol_and_budget_come_from_the_scenario(tmp_path, monkeypatch, argv, rel_tol, budget):
+    """QA regression: bounds --scenario used to ignore [analysis].rel_tol and budget_s silently."""
+    import sfc_verify.bounds as bounds
+    from sfc_verify.resources import sim_dir, urdf_dir
+
+    text = (sim_dir() / "paper_cicese.toml").read_text()
+    text = text.replace('urdf = "cicese_2dof.urdf"', f'urdf = "{urdf_dir() / "cicese_2dof.urdf"}"')
+    text = text.replace("rel_tol = 1e-3", "rel_tol = 0.02").replace("budget_s = 10.0", "budget_s = 3.0")
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(text)
+    seen = {}
+
+    def fake(robot, traj, rel_tol, methods, budget_s, trajectory_label):
+        seen.update(rel_tol=rel_tol, budget=budget_s)
+        raise _Stop
+
+    monkeypatch.setattr(bounds, "compute_constants", fake)
+    with pytest.raises(_Stop):
+        main(["bounds", *[a.format(scenario=scenario) for a in argv]])
+    assert seen == {"rel_tol": rel_tol, "budget": budget}

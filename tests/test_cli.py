@@ -53,3 +53,22 @@ def test_python_dash_m_entry_point():
     out = subprocess.run([sys.executable, "-m", "sfc_verify", "model", "--urdf", "ur5_6dof"],
                          capture_output=True, text=True, check=True).stdout
     assert "6 DOF" in out
+
+
+@pytest.mark.parametrize("command", ["check", "report", "model", "sfc", "bounds", "simulate"])
+def test_unknown_option_shows_the_sub_command_usage(capsys, command):
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--no-such-option"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert f"usage: sfc-verify {command}" in err and "unrecognized arguments: --no-such-option" in err
+
+
+def test_json_outputs_have_no_nan_literals(capsys):
+    """model --json and sfc --json (the fast ones) parse under a strict JSON reader."""
+    def reject(name):
+        raise ValueError(name)
+
+    for argv in (["model", "--json", "--urdf", "ur5_6dof"], ["sfc", "--json"]):
+        assert main(argv) == 0
+        json.loads(capsys.readouterr().out, parse_constant=reject)

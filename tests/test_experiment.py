@@ -64,6 +64,12 @@ def _sim(**kw):
     ({"jit": "yes"}, "simulation.jit"),
     ({"angle_unit": "grad"}, "simulation.angle_unit"),
     ({"horizon": 10.0}, "simulation.horizon"),
+    # QA regressions: no TypeError for non-string choices, no run that cannot fit in memory
+    ({"angle_unit": ["deg"]}, "simulation.angle_unit"),
+    ({"integrator": ["rk4"]}, "simulation.integrator"),
+    ({"controller_rate_hz": "NONE"}, "simulation.controller_rate_hz"),
+    ({"horizon_s": 1e9}, "simulation.step_s"),
+    ({"step_s": 1e-12, "horizon_s": 10.0}, "simulation.step_s"),
 ])
 def test_bad_simulation(bad, key):
     with pytest.raises(InputError) as exc:
@@ -101,6 +107,10 @@ def _ctrl(**nn):
     ({"alpha": 7.7}, "controllers.sfc_nn.alpha"),
     ({"pretrain": {"method": "magic"}}, "controllers.sfc_nn.pretrain.method"),
     ({"pretrain": {"seed": -1}}, "controllers.sfc_nn.pretrain.seed"),
+    ({"hidden_neurons": 10**9}, "controllers.sfc_nn.hidden_neurons"),
+    ({"activation": ["tanh"]}, "controllers.sfc_nn.activation"),
+    ({"pretrain": {"seed": 2**70}}, "controllers.sfc_nn.pretrain.seed"),
+    ({"pretrain": {"samples": 10**12}}, "controllers.sfc_nn.pretrain.samples"),
 ])
 def test_bad_controllers(bad, key):
     with pytest.raises(InputError) as exc:
@@ -131,3 +141,9 @@ def test_plant_defaults_from_urdf():
     assert p.mass_scale.tolist() == [1.0, 1.0] and p.saturation
     with pytest.raises(InputError):
         parse_plant({}, 2, np.ones(2), np.ones(2), np.array([150.0, np.inf]), SRC)
+
+
+def test_sfc_ff_takes_no_keys():
+    with pytest.raises(InputError, match=r"\[controllers.sfc_ff\] takes no keys") as exc:
+        parse_controllers({"pd_ff": {"kp_N_m_per_rad": 1.0, "kv_N_m_s_per_rad": 1.0}, "sfc_ff": {"x": 1}}, 2, SRC)
+    assert exc.value.element == "controllers.sfc_ff.x"

@@ -135,6 +135,14 @@ def _bad(raw, **edits):
     ({"rules": [["NB"] * 5] * 4}, "sfc.rules"),
     ({"joints__0__rules": [["NB"] * 5] * 4 + [["NB", "NB", "XX", "Z", "Z"]]}, "sfc.joints[0].rules[4][2]"),
     ({"joints__0__error_sets": {"Z": [[0, 1]]}}, "sfc.joints[0].error_partition"),
+    # QA regressions: non-string values are InputErrors (not TypeError: unhashable), overflowing
+    # magnitudes are rejected instead of giving infinite constants
+    ({"rate_unit": ["deg/s"]}, "sfc.rate_unit"),
+    ({"output_unit": {"a": 1}}, "sfc.output_unit"),
+    ({"inference": ["product"]}, "sfc.inference"),
+    ({"rules": [[["NB"], "NB", "NS", "Z", "Z"]] + [["NB"] * 5] * 4}, "sfc.rules[0][0]"),
+    ({"joints__0__error_partition": [0, 1e-320, 2e-320, 3e-320]}, "sfc.joints[0].error_partition"),
+    ({"joints__0__output": [0.0, 1e308, 1.7e308]}, "sfc.joints[0].output"),
 ])
 def test_bad_input_names_the_key(raw_sfc, edits, key):
     with pytest.raises(InputError) as exc:

@@ -13,6 +13,13 @@ from sfc_verify.resources import urdf_dir
 from sfc_verify.robot.urdf import load_urdf
 
 GOOD = (urdf_dir() / "cicese_2dof.urdf").read_text()
+LINK2 = """  <link name="link2">
+    <inertial>
+      <origin xyz="0 0 -0.048" rpy="0 0 0"/>
+      <mass value="3.88"/>
+      <inertia ixx="0.093" ixy="0" ixz="0" iyy="0.093" iyz="0" izz="0.093"/>
+    </inertial>
+  </link>"""
 
 
 def _write(tmp_path: Path, text: str, name: str = "arm.urdf") -> Path:
@@ -49,6 +56,28 @@ CASES = {
     "not a number": (GOOD.replace('damping="2.288"', 'damping="fast"'), ["joint 'joint1' <dynamics>", "not a number"]),
     "NaN": (GOOD.replace('damping="2.288"', 'damping="nan"'), ["joint 'joint1' <dynamics>", "not finite"]),
     "zero axis": (GOOD.replace('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>', 1), ["joint 'joint1' <axis>", "zero"]),
+    # QA regressions. urdfdom silently drops an <inertial> with a missing off-diagonal or a bad origin
+    # (M(q) then lacks the rotational inertia): they must be errors.
+    "missing ixy": (GOOD.replace('ixx="0.093" ixy="0" ixz="0"', 'ixx="0.093" ixz="0"'),
+                    ["link 'link2' <inertial> <inertia>", "'ixy' is missing"]),
+    "NaN centre of mass": (GOOD.replace('<origin xyz="0 0 -0.048" rpy="0 0 0"/>', '<origin xyz="0 0 nan" rpy="0 0 0"/>'),
+                           ["link 'link2' <inertial> <origin>", "three finite numbers"]),
+    "short joint origin": (GOOD.replace('<origin xyz="0 0 -0.45" rpy="0 0 0"/>', '<origin xyz="0 -0.45" rpy="0 0 0"/>'),
+                           ["joint 'joint2' <origin>", "three finite numbers"]),
+    "infinite rpy": (GOOD.replace('<origin xyz="0 0 -0.45" rpy="0 0 0"/>', '<origin xyz="0 0 -0.45" rpy="0 inf 0"/>'),
+                     ["joint 'joint2' <origin>", "'rpy'"]),
+    "huge mass": (GOOD.replace('<mass value="3.88"/>', '<mass value="1e300"/>'), ["link 'link2'", "outside"]),
+    "tiny mass": (GOOD.replace('<mass value="3.88"/>', '<mass value="1e-300"/>'), ["link 'link2'", "outside"]),
+    "huge offset": (GOOD.replace('<origin xyz="0 0 -0.048" rpy="0 0 0"/>', '<origin xyz="0 0 1e300" rpy="0 0 0"/>'),
+                    ["link 'link2' <inertial> <origin>", "exceeds"]),
+    "last joint moves no mass": (GOOD.replace(LINK2, '  <link name="link2"/>'),
+                                 ["joint 'joint2'", "moves no link with mass"]),
+    "unnamed joint": (GOOD.replace('name="joint2" type', 'type'), ["<joint>", "no name"]),
+    "duplicate joint name": (GOOD.replace('name="joint2"', 'name="joint1"'), ["joint 'joint1'", "defined twice"]),
+    "mimic joint": (GOOD.replace('<dynamics damping="0.175"', '<mimic joint="joint1"/><dynamics damping="0.175"'),
+                    ["joint 'joint2' <mimic>", "not supported"]),
+    "revolute without bounds": (GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"'),
+                                ["joint 'joint1' <limit>", "absent: 0 by the URDF specification"]),
 }
 
 
@@ -103,3 +132,21 @@ def test_friction_and_limits_read_from_urdf(cicese):
     assert cicese.effort_limit.tolist() == [150.0, 15.0]
     # Pinocchio reads <dynamics damping> too; ours agrees with it.
     assert cicese.model.damping.tolist() == [2.288, 0.175]
+
+
+def test_urdfdom_messages_are_errors_not_noise(tmp_path, capfd):
+    """Whatever urdfdom prints on stderr means it skipped something: an InputError, and no C++ noise."""
+    from sfc_verify.robot import urdf as urdf_module
+
+    # bypass the XML checks that normally catch this first, to exercise the last line of defence
+    text = GOOD.replace('ixx="0.093" ixy="0" ixz="0"', 'ixx="0.093" ixz="0"')
+    root = urdf_module.ET.fromstring(text)
+    with pytest.raises(InputError, match="urdfdom"):
+        urdf_module._build_pinocchio(_write(tmp_path, text), root)
+    assert "Error:" not in capfd.readouterr().err
+
+
+def test_missing_off_diagonal_no_longer_drops_the_inertia(tmp_path):
+    """The old loader accepted a missing ixy and urdfdom then built M without the link's inertia."""
+    good = load_urdf(_write(tmp_path, GOOD, "good.urdf"))
+    assert good.model.inertias[2].inertia[1, 1] == pytest.approx(0.093)

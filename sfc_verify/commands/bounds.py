@@ -10,6 +10,7 @@ import numpy as np
 from sfc_verify.errors import InputError
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
+from sfc_verify.analysis import AnalysisSpec, parse_analysis
 from sfc_verify.inputs import load_checked
 from sfc_verify.trajectory import PaperTrajectory
 from sfc_verify import jsonout
@@ -26,13 +27,17 @@ joint ((i - 1) mod 2) + 1 parameters, and the output says so."""
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bounds", help=HELP, description=DESCRIPTION)
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper scenario)")
+    src.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
     src.add_argument("--urdf", help="URDF file or bundled name (cicese_2dof, ur5_3dof, ur5_6dof)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/bounds/1)")
-    p.add_argument("--rel-tol", type=float, default=1e-3, help="requested relative gap (default: %(default)g)")
-    p.add_argument("--budget", type=float, default=10.0, help="time budget per constant and method, s "
-                   "(default: %(default)g)")
-    p.add_argument("--methods", default=None, help="comma-separated subset of closed_form,interval,sos,sampled")
+    p.add_argument("--rel-tol", type=float, default=None,
+                   help="requested relative gap of each certified enclosure, in (0, 1), dimensionless (default: "
+                        "the scenario's [analysis].rel_tol, else 0.001)")
+    p.add_argument("--budget", type=float, default=None, metavar="SECONDS",
+                   help="time budget per constant and method, s (default: the scenario's [analysis].budget_s, "
+                        "else 10)")
+    p.add_argument("--methods", default=None,
+                   help="comma-separated subset of closed_form,interval,sos,sampled (default: all)")
     p.set_defaults(func=run)
 
 
@@ -52,9 +57,9 @@ def _fmt(x: float | None) -> str:
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.bounds import METHODS, compute_constants
 
-    if not (math.isfinite(args.rel_tol) and 0 < args.rel_tol < 1):
+    if args.rel_tol is not None and not (math.isfinite(args.rel_tol) and 0 < args.rel_tol < 1):
         raise InputError("--rel-tol", "", f"must be in (0, 1), got {args.rel_tol}")
-    if not (math.isfinite(args.budget) and args.budget > 0):
+    if args.budget is not None and not (math.isfinite(args.budget) and args.budget > 0):
         raise InputError("--budget", "", f"must be > 0 s, got {args.budget}")
     methods = None
     if args.methods is not None:
@@ -65,13 +70,17 @@ def run(args: argparse.Namespace) -> int:
                              + f" (choose from {', '.join(METHODS)})")
     if args.urdf is not None:
         robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
+        analysis = AnalysisSpec()
         traj = paper_like_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
     else:
         sc, robot = load_checked(args.scenario)
+        analysis = parse_analysis(sc.section("analysis"), sc.path)
         traj = sc.trajectory
         label = f"scenario {sc.name} ({sc.path.name})"
-    rc = compute_constants(robot, traj, rel_tol=args.rel_tol, methods=methods, budget_s=args.budget,
+    rel_tol = analysis.rel_tol if args.rel_tol is None else args.rel_tol
+    budget = analysis.budget_s if args.budget is None else args.budget
+    rc = compute_constants(robot, traj, rel_tol=rel_tol, methods=methods, budget_s=budget,
                            trajectory_label=label)
     if args.json:
         print(jsonout.dumps(rc.to_dict(), indent=2))

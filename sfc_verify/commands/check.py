@@ -13,15 +13,17 @@ controller: exact) and evaluate the paper's sufficient stability conditions (63)
 for the scenario's gains, with margins, the feasible set of gamma and the verdict:
   proven    all conditions hold on certified constants (exit 0)
   fails     some condition does not hold (exit 1)
-  unproven  they hold only on constants that are not all certified (exit 1)
+  unproven  they hold only on constants that are not all certified, or the fuzzy controller is not
+            sectorial (--allow-non-sectorial) (exit 1)
 Bad input (scenario, URDF, a fuzzy controller that breaks a design guideline) exits 2."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("check", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment)")
+    p.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
     p.add_argument("--json", action="store_true", help="print the whole record as JSON (schema sfc-verify/report/1)")
-    p.add_argument("--simulate", action="store_true", help="also run the closed-loop simulation (empirical k_omega)")
+    p.add_argument("--simulate", action="store_true", help="also run the closed-loop simulation for the empirical k_omega (N m) of the Delta condition "
+                   "(default: no simulation, whatever the scenario's [analysis].simulate says; that key is for the report)")
     p.add_argument("--allow-non-sectorial", action="store_true",
                    help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)")
     p.set_defaults(func=run)

@@ -22,7 +22,7 @@ at the configuration --q (rad unless --deg; default: all zeros)."""
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("model", help=HELP, description=DESCRIPTION)
     p.add_argument("--urdf", default=DEFAULT_URDF, help="URDF file or bundled name (default: %(default)s)")
-    p.add_argument("--q", type=float, nargs="+", metavar="Q", help="joint angles, one per joint")
+    p.add_argument("--q", type=float, nargs="+", metavar="Q", help="joint angles, one per joint (rad, or deg with --deg; default: all 0)")
     p.add_argument("--deg", action="store_true", help="--q is in degrees")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/model/1)")
     p.set_defaults(func=run)

@@ -20,10 +20,11 @@ input, 3 the PDF could not be made (pdflatex missing or failing); after 2 or 3 n
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment)")
-    p.add_argument("--out", default="reports", help="output folder (default: %(default)s)")
+    p.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
+    p.add_argument("--out", default="reports", help="output folder, created if needed; existing report files in it are replaced (default: %(default)s)")
     p.add_argument("--pdf", action="store_true", help="also compile the LaTeX to PDF with pdflatex")
-    p.add_argument("--no-simulate", action="store_true", help="skip the closed-loop simulation")
+    p.add_argument("--no-simulate", action="store_true", help="skip the closed-loop simulation (default: simulate when the scenario's [analysis].simulate "
+                   "is true, as in the bundled scenario)")
     p.add_argument("--allow-non-sectorial", action="store_true",
                    help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)")
     p.set_defaults(func=run)

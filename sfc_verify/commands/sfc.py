@@ -29,11 +29,11 @@ ROWS = (("rho", "rho"), ("zeta_sector", "zeta (P3)"), ("zeta_origin", "zeta (P8)
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sfc", help=HELP, description=DESCRIPTION)
-    p.add_argument("--scenario", default=None, help="scenario TOML file or bundled name (default: paper_cicese.toml)")
+    p.add_argument("--scenario", default=None, help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sfc/1)")
     p.add_argument("--allow-non-sectorial", action="store_true",
                    help="analyse a controller that breaks a guideline anyway (marked 'not sectorial')")
-    p.add_argument("--plot", metavar="DIR", default=None, help="write a control-surface PNG per joint into DIR")
+    p.add_argument("--plot", metavar="DIR", default=None, help="write a control-surface PNG per joint into DIR (created if needed; axes in the scenario's units)")
     p.set_defaults(func=run)
 
 

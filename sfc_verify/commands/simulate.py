@@ -18,10 +18,10 @@ and joint, the RMS position error over the whole run and the steady-state window
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help=HELP, description=DESCRIPTION)
-    p.add_argument("--scenario", default=None, help="scenario file or bundled name (default: paper_cicese)")
+    p.add_argument("--scenario", default=None, help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
     p.add_argument("--controller", default="all", choices=[*CONTROLLERS, "all"], help="controller (default: all)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sim/1)")
-    p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots (errors, torques, weights) to DIR")
+    p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots (errors, torques, weights) to DIR (created if needed)")
     p.set_defaults(func=run)
 
 
