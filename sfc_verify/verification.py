@@ -210,7 +210,7 @@ def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial
         "generated_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "scenario": {"name": sc.name, "description": sc.description, "path": display_path(sc.path),
                      "sha256": _sha256(sc.path), "resolved": _resolved(sc, robot, spec, experiment)},
-        "arm": robot.summary(),
+        "arm": {**robot.summary(), "urdf": display_path(urdf_path)},  # not the install location
         "sfc": {"sectorial": sectorial, "guidelines": guidelines.to_dict(), "constants": sfc_consts.to_dict()},
         "constants": constants.to_dict(),
         "condition_inputs": {v: {k: x.to_dict() for k, x in inputs[v].items()} for v in VARIANTS},
