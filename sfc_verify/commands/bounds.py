@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 import numpy as np
@@ -11,8 +10,10 @@ import numpy as np
 from sfc_verify.errors import InputError
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.scenario import load_scenario
+from sfc_verify.analysis import AnalysisSpec, parse_analysis
+from sfc_verify.inputs import load_checked
 from sfc_verify.trajectory import PaperTrajectory
+from sfc_verify import jsonout
 
 HELP = "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, k_h2, ...)"
 DESCRIPTION = """Compute every robot constant the sufficient stability conditions use, in two variants
@@ -26,13 +27,17 @@ joint ((i - 1) mod 2) + 1 parameters, and the output says so."""
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bounds", help=HELP, description=DESCRIPTION)
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper scenario)")
+    src.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
     src.add_argument("--urdf", help="URDF file or bundled name (cicese_2dof, ur5_3dof, ur5_6dof)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/bounds/1)")
-    p.add_argument("--rel-tol", type=float, default=1e-3, help="requested relative gap (default: %(default)g)")
-    p.add_argument("--budget", type=float, default=10.0, help="time budget per constant and method, s "
-                   "(default: %(default)g)")
-    p.add_argument("--methods", default=None, help="comma-separated subset of closed_form,interval,sos,sampled")
+    p.add_argument("--rel-tol", type=float, default=None,
+                   help="requested relative gap of each certified enclosure, in (0, 1), dimensionless (default: "
+                        "the scenario's [analysis].rel_tol, else 0.001)")
+    p.add_argument("--budget", type=float, default=None, metavar="SECONDS",
+                   help="time budget per constant and method, s (default: the scenario's [analysis].budget_s, "
+                        "else 10)")
+    p.add_argument("--methods", default=None,
+                   help="comma-separated subset of closed_form,interval,sos,sampled (default: all)")
     p.set_defaults(func=run)
 
 
@@ -52,31 +57,33 @@ def _fmt(x: float | None) -> str:
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.bounds import METHODS, compute_constants
 
-    if not (math.isfinite(args.rel_tol) and 0 < args.rel_tol < 1):
+    if args.rel_tol is not None and not (math.isfinite(args.rel_tol) and 0 < args.rel_tol < 1):
         raise InputError("--rel-tol", "", f"must be in (0, 1), got {args.rel_tol}")
-    if not (math.isfinite(args.budget) and args.budget > 0):
+    if args.budget is not None and not (math.isfinite(args.budget) and args.budget > 0):
         raise InputError("--budget", "", f"must be > 0 s, got {args.budget}")
     methods = None
     if args.methods is not None:
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
         bad = [m for m in methods if m not in METHODS]
         if bad or not methods:
-            raise InputError("--methods", "", f"unknown method(s) {bad} (choose from {', '.join(METHODS)})")
+            raise InputError("--methods", "", (f"unknown method(s) {bad}" if bad else "no method given")
+                             + f" (choose from {', '.join(METHODS)})")
     if args.urdf is not None:
         robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
+        analysis = AnalysisSpec()
         traj = paper_like_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
     else:
-        sc = load_scenario(args.scenario)
-        robot = RobotModel.from_urdf(sc.urdf)
+        sc, robot = load_checked(args.scenario)
+        analysis = parse_analysis(sc.section("analysis"), sc.path)
         traj = sc.trajectory
-        if traj.n != robot.n:
-            raise InputError(sc.path, "trajectory", f"has {traj.n} joints, the arm has {robot.n}")
         label = f"scenario {sc.name} ({sc.path.name})"
-    rc = compute_constants(robot, traj, rel_tol=args.rel_tol, methods=methods, budget_s=args.budget,
+    rel_tol = analysis.rel_tol if args.rel_tol is None else args.rel_tol
+    budget = analysis.budget_s if args.budget is None else args.budget
+    rc = compute_constants(robot, traj, rel_tol=rel_tol, methods=methods, budget_s=budget,
                            trajectory_label=label)
     if args.json:
-        print(json.dumps(rc.to_dict(), indent=2))
+        print(jsonout.dumps(rc.to_dict(), indent=2))
         return 0
     print(f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap {rc.rel_tol:g}")
     print(f"  {'name':<15}{'variant':<8}{'value':>13}  {'enclosure':<29}{'unit':<12}{'method':<12}{'certified':<10}{'s':>7}")

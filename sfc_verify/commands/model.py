@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 import numpy as np
@@ -11,6 +10,7 @@ import numpy as np
 from sfc_verify.errors import InputError
 from sfc_verify.resources import DEFAULT_URDF, resolve_urdf
 from sfc_verify.robot.model import RobotModel
+from sfc_verify import jsonout
 
 HELP = "print the joints, masses, friction, limits and M(q), g(q) of a URDF arm"
 DESCRIPTION = """Load a URDF (a path, or the name of a bundled arm: cicese_2dof, ur5_3dof, ur5_6dof),
@@ -22,7 +22,7 @@ at the configuration --q (rad unless --deg; default: all zeros)."""
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("model", help=HELP, description=DESCRIPTION)
     p.add_argument("--urdf", default=DEFAULT_URDF, help="URDF file or bundled name (default: %(default)s)")
-    p.add_argument("--q", type=float, nargs="+", metavar="Q", help="joint angles, one per joint")
+    p.add_argument("--q", type=float, nargs="+", metavar="Q", help="joint angles, one per joint (rad, or deg with --deg; default: all 0)")
     p.add_argument("--deg", action="store_true", help="--q is in degrees")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/model/1)")
     p.set_defaults(func=run)
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         q = np.radians(args.q) if args.deg else np.array(args.q)
     info = robot.summary(q)
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(jsonout.dumps(info, indent=2))
         return 0
     print(f"robot {info['robot']} ({info['dof']} DOF) from {info['urdf']}")
     print(f"  sha256 {info['urdf_sha256']}")
