@@ -217,3 +217,11 @@ def test_a_scenario_that_passes_is_proven(tmp_path, capsys):
     assert "verdict: PROVEN" in capsys.readouterr().out
     scen.write_text(re.sub(r"gamma_per_s = [0-9.]+", f"gamma_per_s = {hi * 1.01!r}", text))
     assert main(["check", "--scenario", str(scen)]) == 1
+
+
+def test_simulate_refuses_a_non_sectorial_sfc(tmp_path, capsys):
+    text, _ = BAD["non-sectorial SFC"]
+    scen = tmp_path / "bad.toml"
+    scen.write_text(text)
+    assert main(["simulate", "--scenario", str(scen), "--controller", "sfc-ff"]) == 2
+    assert "guideline" in capsys.readouterr().err

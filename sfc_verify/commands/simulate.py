@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from sfc_verify.experiment import CONTROLLERS
 from sfc_verify.inputs import load_checked
@@ -22,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", default="all", choices=[*CONTROLLERS, "all"], help="controller (default: all)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sim/1)")
     p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots (errors, torques, weights) to DIR (created if needed)")
+    p.add_argument("--allow-non-sectorial", action="store_true",
+                   help="simulate SFC+FF / SFC+ANN with a fuzzy controller that breaks a design guideline "
+                        "(otherwise exit 2, as for check and report); the output is marked not sectorial")
     p.set_defaults(func=run)
 
 
@@ -32,8 +36,21 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.plots, "--plots")
     scenario, _robot = load_checked(args.scenario)
     controllers = CONTROLLERS if args.controller == "all" else (args.controller,)
+    sectorial = True
+    if any(c != "pd-ff" for c in controllers):
+        from sfc_verify.fuzzy import load_sfc
+        from sfc_verify.fuzzy_guidelines import check_guidelines, require_sectorial
+
+        spec = load_sfc(scenario)
+        report = check_guidelines(spec)
+        if not args.allow_non_sectorial:
+            require_sectorial(spec, report)
+        sectorial = report.sectorial
     res = run_scenario(scenario, controllers=controllers, plot_dir=args.plots)
     d = res.to_dict()
+    d["sectorial"] = sectorial
+    if not sectorial:
+        print("sfc-verify: warning: the fuzzy controller is NOT sectorial (a design guideline fails)", file=sys.stderr)
     if args.json:
         print(jsonout.dumps(d, indent=2))
         return 0
