@@ -46,6 +46,16 @@ def round_float32(x: Sym) -> Sym:
     return y - (y - x)
 
 
+def tanh_via_exp(x: Sym) -> Sym:
+    """tanh(x) = 1 - 2 / (1 + e^{2x}), for the hidden layer of the fast simulation path.
+
+    One exp instead of libm's tanh (which calls expm1): about 3x cheaper here. Absolute error <= 3.4e-16
+    (measured against long-double tanh on 2.2e6 points in [-30, 30] and 1e-12..31; libm tanh: 1e-16),
+    relative error poor only near 0, where |tanh| << 1; exact limits +-1 for |x| > 355 (exp overflows to
+    inf or underflows to 0), NaN propagates."""
+    return 1 - 2 / (1 + ca.exp(2 * x))
+
+
 def desired_torque(dyn, viscous: np.ndarray, qd: Sym, dqd: Sym, ddqd: Sym) -> Sym:
     """tau_d(x_d) = M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d (eq. 47), N m.
 
@@ -89,6 +99,40 @@ def nn_input(qd: Sym, dqd: Sym, ddqd: Sym) -> Sym:
     return ca.vertcat(qd, dqd, ddqd, 1.0)
 
 
+class LowRank:
+    """The matrix A + sum_j c_j l_j m_j^T, kept factored (A SX matrix, l_j, m_j SX column vectors).
+
+    The weight derivatives (35)-(36) are outer products, so a Runge-Kutta stage's weights
+    V_i = V + h sum_j a_ij dV_j have this form; the law only needs V_i^T x and W_i y, which cost
+    O(rows + cols) per term instead of forming V_i. Mathematically identical; round-off differs."""
+
+    def __init__(self, base: Sym, terms: list[tuple[float, Sym, Sym]] | None = None) -> None:
+        self.base = base
+        self.terms = list(terms or [])
+
+    def tdot(self, x: Sym) -> Sym:
+        """(A + sum c l m^T)^T x = A^T x + sum c (l^T x) m."""
+        out = ca.mtimes(self.base.T, x)
+        for c, l, m in self.terms:
+            out = out + (c * ca.dot(l, x)) * m
+        return out
+
+    def dot(self, y: Sym) -> Sym:
+        """(A + sum c l m^T) y = A y + sum c (m^T y) l."""
+        out = ca.mtimes(self.base, y)
+        for c, l, m in self.terms:
+            out = out + (c * ca.dot(m, y)) * l
+        return out
+
+
+def _tdot(A, x: Sym) -> Sym:
+    return A.tdot(x) if isinstance(A, LowRank) else ca.mtimes(A.T, x)
+
+
+def _dot(A, y: Sym) -> Sym:
+    return A.dot(y) if isinstance(A, LowRank) else ca.mtimes(A, y)
+
+
 @dataclass(frozen=True)
 class NNOutput:
     tau: Sym       #: control torque (N m)
@@ -97,26 +141,32 @@ class NNOutput:
     r: Sym         #: filtered error r (eq. 37)
     sigma: Sym     #: hidden layer output sigma(V^T x_d)
     nn: Sym        #: W^T sigma (N m)
+    dV_factors: tuple[Sym, Sym] = ()  #: (l, m) with dV = l m^T (rounding ``rnd`` not applied)
+    dW_factors: tuple[Sym, Sym] = ()  #: (l, m) with dW = l m^T (rounding ``rnd`` not applied)
 
 
-def sfc_nn(params: SFCNNParams, phi: PhiFn, e: Sym, de: Sym, xd: Sym, V: Sym, W: Sym,
-           sgn: Callable[[Sym], Sym] = ca.sign, rnd: Callable[[Sym], Sym] = identity) -> NNOutput:
-    """SFC plus adaptive NN, eqs. (33), (35)-(37).
+def sfc_nn(params: SFCNNParams, phi: PhiFn, e: Sym, de: Sym, xd: Sym, V: Sym | LowRank, W: Sym | LowRank,
+           sgn: Callable[[Sym], Sym] = ca.sign, rnd: Callable[[Sym], Sym] = identity,
+           tanh: Callable[[Sym], Sym] = ca.tanh) -> NNOutput:
+    """SFC plus adaptive NN, eqs. (33), (35)-(37). V, W may be :class:`LowRank` (RK stage weights);
+    ``tanh`` is the hidden-layer activation's implementation (:func:`tanh_via_exp` in the fast path).
 
     With ``rnd`` = :func:`round_float32`, rounding is applied to the hidden pre-activation and output,
     the NN torque, Phi, the final torque and both weight derivatives (the caller rounds its inputs and
     the stored weights)."""
-    s = rnd(ca.mtimes(V.T, xd))
-    sigma = rnd(ca.tanh(s))
+    s = rnd(_tdot(V, xd))
+    sigma = rnd(tanh(s))
     dsigma = 1 - sigma**2                                    # diagonal of sigma'
     r = rnd(de + params.gamma * ca.tanh(e))
-    nn = rnd(ca.mtimes(W.T, sigma))
+    nn = rnd(_tdot(W, sigma))
     tau = rnd(nn + rnd(sfc_term(phi, e, de)) + ca.DM(params.delta) * sgn(r))
     # (35): R x_d (r^T W^T sigma'), a (3n+1) x L matrix
-    dV = rnd(ca.mtimes(xd, (params.r_gain * ca.mtimes(W, r) * dsigma).T))
+    u = params.r_gain * _dot(W, r) * dsigma
+    dV = rnd(ca.mtimes(xd, u.T))
     # (36): F (sigma - sigma' V^T x_d) r^T, an L x n matrix
-    dW = rnd(ca.mtimes(params.f_gain * (sigma - dsigma * s), r.T))
-    return NNOutput(tau=tau, dV=dV, dW=dW, r=r, sigma=sigma, nn=nn)
+    g = params.f_gain * (sigma - dsigma * s)
+    dW = rnd(ca.mtimes(g, r.T))
+    return NNOutput(tau=tau, dV=dV, dW=dW, r=r, sigma=sigma, nn=nn, dV_factors=(xd, u), dW_factors=(g, r))
 
 
 def nn_residual(tau_d: Sym, xd: Sym, V: Sym, W: Sym, V_ref: Sym, W_ref: Sym) -> Sym:

@@ -186,6 +186,9 @@ class LoopSymbols:
     log: ca.Function      #: (t, q, dq, tau_cmd) -> y = [q~, dq~, tau_cmd]  (every step)
     slow_log: ca.Function  #: (t, q, dq, z, P) -> [omega_nn, |V|_F, |W|_F]  (once per chunk)
     ny: int
+    #: sfc-nn in float64 only: (t, q, dq, V, W) -> control.NNOutput, V and W matrices or control.LowRank;
+    #: the same law as ``ctrl``, used by :func:`lowrank_rk_step`.
+    nn_law: Callable | None = None
 
 
 def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float32: bool = False) -> LoopSymbols:
@@ -211,10 +214,16 @@ def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float
     # --- controller (inputs as the controller sees them)
     qm, dqm, qdm, dqdm, ddqdm = (rnd(v) for v in (q, dq, qd, dqd, ddqd))
     e, de = rnd(qdm - qm), rnd(dqdm - dqm)
+    nn_law = None
     if controller == "sfc-nn":
         V, W = control.unpack_weights(rnd(z), n, nn.hidden)      # weights as stored by the controller
         out = control.sfc_nn(nn, phi, e, de, control.nn_input(qdm, dqdm, ddqdm), V, W, sgn=sgn, rnd=rnd)
         tau, dz = out.tau, ca.vertcat(ca.vec(out.dV), ca.vec(out.dW))
+        if not float32:
+            def nn_law(tt, qq, dqq, VV, WW):
+                xq, xdq, xddq = (ca.vertcat(*v) for v in traj.evaluate(tt, ca))
+                return control.sfc_nn(nn, phi, xq - qq, xdq - dqq, control.nn_input(xq, xdq, xddq), VV, WW, sgn=sgn,
+                                      tanh=control.tanh_via_exp)
     else:
         tau_d = rnd(control.desired_torque(setup.dyn, setup.robot.viscous, qdm, dqdm, ddqdm))
         tau = rnd(control.pd_ff(exp.controllers.pd_ff, e, de, tau_d) if controller == "pd-ff"
@@ -241,7 +250,7 @@ def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float
     else:
         omega, norms = ca.SX.zeros(n), [ca.SX(0), ca.SX(0)]
     slow = ca.Function("slow_log", [t, q, dq, z, P], [ca.vertcat(omega, *norms)], ["t", "q", "dq", "z", "P"], ["w"])
-    return LoopSymbols(controller, n, nz, np_, ctrl, accel, log, slow, int(y.shape[0]))
+    return LoopSymbols(controller, n, nz, np_, ctrl, accel, log, slow, int(y.shape[0]), nn_law)
 
 
 def continuous_rhs(loop: LoopSymbols) -> ca.Function:
@@ -253,11 +262,52 @@ def continuous_rhs(loop: LoopSymbols) -> ca.Function:
     return ca.Function("rhs", [x, t, P], [ca.vertcat(dq, loop.accel(t, q, dq, tau, P), dz)], ["x", "t", "P"], ["xdot"])
 
 
-def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, int]:
+def lowrank_rk_step(loop: LoopSymbols, hidden: int, x, t, P, h: float, method: str):
+    """One Runge-Kutta step of the SFC+ANN loop with the weight stages kept factored: (x_next, tau(t)).
+
+    Same tableau and same equations as :func:`rk_step` on :func:`continuous_rhs`, but the stage weights
+    V_i = V + h sum_j a_ij x_d,j u_j^T (eq. 35 is an outer product; W likewise by eq. 36) are
+    :class:`control.LowRank`, never formed; only the step's result is. Fewer operations; round-off differs."""
+    n = loop.n
+    c, A, b = TABLEAUS[method]
+    V, W = control.unpack_weights(x[2 * n:], n, hidden)
+    xp = x[:2 * n]
+    ks, fV, fW = [], [], []
+    tau1 = None
+    for i, ci in enumerate(c):
+        xi = xp
+        for j, a in enumerate(A[i]):
+            if a != 0.0:
+                xi = xi + (h * a) * ks[j]
+        Vi = control.LowRank(V, [(h * a, *fV[j]) for j, a in enumerate(A[i]) if a != 0.0])
+        Wi = control.LowRank(W, [(h * a, *fW[j]) for j, a in enumerate(A[i]) if a != 0.0])
+        ti = t + ci * h
+        out = loop.nn_law(ti, xi[:n], xi[n:], Vi, Wi)
+        tau1 = out.tau if tau1 is None else tau1
+        ks.append(ca.vertcat(xi[n:], loop.accel(ti, xi[:n], xi[n:], out.tau, P)))
+        fV.append(out.dV_factors)
+        fW.append(out.dW_factors)
+    for bi, k in zip(b, ks):
+        if bi != 0.0:
+            xp = xp + (h * bi) * k
+    for bi, (l, m) in zip(b, fV):
+        if bi != 0.0:
+            V = V + ca.mtimes((h * bi) * l, m.T)
+    for bi, (l, m) in zip(b, fW):
+        if bi != 0.0:
+            W = W + ca.mtimes((h * bi) * l, m.T)
+    return ca.vertcat(xp, ca.vec(V), ca.vec(W)), tau1
+
+
+def unit_function(loop: LoopSymbols, sim: SimulationSpec, hidden: int | None = None) -> tuple[ca.Function, int]:
     """One step (continuous) or one controller period (discrete): (x, t, P) -> (x_next, Y (ny x K))."""
     n, h = loop.n, sim.step_s
     x, t, P = ca.SX.sym("x", 2 * n + loop.nz), ca.SX.sym("t"), ca.SX.sym("P", loop.np_)
     q, dq, z = x[:n], x[n:2 * n], x[2 * n:]
+    if sim.controller_rate_hz is None and loop.nn_law is not None and hidden is not None:
+        xn, tau = lowrank_rk_step(loop, hidden, x, t, P, h, sim.integrator)
+        xn, y = ca.cse([xn, loop.log(t, q, dq, tau)])
+        return ca.Function("unit", [x, t, P], [xn, y], ["x", "t", "P"], ["x_next", "y"]), 1
     if sim.controller_rate_hz is None:
         rhs = continuous_rhs(loop)
         tau, dz = loop.ctrl(t, q, dq, z, P)
@@ -323,7 +373,7 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
     sim = sim or setup.experiment.simulation
     t0 = time.perf_counter()
     loop = closed_loop(setup, controller, sgn=sgn, float32=sim.controller_float32)
-    unit, K = unit_function(loop, sim)
+    unit, K = unit_function(loop, sim, setup.experiment.controllers.sfc_nn.hidden)
     units = sim.steps // K
     chunk = _chunk(units, max(1, CHUNK_STEPS // K))
     inner = unit.mapaccum("inner", chunk)
