@@ -79,7 +79,13 @@ def rk_step(f: Callable, x, t, h: float, method: str, k1=None):
 #: gcc flags of the JIT. -fno-math-errno / -fno-trapping-math only drop errno and trap semantics and
 #: -ffp-contract=off forbids fused multiply-add, so results are bit-identical to plain -O2 (checked on a
 #: 2 s SFC+ANN run, whose sensitivity would expose any round-off change); about 25 % faster here.
-JIT_FLAGS = ["-O2", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-march=native"]
+#: -fno-plt calls libm (exp, sin, ...) directly instead of through the PLT (~2 %). -std=gnu89 makes
+#: CasADi's runtime define casadi_fmin/fmax as x<y ? x : y (its pre-C99 branch) instead of calling libm's
+#: fmin/fmax (the fuzzy memberships and the saturation use 240 per RK4 step): ~10 % on SFC+ANN. Identical
+#: results for non-NaN arguments (and for a NaN first argument); all three controllers' 10 s runs,
+#: RK4 and DOPRI5, are bit-identical with and without both flags (the chaotic SFC+ANN run included).
+JIT_FLAGS = ["-O2", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-march=native", "-fno-plt",
+             "-std=gnu89"]
 
 
 def c_compiler() -> str | None:
@@ -300,10 +306,23 @@ def lowrank_rk_step(loop: LoopSymbols, hidden: int, x, t, P, h: float, method: s
 
 
 def unit_function(loop: LoopSymbols, sim: SimulationSpec, hidden: int | None = None) -> tuple[ca.Function, int]:
-    """One step (continuous) or one controller period (discrete): (x, t, P) -> (x_next, Y (ny x K))."""
+    """One step (continuous) or one controller period (discrete): (x, t, p) -> (x_next, Y (ny x K)).
+
+    p is the plant block of P only (the reference weights are used by the slow log alone): ``mapaccum``
+    copies its non-accumulated inputs once per step, so a short p saves that copy."""
     n, h = loop.n, sim.step_s
-    x, t, P = ca.SX.sym("x", 2 * n + loop.nz), ca.SX.sym("t"), ca.SX.sym("P", loop.np_)
+    npl = len(PLANT_PARAMS) * n
+    x, t, p = ca.SX.sym("x", 2 * n + loop.nz), ca.SX.sym("t"), ca.SX.sym("p", npl)
+    unused = ca.SX.sym("unused", loop.np_ - npl)
+    P = ca.vertcat(p, unused)
     q, dq, z = x[:n], x[n:2 * n], x[2 * n:]
+    fn, K = _unit_function(loop, sim, hidden, n, h, x, t, P, q, dq, z)
+    if ca.depends_on(ca.vertcat(*(ca.vec(o) for o in fn(x, t, P))), unused):
+        raise AssertionError("a step depends on the reference weights")
+    return ca.Function("unit", [x, t, p], list(fn(x, t, P)), ["x", "t", "p"], ["x_next", "y"]), K
+
+
+def _unit_function(loop, sim, hidden, n, h, x, t, P, q, dq, z) -> tuple[ca.Function, int]:
     if sim.controller_rate_hz is None and loop.nn_law is not None and hidden is not None:
         xn, tau = lowrank_rk_step(loop, hidden, x, t, P, h, sim.integrator)
         xn, y = ca.cse([xn, loop.log(t, q, dq, tau)])
@@ -378,8 +397,8 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
     chunk = _chunk(units, max(1, CHUNK_STEPS // K))
     inner = unit.mapaccum("inner", chunk)
     xs, ts, Ps = ca.MX.sym("x", unit.size1_in(0)), ca.MX.sym("t", 1, chunk), ca.MX.sym("P", loop.np_)
-    X, Y = inner(xs, ts, Ps)
     n = loop.n
+    X, Y = inner(xs, ts, Ps[:len(PLANT_PARAMS) * n])
     slow = loop.slow_log(ts[0], xs[:n], xs[n:2 * n], xs[2 * n:], Ps)
     chunk_fn = ca.Function("chunk", [xs, ts, Ps], [X[:, -1], Y, slow])
     outer = chunk_fn.mapaccum("outer", units // chunk)
