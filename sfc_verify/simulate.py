@@ -395,12 +395,16 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
     unit, K = unit_function(loop, sim, setup.experiment.controllers.sfc_nn.hidden)
     units = sim.steps // K
     chunk = _chunk(units, max(1, CHUNK_STEPS // K))
-    inner = unit.mapaccum("inner", chunk)
     xs, ts, Ps = ca.MX.sym("x", unit.size1_in(0)), ca.MX.sym("t", 1, chunk), ca.MX.sym("P", loop.np_)
     n = loop.n
-    X, Y = inner(xs, ts, Ps[:len(PLANT_PARAMS) * n])
+    # the chunk as an explicit chain of calls (not mapaccum, which would copy p and every step's state)
+    p_plant, xk, ys = Ps[:len(PLANT_PARAMS) * n], xs, []
+    for k in range(chunk):
+        xk, yk = unit(xk, ts[k], p_plant)
+        ys.append(yk)
+    X, Y = xk, ca.horzcat(*ys)
     slow = loop.slow_log(ts[0], xs[:n], xs[n:2 * n], xs[2 * n:], Ps)
-    chunk_fn = ca.Function("chunk", [xs, ts, Ps], [X[:, -1], Y, slow])
+    chunk_fn = ca.Function("chunk", [xs, ts, Ps], [X, Y, slow])
     outer = chunk_fn.mapaccum("outer", units // chunk)
     compiler = c_compiler()
     use_jit = sim.jit == "on" or (sim.jit == "auto" and compiler is not None)
