@@ -13,8 +13,8 @@ solution), sign exact (sgn(0) = 0). Discrete mode (the paper's rig): the control
 (V_{k+1} = V_k + T dV_k), the plant integrated as above between samples; optionally float32 controller
 arithmetic (:func:`sfc_verify.control.round_float32`).
 
-One step (or controller period) is a CasADi Function; ``mapaccum`` unrolls it (chunks of steps nested in
-an outer ``mapaccum``, so only one state per chunk is stored), JIT-compiled with the system C compiler
+One step (or controller period) is a CasADi Function; a chunk of steps is an explicit chain of calls to it
+and an outer ``mapaccum`` runs the chunks (only one state per chunk is stored), JIT-compiled with the system C compiler
 when one is found (``jit = "auto"``), interpreted otherwise; the choice is recorded.
 """
 
@@ -353,7 +353,8 @@ def _unit_function(loop, sim, hidden, n, h, x, t, P, q, dq, z) -> tuple[ca.Funct
 
 
 #: Steps per chunk of the nested unrolling (the slow log, omega and weight norms, is taken once per chunk):
-#: 40 steps = 10 ms at 0.25 ms. Measured on the SFC+ANN RK4 run: 10 steps 0.32 s, 40 steps 0.26 s, 200 0.25 s.
+#: 40 steps = 10 ms at 0.25 ms. Measured on the SFC+ANN RK4 run (inner mapaccum, before the rank-1 step):
+#: 10 steps 0.32 s, 40 steps 0.26 s, 200 0.25 s. Changing it changes the slow log's sampling (k_omega).
 CHUNK_STEPS = 40
 
 
@@ -635,7 +636,7 @@ def integration_record(setup: Setup, sim: SimulationSpec, compiled: Sequence[Com
         "controller_arithmetic": "float32 (emulated by rounding)" if sim.controller_float32 else "float64",
         "jit": bool(compiled and compiled[0].jit), "compiler": compiled[0].compiler if compiled else None,
         "jit_setting": sim.jit, "jit_flags": JIT_FLAGS if compiled and compiled[0].jit else None,
-        "unrolled_with": "casadi mapaccum (nested: chunks of steps)",
+        "unrolled_with": "casadi mapaccum over chunks, each an explicit chain of step calls",
         "build_time_s": {c.controller: c.build_time_s for c in compiled},
         "compile_time_s": {c.controller: c.compile_time_s for c in compiled},
         "casadi_version": ca.__version__,
