@@ -13,8 +13,8 @@ solution), sign exact (sgn(0) = 0). Discrete mode (the paper's rig): the control
 (V_{k+1} = V_k + T dV_k), the plant integrated as above between samples; optionally float32 controller
 arithmetic (:func:`sfc_verify.control.round_float32`).
 
-One step (or controller period) is a CasADi Function; ``mapaccum`` unrolls it (chunks of steps nested in
-an outer ``mapaccum``, so only one state per chunk is stored), JIT-compiled with the system C compiler
+One step (or controller period) is a CasADi Function; a chunk of steps is an explicit chain of calls to it
+and an outer ``mapaccum`` runs the chunks (only one state per chunk is stored), JIT-compiled with the system C compiler
 when one is found (``jit = "auto"``), interpreted otherwise; the choice is recorded.
 """
 
@@ -79,7 +79,13 @@ def rk_step(f: Callable, x, t, h: float, method: str, k1=None):
 #: gcc flags of the JIT. -fno-math-errno / -fno-trapping-math only drop errno and trap semantics and
 #: -ffp-contract=off forbids fused multiply-add, so results are bit-identical to plain -O2 (checked on a
 #: 2 s SFC+ANN run, whose sensitivity would expose any round-off change); about 25 % faster here.
-JIT_FLAGS = ["-O2", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-march=native"]
+#: -fno-plt calls libm (exp, sin, ...) directly instead of through the PLT (~2 %). -std=gnu89 makes
+#: CasADi's runtime define casadi_fmin/fmax as x<y ? x : y (its pre-C99 branch) instead of calling libm's
+#: fmin/fmax (the fuzzy memberships and the saturation use 240 per RK4 step): ~10 % on SFC+ANN. Identical
+#: results for non-NaN arguments (and for a NaN first argument); all three controllers' 10 s runs,
+#: RK4 and DOPRI5, are bit-identical with and without both flags (the chaotic SFC+ANN run included).
+JIT_FLAGS = ["-O2", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-march=native", "-fno-plt",
+             "-std=gnu89"]
 
 
 def c_compiler() -> str | None:
@@ -186,6 +192,9 @@ class LoopSymbols:
     log: ca.Function      #: (t, q, dq, tau_cmd) -> y = [q~, dq~, tau_cmd]  (every step)
     slow_log: ca.Function  #: (t, q, dq, z, P) -> [omega_nn, |V|_F, |W|_F]  (once per chunk)
     ny: int
+    #: sfc-nn in float64 only: (t, q, dq, V, W) -> control.NNOutput, V and W matrices or control.LowRank;
+    #: the same law as ``ctrl``, used by :func:`lowrank_rk_step`.
+    nn_law: Callable | None = None
 
 
 def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float32: bool = False) -> LoopSymbols:
@@ -211,10 +220,16 @@ def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float
     # --- controller (inputs as the controller sees them)
     qm, dqm, qdm, dqdm, ddqdm = (rnd(v) for v in (q, dq, qd, dqd, ddqd))
     e, de = rnd(qdm - qm), rnd(dqdm - dqm)
+    nn_law = None
     if controller == "sfc-nn":
         V, W = control.unpack_weights(rnd(z), n, nn.hidden)      # weights as stored by the controller
         out = control.sfc_nn(nn, phi, e, de, control.nn_input(qdm, dqdm, ddqdm), V, W, sgn=sgn, rnd=rnd)
         tau, dz = out.tau, ca.vertcat(ca.vec(out.dV), ca.vec(out.dW))
+        if not float32:
+            def nn_law(tt, qq, dqq, VV, WW):
+                xq, xdq, xddq = (ca.vertcat(*v) for v in traj.evaluate(tt, ca))
+                return control.sfc_nn(nn, phi, xq - qq, xdq - dqq, control.nn_input(xq, xdq, xddq), VV, WW, sgn=sgn,
+                                      tanh=control.tanh_via_exp)
     else:
         tau_d = rnd(control.desired_torque(setup.dyn, setup.robot.viscous, qdm, dqdm, ddqdm))
         tau = rnd(control.pd_ff(exp.controllers.pd_ff, e, de, tau_d) if controller == "pd-ff"
@@ -241,7 +256,7 @@ def closed_loop(setup: Setup, controller: str, sgn: Callable = exact_sign, float
     else:
         omega, norms = ca.SX.zeros(n), [ca.SX(0), ca.SX(0)]
     slow = ca.Function("slow_log", [t, q, dq, z, P], [ca.vertcat(omega, *norms)], ["t", "q", "dq", "z", "P"], ["w"])
-    return LoopSymbols(controller, n, nz, np_, ctrl, accel, log, slow, int(y.shape[0]))
+    return LoopSymbols(controller, n, nz, np_, ctrl, accel, log, slow, int(y.shape[0]), nn_law)
 
 
 def continuous_rhs(loop: LoopSymbols) -> ca.Function:
@@ -253,11 +268,65 @@ def continuous_rhs(loop: LoopSymbols) -> ca.Function:
     return ca.Function("rhs", [x, t, P], [ca.vertcat(dq, loop.accel(t, q, dq, tau, P), dz)], ["x", "t", "P"], ["xdot"])
 
 
-def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, int]:
-    """One step (continuous) or one controller period (discrete): (x, t, P) -> (x_next, Y (ny x K))."""
+def lowrank_rk_step(loop: LoopSymbols, hidden: int, x, t, P, h: float, method: str):
+    """One Runge-Kutta step of the SFC+ANN loop with the weight stages kept factored: (x_next, tau(t)).
+
+    Same tableau and same equations as :func:`rk_step` on :func:`continuous_rhs`, but the stage weights
+    V_i = V + h sum_j a_ij x_d,j u_j^T (eq. 35 is an outer product; W likewise by eq. 36) are
+    :class:`control.LowRank`, never formed; only the step's result is. Fewer operations; round-off differs."""
+    n = loop.n
+    c, A, b = TABLEAUS[method]
+    V, W = control.unpack_weights(x[2 * n:], n, hidden)
+    xp = x[:2 * n]
+    ks, fV, fW = [], [], []
+    tau1 = None
+    for i, ci in enumerate(c):
+        xi = xp
+        for j, a in enumerate(A[i]):
+            if a != 0.0:
+                xi = xi + (h * a) * ks[j]
+        Vi = control.LowRank(V, [(h * a, *fV[j]) for j, a in enumerate(A[i]) if a != 0.0])
+        Wi = control.LowRank(W, [(h * a, *fW[j]) for j, a in enumerate(A[i]) if a != 0.0])
+        ti = t + ci * h
+        out = loop.nn_law(ti, xi[:n], xi[n:], Vi, Wi)
+        tau1 = out.tau if tau1 is None else tau1
+        ks.append(ca.vertcat(xi[n:], loop.accel(ti, xi[:n], xi[n:], out.tau, P)))
+        fV.append(out.dV_factors)
+        fW.append(out.dW_factors)
+    for bi, k in zip(b, ks):
+        if bi != 0.0:
+            xp = xp + (h * bi) * k
+    for bi, (l, m) in zip(b, fV):
+        if bi != 0.0:
+            V = V + ca.mtimes((h * bi) * l, m.T)
+    for bi, (l, m) in zip(b, fW):
+        if bi != 0.0:
+            W = W + ca.mtimes((h * bi) * l, m.T)
+    return ca.vertcat(xp, ca.vec(V), ca.vec(W)), tau1
+
+
+def unit_function(loop: LoopSymbols, sim: SimulationSpec, hidden: int | None = None) -> tuple[ca.Function, int]:
+    """One step (continuous) or one controller period (discrete): (x, t, p) -> (x_next, Y (ny x K)).
+
+    p is the plant block of P only (the reference weights are used by the slow log alone): ``mapaccum``
+    copies its non-accumulated inputs once per step, so a short p saves that copy."""
     n, h = loop.n, sim.step_s
-    x, t, P = ca.SX.sym("x", 2 * n + loop.nz), ca.SX.sym("t"), ca.SX.sym("P", loop.np_)
+    npl = len(PLANT_PARAMS) * n
+    x, t, p = ca.SX.sym("x", 2 * n + loop.nz), ca.SX.sym("t"), ca.SX.sym("p", npl)
+    unused = ca.SX.sym("unused", loop.np_ - npl)
+    P = ca.vertcat(p, unused)
     q, dq, z = x[:n], x[n:2 * n], x[2 * n:]
+    fn, K = _unit_function(loop, sim, hidden, n, h, x, t, P, q, dq, z)
+    if ca.depends_on(ca.vertcat(*(ca.vec(o) for o in fn(x, t, P))), unused):
+        raise AssertionError("a step depends on the reference weights")
+    return ca.Function("unit", [x, t, p], list(fn(x, t, P)), ["x", "t", "p"], ["x_next", "y"]), K
+
+
+def _unit_function(loop, sim, hidden, n, h, x, t, P, q, dq, z) -> tuple[ca.Function, int]:
+    if sim.controller_rate_hz is None and loop.nn_law is not None and hidden is not None:
+        xn, tau = lowrank_rk_step(loop, hidden, x, t, P, h, sim.integrator)
+        xn, y = ca.cse([xn, loop.log(t, q, dq, tau)])
+        return ca.Function("unit", [x, t, P], [xn, y], ["x", "t", "P"], ["x_next", "y"]), 1
     if sim.controller_rate_hz is None:
         rhs = continuous_rhs(loop)
         tau, dz = loop.ctrl(t, q, dq, z, P)
@@ -284,7 +353,8 @@ def unit_function(loop: LoopSymbols, sim: SimulationSpec) -> tuple[ca.Function, 
 
 
 #: Steps per chunk of the nested unrolling (the slow log, omega and weight norms, is taken once per chunk):
-#: 40 steps = 10 ms at 0.25 ms. Measured on the SFC+ANN RK4 run: 10 steps 0.32 s, 40 steps 0.26 s, 200 0.25 s.
+#: 40 steps = 10 ms at 0.25 ms. Measured on the SFC+ANN RK4 run (inner mapaccum, before the rank-1 step):
+#: 10 steps 0.32 s, 40 steps 0.26 s, 200 0.25 s. Changing it changes the slow log's sampling (k_omega).
 CHUNK_STEPS = 40
 
 
@@ -323,15 +393,19 @@ def compile_simulation(setup: Setup, controller: str, sim: SimulationSpec | None
     sim = sim or setup.experiment.simulation
     t0 = time.perf_counter()
     loop = closed_loop(setup, controller, sgn=sgn, float32=sim.controller_float32)
-    unit, K = unit_function(loop, sim)
+    unit, K = unit_function(loop, sim, setup.experiment.controllers.sfc_nn.hidden)
     units = sim.steps // K
     chunk = _chunk(units, max(1, CHUNK_STEPS // K))
-    inner = unit.mapaccum("inner", chunk)
     xs, ts, Ps = ca.MX.sym("x", unit.size1_in(0)), ca.MX.sym("t", 1, chunk), ca.MX.sym("P", loop.np_)
-    X, Y = inner(xs, ts, Ps)
     n = loop.n
+    # the chunk as an explicit chain of calls (not mapaccum, which would copy p and every step's state)
+    p_plant, xk, ys = Ps[:len(PLANT_PARAMS) * n], xs, []
+    for k in range(chunk):
+        xk, yk = unit(xk, ts[k], p_plant)
+        ys.append(yk)
+    X, Y = xk, ca.horzcat(*ys)
     slow = loop.slow_log(ts[0], xs[:n], xs[n:2 * n], xs[2 * n:], Ps)
-    chunk_fn = ca.Function("chunk", [xs, ts, Ps], [X[:, -1], Y, slow])
+    chunk_fn = ca.Function("chunk", [xs, ts, Ps], [X, Y, slow])
     outer = chunk_fn.mapaccum("outer", units // chunk)
     compiler = c_compiler()
     use_jit = sim.jit == "on" or (sim.jit == "auto" and compiler is not None)
@@ -562,7 +636,7 @@ def integration_record(setup: Setup, sim: SimulationSpec, compiled: Sequence[Com
         "controller_arithmetic": "float32 (emulated by rounding)" if sim.controller_float32 else "float64",
         "jit": bool(compiled and compiled[0].jit), "compiler": compiled[0].compiler if compiled else None,
         "jit_setting": sim.jit, "jit_flags": JIT_FLAGS if compiled and compiled[0].jit else None,
-        "unrolled_with": "casadi mapaccum (nested: chunks of steps)",
+        "unrolled_with": "casadi mapaccum over chunks, each an explicit chain of step calls",
         "build_time_s": {c.controller: c.build_time_s for c in compiled},
         "compile_time_s": {c.controller: c.compile_time_s for c in compiled},
         "casadi_version": ca.__version__,
