@@ -333,6 +333,16 @@ _SPEC_KEYS = {"error_unit", "rate_unit", "output_unit", "inference", "defuzzific
 _JOINT_KEYS = {"error_partition", "rate_partition", "output", "error_sets", "rate_sets", "outputs", "rules"}
 
 
+def _input_sets(jt: dict, name: str, source: Any, where: str,
+                scale: float) -> tuple[tuple[float, ...] | None, tuple[Membership, ...]]:
+    """(partition or None, memberships) of input ``name`` ("error"/"rate") from ``<name>_partition``
+    (the five-set form) or ``<name>_sets`` (explicit), in SI (``scale`` converts the user's unit)."""
+    if f"{name}_partition" in jt:
+        p = _partition(jt[f"{name}_partition"], source, f"{where}.{name}_partition", scale)
+        return p, five_sets(p)
+    return None, _explicit_sets(jt[f"{name}_sets"], source, f"{where}.{name}_sets", scale)
+
+
 def parse_sfc(table: dict, n_joints: int, source: Any) -> SFCSpec:
     """Parse and validate the ``[sfc]`` section (raw TOML table) for a robot with ``n_joints`` joints.
 
@@ -366,18 +376,8 @@ def parse_sfc(table: dict, n_joints: int, source: Any) -> SFCSpec:
         for form in (("error_partition", "error_sets"), ("rate_partition", "rate_sets"), ("output", "outputs")):
             if (form[0] in jt) == (form[1] in jt):
                 raise InputError(source, f"{where}.{form[0]}", f"give exactly one of {form[0]} / {form[1]}")
-        if "error_partition" in jt:
-            p1 = _partition(jt["error_partition"], source, f"{where}.error_partition", es)
-            err_sets = five_sets(p1)
-        else:
-            p1 = None
-            err_sets = _explicit_sets(jt["error_sets"], source, f"{where}.error_sets", es)
-        if "rate_partition" in jt:
-            p2 = _partition(jt["rate_partition"], source, f"{where}.rate_partition", rs)
-            rate_sets = five_sets(p2)
-        else:
-            p2 = None
-            rate_sets = _explicit_sets(jt["rate_sets"], source, f"{where}.rate_sets", rs)
+        p1, err_sets = _input_sets(jt, "error", source, where, es)
+        p2, rate_sets = _input_sets(jt, "rate", source, where, rs)
         if "output" in jt:
             yv = jt["output"]
             if not isinstance(yv, list) or len(yv) != 3:

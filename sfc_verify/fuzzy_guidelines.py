@@ -233,9 +233,12 @@ def check_guidelines(spec: SFCSpec) -> GuidelineReport:
     return GuidelineReport(tuple(check_joint(j) for j in spec.joints))
 
 
-def require_sectorial(spec: SFCSpec, report: GuidelineReport | None = None) -> GuidelineReport:
-    """The report, or :class:`NotSectorialError` naming the first guideline a joint breaks."""
+def require_sectorial(spec: SFCSpec, report: GuidelineReport | None = None, allow: bool = False) -> GuidelineReport:
+    """The guideline report; unless ``allow`` (``--allow-non-sectorial``), :class:`NotSectorialError`
+    naming the first guideline a joint breaks."""
     report = report or check_guidelines(spec)
+    if allow:
+        return report
     for jg in report.joints:
         if jg.failures:
             f = jg.failures[0]

@@ -19,20 +19,19 @@ from typing import Any
 
 import numpy as np
 
-from sfc_verify import __version__
+from sfc_verify import __version__, whatif
 from sfc_verify.analysis import AnalysisSpec, parse_analysis  # noqa: F401  (re-exported)
 from sfc_verify.bounds.constants import compute_constants
 from sfc_verify.conditions import INPUTS, Quantity, evaluate, feasible_gamma, overall_verdict
 from sfc_verify.experiment import load_experiment
 from sfc_verify.fuzzy import load_sfc
 from sfc_verify.fuzzy_constants import spec_constants
-from sfc_verify.fuzzy_guidelines import check_guidelines, require_sectorial
+from sfc_verify.fuzzy_guidelines import require_sectorial
+from sfc_verify.inputs import load_checked
 from sfc_verify.report.format import VOLATILE_KEYS  # noqa: F401  (re-exported for comparisons)
 from sfc_verify.resources import sim_dir, urdf_dir
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.inputs import load_checked
 from sfc_verify.scenario import Scenario
-from sfc_verify import whatif
 
 SCHEMA = "sfc-verify/report/1"
 VARIANTS = ("book", "tight")
@@ -143,9 +142,7 @@ def verify(scenario: str | Path | Scenario | None = None, *, allow_non_sectorial
     sc, robot = load_checked(scenario)
     analysis = parse_analysis(sc.section("analysis"), sc.path)
     spec = load_sfc(sc)
-    guidelines = check_guidelines(spec)
-    if not allow_non_sectorial:
-        require_sectorial(spec, guidelines)
+    guidelines = require_sectorial(spec, allow=allow_non_sectorial)
     sectorial = guidelines.sectorial
     experiment = load_experiment(sc, robot)
     gamma = experiment.controllers.sfc_nn.gamma

@@ -7,13 +7,14 @@ import math
 
 import numpy as np
 
+from sfc_verify import jsonout
+from sfc_verify.analysis import AnalysisSpec, parse_analysis
+from sfc_verify.commands.common import add_scenario
 from sfc_verify.errors import InputError
+from sfc_verify.inputs import load_checked
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.analysis import AnalysisSpec, parse_analysis
-from sfc_verify.inputs import load_checked
 from sfc_verify.trajectory import PaperTrajectory
-from sfc_verify import jsonout
 
 HELP = "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, k_h2, ...)"
 DESCRIPTION = """Compute every robot constant the sufficient stability conditions use, in two variants
@@ -27,7 +28,7 @@ joint ((i - 1) mod 2) + 1 parameters, and the output says so."""
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bounds", help=HELP, description=DESCRIPTION)
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
+    add_scenario(src)
     src.add_argument("--urdf", help="URDF file or bundled name (cicese_2dof, ur5_3dof, ur5_6dof)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/bounds/1)")
     p.add_argument("--rel-tol", type=float, default=None,

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from sfc_verify.report.format import num
 from sfc_verify import jsonout
+from sfc_verify.commands.common import add_scenario
+from sfc_verify.report.format import num
 
 HELP = "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven, 2 bad input"
 DESCRIPTION = """Compute every constant (robot: book and tight variants with certified enclosures; fuzzy
@@ -20,7 +21,7 @@ Bad input (scenario, URDF, a fuzzy controller that breaks a design guideline) ex
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("check", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
+    add_scenario(p)
     p.add_argument("--json", action="store_true", help="print the whole record as JSON (schema sfc-verify/report/1)")
     p.add_argument("--simulate", action="store_true", help="also run the closed-loop simulation for the empirical k_omega (N m) of the Delta condition "
                    "(default: no simulation, whatever the scenario's [analysis].simulate says; that key is for the report)")

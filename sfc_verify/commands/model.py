@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 
+from sfc_verify import jsonout
 from sfc_verify.errors import InputError
 from sfc_verify.resources import DEFAULT_URDF, resolve_urdf
 from sfc_verify.robot.model import RobotModel
-from sfc_verify import jsonout
 
 HELP = "print the joints, masses, friction, limits and M(q), g(q) of a URDF arm"
 DESCRIPTION = """Load a URDF (a path, or the name of a bundled arm: cicese_2dof, ur5_3dof, ur5_6dof),

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from sfc_verify.commands.common import add_scenario
 from sfc_verify.outdir import check_output_dir
 
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
@@ -20,7 +21,7 @@ input, 3 the PDF could not be made (pdflatex missing or failing); after 2 or 3 n
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("report", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--scenario", help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
+    add_scenario(p)
     p.add_argument("--out", default="reports", help="output folder, created if needed; existing report files in it are replaced (default: %(default)s)")
     p.add_argument("--pdf", action="store_true", help="also compile the LaTeX to PDF with pdflatex")
     p.add_argument("--no-simulate", action="store_true", help="skip the closed-loop simulation (default: simulate when the scenario's [analysis].simulate "

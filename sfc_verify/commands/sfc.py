@@ -6,12 +6,13 @@ import argparse
 import math
 from pathlib import Path
 
+from sfc_verify import jsonout
+from sfc_verify.commands.common import add_scenario
 from sfc_verify.fuzzy import load_sfc
 from sfc_verify.fuzzy_constants import ClosedFormUnavailable, compute_constants
-from sfc_verify.fuzzy_guidelines import check_guidelines, require_sectorial
+from sfc_verify.fuzzy_guidelines import require_sectorial
 from sfc_verify.inputs import load_checked
 from sfc_verify.outdir import check_output_dir
-from sfc_verify import jsonout
 
 HELP = "check the SFC design guidelines and compute its constants rho, zeta, alpha, varphi, delta, beta"
 DESCRIPTION = """Read the [sfc] section of a scenario (default: the paper's experiment), check every design
@@ -29,7 +30,7 @@ ROWS = (("rho", "rho"), ("zeta_sector", "zeta (P3)"), ("zeta_origin", "zeta (P8)
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sfc", help=HELP, description=DESCRIPTION)
-    p.add_argument("--scenario", default=None, help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
+    add_scenario(p)
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sfc/1)")
     p.add_argument("--allow-non-sectorial", action="store_true",
                    help="analyse a controller that breaks a guideline anyway (marked 'not sectorial')")
@@ -46,9 +47,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.plot, "--plot")
     scenario, _robot = load_checked(args.scenario)
     spec = load_sfc(scenario)
-    report = check_guidelines(spec)
-    if not args.allow_non_sectorial:
-        require_sectorial(spec, report)
+    report = require_sectorial(spec, allow=args.allow_non_sectorial)
     sectorial = report.sectorial
     consts, unavailable = [], None
     try:

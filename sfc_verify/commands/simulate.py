@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 
+from sfc_verify import jsonout
+from sfc_verify.commands.common import add_scenario
 from sfc_verify.experiment import CONTROLLERS
 from sfc_verify.inputs import load_checked
 from sfc_verify.outdir import check_output_dir
-from sfc_verify import jsonout
 
 HELP = "simulate PD+FF, SFC+FF and SFC+ANN on the scenario's experiment and print RMS errors"
 DESCRIPTION = """Simulate the closed loop of the scenario (default: the paper's experiment, sim/paper_cicese.toml)
@@ -19,7 +20,7 @@ and joint, the RMS position error over the whole run and the steady-state window
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help=HELP, description=DESCRIPTION)
-    p.add_argument("--scenario", default=None, help="scenario TOML file or bundled name (default: the paper's experiment, sim/paper_cicese.toml)")
+    add_scenario(p)
     p.add_argument("--controller", default="all", choices=[*CONTROLLERS, "all"], help="controller (default: all)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sim/1)")
     p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots (errors, torques, weights) to DIR (created if needed)")
@@ -39,13 +40,9 @@ def run(args: argparse.Namespace) -> int:
     sectorial = True
     if any(c != "pd-ff" for c in controllers):
         from sfc_verify.fuzzy import load_sfc
-        from sfc_verify.fuzzy_guidelines import check_guidelines, require_sectorial
+        from sfc_verify.fuzzy_guidelines import require_sectorial
 
-        spec = load_sfc(scenario)
-        report = check_guidelines(spec)
-        if not args.allow_non_sectorial:
-            require_sectorial(spec, report)
-        sectorial = report.sectorial
+        sectorial = require_sectorial(load_sfc(scenario), allow=args.allow_non_sectorial).sectorial
     res = run_scenario(scenario, controllers=controllers, plot_dir=args.plots)
     d = res.to_dict()
     d["sectorial"] = sectorial
