@@ -1,12 +1,13 @@
-"""Speed of the closed-loop simulation (issue 6). Run: PYTHONPATH=. python benchmarks/bench_simulate.py [--quick]
+"""Speed of the closed-loop simulation (issue 6). Run: PYTHONPATH=. python
+benchmarks/bench_simulate.py [--quick]
 
 Measures, in one process on the same machine:
   * compile time (build + JIT) of the SFC+ANN loop, RK4 and DOPRI5;
   * one 10 s SFC+ANN run at 0.25 ms (40 000 steps), compiled, best of 5 (wall and CPU time);
-  * the straightforward NumPy loop of the same equations and method (tests/reference_integrator.py, RK4),
-    and the ratio;
-  * batch throughput: 100 runs with perturbed plant parameters (mass scale, Coulomb friction), serially
-    and with CasADi's map over 2 threads.
+  * the straightforward NumPy loop of the same equations and method (tests/reference_integrator.py,
+    RK4), and the ratio;
+  * batch throughput: 100 runs with perturbed plant parameters (mass scale, Coulomb friction),
+    serially and with CasADi's map over 2 threads.
 Prints numbers and ratios; asserts nothing (speed is not a unit test).
 """
 
@@ -37,7 +38,9 @@ def best(f, k=5):
 
 
 def main(quick: bool = False) -> None:
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (other processes share them)")
+    print(
+        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (other processes share them)"
+    )
     t0 = time.perf_counter()
     setup = load_setup(None)
     print(f"setup (URDF, CasADi model, NN pre-training): {time.perf_counter() - t0:.2f} s")
@@ -47,31 +50,42 @@ def main(quick: bool = False) -> None:
         sim = replace(setup.experiment.simulation, integrator=method)
         c = compile_simulation(setup, "sfc-nn", sim)
         comp[method] = c
-        print(f"SFC+ANN {method}: build {c.build_time_s:.2f} s, JIT compile {c.compile_time_s:.2f} s "
-              f"(jit={c.jit}, {c.compiler})")
+        print(
+            f"SFC+ANN {method}: build {c.build_time_s:.2f} s, JIT compile {c.compile_time_s:.2f} s "
+            f"(jit={c.jit}, {c.compiler})"
+        )
     runs = {}
     for method, c in comp.items():
         wall, cpu = best(lambda: c.run(x0, P))
         runs[method] = wall
-        print(f"one 10 s SFC+ANN run, {method}, 0.25 ms, {c.sim.steps} steps: wall {wall * 1e3:.1f} ms, "
-              f"CPU {cpu * 1e3:.1f} ms (best of 5); target < 250 ms wall")
+        print(
+            f"one 10 s SFC+ANN run, {method}, 0.25 ms, {c.sim.steps} steps: wall {wall * 1e3:.1f} ms, "
+            f"CPU {cpu * 1e3:.1f} ms (best of 5); target < 250 ms wall"
+        )
     horizon = 1.0 if quick else 10.0
     w = time.perf_counter()
     ref.simulate("sfc-nn", horizon, 2.5e-4, setup.pretrained.V0, setup.pretrained.W0)
     numpy_time = (time.perf_counter() - w) * (10.0 / horizon)
     note = " (1 s run scaled x10)" if quick else ""
-    print(f"straightforward NumPy loop, same equations, RK4, 40 000 steps: {numpy_time:.2f} s{note}")
-    print(f"ratio NumPy / compiled RK4: {numpy_time / runs['rk4']:.0f}x (target >= 200x); "
-          f"NumPy RK4 / compiled DOPRI5: {numpy_time / runs['dopri5']:.0f}x")
+    print(
+        f"straightforward NumPy loop, same equations, RK4, 40 000 steps: {numpy_time:.2f} s{note}"
+    )
+    print(
+        f"ratio NumPy / compiled RK4: {numpy_time / runs['rk4']:.0f}x (target >= 200x); "
+        f"NumPy RK4 / compiled DOPRI5: {numpy_time / runs['dopri5']:.0f}x"
+    )
     # batch: 100 perturbed plants
     rng = np.random.default_rng(0)
     n = setup.n
     Ps = []
     for _ in range(100):
         pl = setup.experiment.plant
-        pl = replace(pl, mass_scale=rng.uniform(0.9, 1.1, n),
-                     coulomb_positive=pl.coulomb_positive * rng.uniform(0.8, 1.2, n),
-                     coulomb_negative=pl.coulomb_negative * rng.uniform(0.8, 1.2, n))
+        pl = replace(
+            pl,
+            mass_scale=rng.uniform(0.9, 1.1, n),
+            coulomb_positive=pl.coulomb_positive * rng.uniform(0.8, 1.2, n),
+            coulomb_negative=pl.coulomb_negative * rng.uniform(0.8, 1.2, n),
+        )
         Ps.append(parameter_vector(setup, pl))
     c = comp["rk4"]
     w = time.perf_counter()
@@ -84,7 +98,9 @@ def main(quick: bool = False) -> None:
     w = time.perf_counter()
     mapped(np.repeat(x0[:, None], 100, axis=1), np.tile(c.tgrid[None, :], (1, 100)), Pm)
     par = time.perf_counter() - w
-    print(f"batch of 100 perturbed runs (RK4), casadi map over 2 threads: {par:.2f} s, {100 / par:.1f} runs/s")
+    print(
+        f"batch of 100 perturbed runs (RK4), casadi map over 2 threads: {par:.2f} s, {100 / par:.1f} runs/s"
+    )
 
 
 if __name__ == "__main__":

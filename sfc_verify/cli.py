@@ -12,9 +12,9 @@ Sub-commands (``sfc-verify COMMAND --help`` explains each):
   bounds     the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, k_h1, k_h2, ...), certified
   simulate   closed-loop simulation of PD+FF, SFC+FF and SFC+ANN: RMS errors, torques, convergence
 
-Exit codes: 0 success (for ``check``: proven); 1 ``check``: the verdict is fails or unproven, ``sfc``: analysed
-with --allow-non-sectorial although a guideline fails; 2 bad input (named with its file and key, nothing
-written); 3 ``report --pdf``: the PDF could not be made.
+Exit codes: 0 success (for ``check``: proven); 1 ``check``: the verdict is fails or unproven,
+``sfc``: analysed with --allow-non-sectorial although a guideline fails; 2 bad input (named with its
+file and key, nothing written); 3 ``report --pdf``: the PDF could not be made.
 """
 
 from __future__ import annotations
@@ -37,7 +37,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="sfc-verify", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _Parser(
+        prog="sfc-verify", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--version", action="version", version=f"sfc-verify {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
@@ -47,12 +49,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def parse_args(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
-    """Parse ``argv``; an unknown option is reported with the usage of the sub-command it was given to
-    (argparse alone reports it against the top-level usage, which does not list the command's options)."""
+    """Parse ``argv``; an unknown option is reported with the usage of the sub-command it was given
+    to (argparse alone reports it against the top-level usage, which does not list the command's
+    options)."""
     args, extra = parser.parse_known_args(argv)
     if extra:
         sub = getattr(args, "_subparsers", None)
-        target = sub.choices.get(args.command, parser) if sub is not None and args.command else parser
+        target = (
+            sub.choices.get(args.command, parser) if sub is not None and args.command else parser
+        )
         target.error(f"unrecognized arguments: {' '.join(extra)}")
     return args
 

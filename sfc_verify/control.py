@@ -1,7 +1,7 @@
 """The three tracking control laws, one CasADi SX definition each (the simulator uses these only).
 
-Notation (paper section 2-4): q~ = q_d - q, dq~ = dq_d - dq (rad, rad/s), x_d = [q_d; dq_d; ddq_d; 1]
-(eq. 34), the desired torque of the *model* the controller knows (eq. 47)
+Notation (paper section 2-4): q~ = q_d - q, dq~ = dq_d - dq (rad, rad/s), x_d = [q_d; dq_d; ddq_d;
+    1] (eq. 34), the desired torque of the *model* the controller knows (eq. 47)
     tau_d(x_d) = M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d        (N m).
 - PD+FF (17):   tau = K_p q~ + K_v dq~ + tau_d
 - SFC+FF [10]:  tau = Phi(q~, dq~) + tau_d
@@ -49,18 +49,24 @@ def round_float32(x: Sym) -> Sym:
 def tanh_via_exp(x: Sym) -> Sym:
     """tanh(x) = 1 - 2 / (1 + e^{2x}), for the hidden layer of the fast simulation path.
 
-    One exp instead of libm's tanh (which calls expm1): about 3x cheaper here. Absolute error <= 3.4e-16
-    (measured against long-double tanh on 2.2e6 points in [-30, 30] and 1e-12..31; libm tanh: 1e-16),
-    relative error poor only near 0, where |tanh| << 1; exact limits +-1 for |x| > 355 (exp overflows to
-    inf or underflows to 0), NaN propagates."""
+    One exp instead of libm's tanh (which calls expm1): about 3x cheaper here. Absolute error <=
+    3.4e-16 (measured against long-double tanh on 2.2e6 points in [-30, 30] and 1e-12..31; libm
+    tanh: 1e-16), relative error poor only near 0, where |tanh| << 1; exact limits +-1 for |x| > 355
+    (exp overflows to inf or underflows to 0), NaN propagates."""
     return 1 - 2 / (1 + ca.exp(2 * x))
 
 
 def desired_torque(dyn, viscous: np.ndarray, qd: Sym, dqd: Sym, ddqd: Sym) -> Sym:
     """tau_d(x_d) = M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d (eq. 47), N m.
 
-    ``dyn`` is a :class:`~sfc_verify.robot.casadi_dynamics.CasadiDynamics`; ``viscous`` the F_v diagonal."""
-    return ca.mtimes(dyn.M(qd), ddqd) + ca.mtimes(dyn.C(qd, dqd), dqd) + dyn.g(qd) + ca.DM(viscous) * dqd
+    ``dyn`` is a :class:`~sfc_verify.robot.casadi_dynamics.CasadiDynamics`; ``viscous`` the F_v
+    diagonal."""
+    return (
+        ca.mtimes(dyn.M(qd), ddqd)
+        + ca.mtimes(dyn.C(qd, dqd), dqd)
+        + dyn.g(qd)
+        + ca.DM(viscous) * dqd
+    )
 
 
 def pd_ff(gains: PDFFGains, e: Sym, de: Sym, tau_d: Sym) -> Sym:
@@ -86,12 +92,14 @@ def nn_shapes(n: int, hidden: int) -> tuple[tuple[int, int], tuple[int, int]]:
 def unpack_weights(z: Sym, n: int, hidden: int) -> tuple[Sym, Sym]:
     """Split the NN state z = [vec(V); vec(W)] into V ((3n+1) x L) and W (L x n)."""
     (a, b), (c, d) = nn_shapes(n, hidden)
-    return ca.reshape(z[: a * b], a, b), ca.reshape(z[a * b: a * b + c * d], c, d)
+    return ca.reshape(z[: a * b], a, b), ca.reshape(z[a * b : a * b + c * d], c, d)
 
 
 def pack_weights(V: np.ndarray, W: np.ndarray) -> np.ndarray:
     """Inverse of :func:`unpack_weights` for NumPy arrays (column-major)."""
-    return np.concatenate([np.asarray(V).reshape(-1, order="F"), np.asarray(W).reshape(-1, order="F")])
+    return np.concatenate(
+        [np.asarray(V).reshape(-1, order="F"), np.asarray(W).reshape(-1, order="F")]
+    )
 
 
 def nn_input(qd: Sym, dqd: Sym, ddqd: Sym) -> Sym:
@@ -135,28 +143,38 @@ def _dot(A, y: Sym) -> Sym:
 
 @dataclass(frozen=True)
 class NNOutput:
-    tau: Sym       #: control torque (N m)
-    dV: Sym        #: dV/dt, eq. (35)
-    dW: Sym        #: dW/dt, eq. (36)
-    r: Sym         #: filtered error r (eq. 37)
-    sigma: Sym     #: hidden layer output sigma(V^T x_d)
-    nn: Sym        #: W^T sigma (N m)
+    tau: Sym  #: control torque (N m)
+    dV: Sym  #: dV/dt, eq. (35)
+    dW: Sym  #: dW/dt, eq. (36)
+    r: Sym  #: filtered error r (eq. 37)
+    sigma: Sym  #: hidden layer output sigma(V^T x_d)
+    nn: Sym  #: W^T sigma (N m)
     dV_factors: tuple[Sym, Sym] = ()  #: (l, m) with dV = l m^T (rounding ``rnd`` not applied)
     dW_factors: tuple[Sym, Sym] = ()  #: (l, m) with dW = l m^T (rounding ``rnd`` not applied)
 
 
-def sfc_nn(params: SFCNNParams, phi: PhiFn, e: Sym, de: Sym, xd: Sym, V: Sym | LowRank, W: Sym | LowRank,
-           sgn: Callable[[Sym], Sym] = ca.sign, rnd: Callable[[Sym], Sym] = identity,
-           tanh: Callable[[Sym], Sym] = ca.tanh) -> NNOutput:
+def sfc_nn(
+    params: SFCNNParams,
+    phi: PhiFn,
+    e: Sym,
+    de: Sym,
+    xd: Sym,
+    V: Sym | LowRank,
+    W: Sym | LowRank,
+    sgn: Callable[[Sym], Sym] = ca.sign,
+    rnd: Callable[[Sym], Sym] = identity,
+    tanh: Callable[[Sym], Sym] = ca.tanh,
+) -> NNOutput:
     """SFC plus adaptive NN, eqs. (33), (35)-(37). V, W may be :class:`LowRank` (RK stage weights);
-    ``tanh`` is the hidden-layer activation's implementation (:func:`tanh_via_exp` in the fast path).
+    ``tanh`` is the hidden-layer activation's implementation (:func:`tanh_via_exp` in the fast
+    path).
 
-    With ``rnd`` = :func:`round_float32`, rounding is applied to the hidden pre-activation and output,
-    the NN torque, Phi, the final torque and both weight derivatives (the caller rounds its inputs and
-    the stored weights)."""
+    With ``rnd`` = :func:`round_float32`, rounding is applied to the hidden pre-activation and
+    output, the NN torque, Phi, the final torque and both weight derivatives (the caller rounds its
+    inputs and the stored weights)."""
     s = rnd(_tdot(V, xd))
     sigma = rnd(tanh(s))
-    dsigma = 1 - sigma**2                                    # diagonal of sigma'
+    dsigma = 1 - sigma**2  # diagonal of sigma'
     r = rnd(de + params.gamma * ca.tanh(e))
     nn = rnd(_tdot(W, sigma))
     tau = rnd(nn + rnd(sfc_term(phi, e, de)) + ca.DM(params.delta) * sgn(r))
@@ -166,7 +184,9 @@ def sfc_nn(params: SFCNNParams, phi: PhiFn, e: Sym, de: Sym, xd: Sym, V: Sym | L
     # (36): F (sigma - sigma' V^T x_d) r^T, an L x n matrix
     g = params.f_gain * (sigma - dsigma * s)
     dW = rnd(ca.mtimes(g, r.T))
-    return NNOutput(tau=tau, dV=dV, dW=dW, r=r, sigma=sigma, nn=nn, dV_factors=(xd, u), dW_factors=(g, r))
+    return NNOutput(
+        tau=tau, dV=dV, dW=dW, r=r, sigma=sigma, nn=nn, dV_factors=(xd, u), dW_factors=(g, r)
+    )
 
 
 def nn_residual(tau_d: Sym, xd: Sym, V: Sym, W: Sym, V_ref: Sym, W_ref: Sym) -> Sym:
@@ -178,5 +198,9 @@ def nn_residual(tau_d: Sym, xd: Sym, V: Sym, W: Sym, V_ref: Sym, W_ref: Sym) -> 
     sigma = ca.tanh(s)
     dsigma = 1 - sigma**2
     Wt, Vt = W_ref - W, V_ref - V
-    return (tau_d - ca.mtimes(W.T, sigma) - ca.mtimes(Wt.T, sigma - dsigma * s)
-            - ca.mtimes(W.T, dsigma * ca.mtimes(Vt.T, xd)))
+    return (
+        tau_d
+        - ca.mtimes(W.T, sigma)
+        - ca.mtimes(Wt.T, sigma - dsigma * s)
+        - ca.mtimes(W.T, dsigma * ca.mtimes(Vt.T, xd))
+    )

@@ -1,16 +1,16 @@
 """The sectorial fuzzy controller (SFC) of ref. [10], one definition for NumPy and CasADi.
 
-Per joint i the SFC maps the position error x1 = q~_i (rad) and the velocity error x2 = dq~_i (rad/s) to a
-torque phi_i(x1, x2) (N m), section 3 of Pizarro-Lerma et al. (2025), Tables 2-4:
+Per joint i the SFC maps the position error x1 = q~_i (rad) and the velocity error x2 = dq~_i
+(rad/s) to a torque phi_i(x1, x2) (N m), section 3 of Pizarro-Lerma et al. (2025), Tables 2-4:
 
     phi = sum_{l1,l2} mu_l1(x1) mu_l2(x2) y_l1l2 / sum_{l1,l2} mu_l1(x1) mu_l2(x2)
 
 (singleton fuzzifier, product inference, centre-average defuzzification; ``inference = "minimum"``
 replaces the product by min and is accepted only so that the guideline checker can reject it).
 
-Every input membership is piecewise linear and constant beyond its first and last breakpoint, so it is
-defined on the whole real line; :func:`parse_sfc` rejects memberships whose sum vanishes anywhere, so
-the centre average never divides by zero.
+Every input membership is piecewise linear and constant beyond its first and last breakpoint, so it
+is defined on the whole real line; :func:`parse_sfc` rejects memberships whose sum vanishes
+anywhere, so the centre average never divides by zero.
 
 Scenario layout (``[sfc]``; units converted once here, everything inside is SI and radians)::
 
@@ -27,11 +27,11 @@ Scenario layout (``[sfc]``; units converted once here, everything inside is SI a
     rate_partition = [P20, P21, P22, P23]
     output = [Y0, Y1, Y2]                    # singletons Z = Y0, PS/NS = +-Y1, PB/NB = +-Y2
 
-A joint may instead give explicit sets, ``error_sets = {NB = [[x, mu], ...], ...}`` (and ``rate_sets``,
-``outputs = {NB = y, ...}``), listed from the most negative to the most positive, and may override
-``rules``. The five-set partition form builds (for P0 <= P1 < P2 < P3, mirrored for x < 0):
-Z = 1 on [-P0, P0], 0 beyond +-P1 (a triangle when P0 = 0); PS = 0 at P0, 1 on [P1, P2], 0 from P3;
-PB = 0 up to P2, 1 from P3 on.
+A joint may instead give explicit sets, ``error_sets = {NB = [[x, mu], ...], ...}`` (and
+``rate_sets``, ``outputs = {NB = y, ...}``), listed from the most negative to the most positive, and
+may override ``rules``. The five-set partition form builds (for P0 <= P1 < P2 < P3, mirrored for x <
+0): Z = 1 on [-P0, P0], 0 beyond +-P1 (a triangle when P0 = 0); PS = 0 at P0, 1 on [P1, P2], 0 from
+P3; PB = 0 up to P2, 1 from P3 on.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 from types import SimpleNamespace
 from typing import Any
 
@@ -56,11 +57,13 @@ DEFUZZIFICATIONS = ("centre_average",)
 #: Set names of the five-set partition form, most negative first.
 FIVE_SETS = ("NB", "NS", "Z", "PS", "PB")
 #: The paper's rule table (Table 2): rows error rate NB..PB, columns error NB..PB.
-PAPER_RULES = (("NB", "NB", "NS", "Z", "Z"),
-               ("NB", "NB", "NS", "Z", "Z"),
-               ("NS", "NS", "Z", "PS", "PS"),
-               ("Z", "Z", "PS", "PB", "PB"),
-               ("Z", "Z", "PS", "PB", "PB"))
+PAPER_RULES = (
+    ("NB", "NB", "NS", "Z", "Z"),
+    ("NB", "NB", "NS", "Z", "Z"),
+    ("NS", "NS", "Z", "PS", "PS"),
+    ("Z", "Z", "PS", "PB", "PB"),
+    ("Z", "Z", "PS", "PB", "PB"),
+)
 
 
 @dataclass(frozen=True)
@@ -79,7 +82,10 @@ class Membership:
 
     def slopes(self) -> tuple[float, ...]:
         """Slope on each segment [x_k, x_k+1] (1/rad or s/rad)."""
-        return tuple((self.mu[k + 1] - self.mu[k]) / (self.x[k + 1] - self.x[k]) for k in range(len(self.x) - 1))
+        return tuple(
+            (self.mu[k + 1] - self.mu[k]) / (self.x[k + 1] - self.x[k])
+            for k in range(len(self.x) - 1)
+        )
 
     def __call__(self, x: Any) -> Any:
         """NumPy evaluation (vectorised)."""
@@ -119,7 +125,8 @@ class SFCJoint:
         rules: rule table by output-set name; rows follow ``rate.sets``, columns ``error.sets``.
         inference: "product" or "minimum".
         defuzzification: "centre_average".
-        partition: the five-set form's (P1 in rad, P2 in rad/s, Y in N m) when given that way, else None.
+        partition: the five-set form's (P1 in rad, P2 in rad/s, Y in N m) when given that way, else
+            None.
     """
 
     index: int
@@ -169,10 +176,12 @@ def _casadi_ops() -> SimpleNamespace:
 
 
 def _membership(m: Membership, x: Any, ops: SimpleNamespace) -> Any:
-    """mu(x) = sum_k mu_k hat_k(x) with the tent basis hat_k of the breakpoints (shoulders at the ends).
+    """mu(x) = sum_k mu_k hat_k(x) with the tent basis hat_k of the breakpoints (shoulders at the
+    ends).
 
-    hat_k(x) = max(0, min((x - x_k-1)/(x_k - x_k-1), (x_k+1 - x)/(x_k+1 - x_k))), so at a breakpoint x_j
-    hat_j = 1 and every other hat is 0 exactly: memberships, hence phi(0, 0) = 0, are exact there.
+    hat_k(x) = max(0, min((x - x_k-1)/(x_k - x_k-1), (x_k+1 - x)/(x_k+1 - x_k))), so at a breakpoint
+    x_j hat_j = 1 and every other hat is 0 exactly: memberships, hence phi(0, 0) = 0, are exact
+    there.
     """
     xs, mus = m.x, m.mu
     n = len(xs)
@@ -185,7 +194,12 @@ def _membership(m: Membership, x: Any, ops: SimpleNamespace) -> Any:
         elif k == n - 1:
             hat = ops.fmin(ops.fmax((x - xs[k - 1]) / (xs[k] - xs[k - 1]), 0.0), 1.0)
         else:
-            hat = ops.fmax(ops.fmin((x - xs[k - 1]) / (xs[k] - xs[k - 1]), (xs[k + 1] - x) / (xs[k + 1] - xs[k])), 0.0)
+            hat = ops.fmax(
+                ops.fmin(
+                    (x - xs[k - 1]) / (xs[k] - xs[k - 1]), (xs[k + 1] - x) / (xs[k + 1] - xs[k])
+                ),
+                0.0,
+            )
         out = out + (hat if mus[k] == 1.0 else mus[k] * hat)
     return out
 
@@ -207,13 +221,15 @@ def _phi(joint: SFCJoint, e: Any, de: Any, ops: SimpleNamespace) -> Any:
 def phi(joint: SFCJoint, e: Any, de: Any) -> np.ndarray:
     """SFC output phi_i(q~, dq~) in N m; e in rad, de in rad/s (NumPy, broadcast).
 
-    Float64 unless an argument has a wider float type (np.longdouble evaluates the same function with
-    less rounding, which the tests use to check tightness where phi(q~) - phi(0) cancels).
+    Float64 unless an argument has a wider float type (np.longdouble evaluates the same function
+    with less rounding, which the tests use to check tightness where phi(q~) - phi(0) cancels).
     """
     dt = np.result_type(np.asarray(e).dtype, np.asarray(de).dtype, np.float64)
     e = np.asarray(e, dtype=dt)
     de = np.asarray(de, dtype=dt)
-    return np.asarray(_phi(joint, e, de, _NUMPY_OPS), dtype=dt) + np.zeros(np.broadcast(e, de).shape, dtype=dt)
+    return np.asarray(_phi(joint, e, de, _NUMPY_OPS), dtype=dt) + np.zeros(
+        np.broadcast(e, de).shape, dtype=dt
+    )
 
 
 def phi_casadi(joint: SFCJoint, e: Any, de: Any) -> Any:
@@ -221,8 +237,9 @@ def phi_casadi(joint: SFCJoint, e: Any, de: Any) -> Any:
     return _phi(joint, e, de, _casadi_ops())
 
 
-def phi_vector(spec: SFCSpec, e: Sequence[Any], de: Sequence[Any],
-               backend: str = "numpy") -> list[Any]:
+def phi_vector(
+    spec: SFCSpec, e: Sequence[Any], de: Sequence[Any], backend: str = "numpy"
+) -> list[Any]:
     """Phi(q~, dq~) = [phi_1(q~_1, dq~_1), ..., phi_n(q~_n, dq~_n)] (backend "numpy" or "casadi")."""
     f: Callable = phi if backend == "numpy" else phi_casadi
     return [f(j, e[i], de[i]) for i, j in enumerate(spec.joints)]
@@ -230,6 +247,7 @@ def phi_vector(spec: SFCSpec, e: Sequence[Any], de: Sequence[Any],
 
 # --------------------------------------------------------------------------------------------------
 # Parsing.
+
 
 def _num(value: Any, source: Any, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -242,7 +260,9 @@ def _num(value: Any, source: Any, key: str) -> float:
 
 def _unit(table: dict, key: str, allowed: dict[str, float], source: Any) -> tuple[str, float]:
     if key not in table:
-        raise InputError(source, f"sfc.{key}", f"required key is missing (one of {sorted(allowed)})")
+        raise InputError(
+            source, f"sfc.{key}", f"required key is missing (one of {sorted(allowed)})"
+        )
     u = choice(table[key], sorted(allowed), source, f"sfc.{key}")
     return u, allowed[u]
 
@@ -254,20 +274,29 @@ def _partition(value: Any, source: Any, key: str, scale: float) -> tuple[float, 
     if not (0.0 <= p[0] and p[0] < p[1] < p[2] < p[3]):
         raise InputError(source, key, f"need 0 <= P0 < P1 < P2 < P3, got {p}")
     si = tuple(v * scale for v in p)
-    _check_resolvable((-si[3], -si[2], -si[1], si[1], si[2], si[3]) + ((si[0],) if si[0] > 0 else ()), source, key)
+    _check_resolvable(
+        (-si[3], -si[2], -si[1], si[1], si[2], si[3]) + ((si[0],) if si[0] > 0 else ()), source, key
+    )
     return si
 
 
 def _check_resolvable(xs: Sequence[float], source: Any, key: str) -> None:
-    """Breakpoints (SI) whose spacing or span overflows double precision make every slope, hence rho,
-    zeta and alpha, infinite or NaN: an InputError instead of silently non-finite constants."""
+    """Breakpoints (SI) whose spacing or span overflows double precision make every slope, hence
+    rho, zeta and alpha, infinite or NaN: an InputError instead of silently non-finite constants."""
     with np.errstate(over="ignore", divide="ignore"):
         gaps = np.diff(np.asarray(xs, dtype=float))
-        bad = (len(xs) > 1 and not np.all(np.isfinite(1.0 / gaps))) or not np.isfinite(xs[-1] - xs[0]) \
+        bad = (
+            (len(xs) > 1 and not np.all(np.isfinite(1.0 / gaps)))
+            or not np.isfinite(xs[-1] - xs[0])
             or not np.isfinite(xs[-1] + xs[0])
+        )
     if bad:
-        raise InputError(source, key, f"breakpoints {list(xs)} (SI) are too close together or too large for "
-                                      "double precision (a membership slope overflows)")
+        raise InputError(
+            source,
+            key,
+            f"breakpoints {list(xs)} (SI) are too close together or too large for "
+            "double precision (a membership slope overflows)",
+        )
 
 
 def five_sets(p: Sequence[float]) -> tuple[Membership, ...]:
@@ -277,11 +306,13 @@ def five_sets(p: Sequence[float]) -> tuple[Membership, ...]:
         z_x, z_mu = (-p1, 0.0, p1), (0.0, 1.0, 0.0)
     else:
         z_x, z_mu = (-p1, -p0, p0, p1), (0.0, 1.0, 1.0, 0.0)
-    return (Membership("NB", (-p3, -p2), (1.0, 0.0)),
-            Membership("NS", (-p3, -p2, -p1, 0.0 - p0), (0.0, 1.0, 1.0, 0.0)),
-            Membership("Z", z_x, z_mu),
-            Membership("PS", (p0, p1, p2, p3), (0.0, 1.0, 1.0, 0.0)),
-            Membership("PB", (p2, p3), (0.0, 1.0)))
+    return (
+        Membership("NB", (-p3, -p2), (1.0, 0.0)),
+        Membership("NS", (-p3, -p2, -p1, 0.0 - p0), (0.0, 1.0, 1.0, 0.0)),
+        Membership("Z", z_x, z_mu),
+        Membership("PS", (p0, p1, p2, p3), (0.0, 1.0, 1.0, 0.0)),
+        Membership("PB", (p2, p3), (0.0, 1.0)),
+    )
 
 
 def _explicit_sets(value: Any, source: Any, key: str, scale: float) -> tuple[Membership, ...]:
@@ -290,11 +321,15 @@ def _explicit_sets(value: Any, source: Any, key: str, scale: float) -> tuple[Mem
     sets = []
     for name, pts in value.items():
         k = f"{key}.{name}"
-        if not isinstance(pts, list) or not pts or not all(isinstance(p, list) and len(p) == 2 for p in pts):
+        if (
+            not isinstance(pts, list)
+            or not pts
+            or not all(isinstance(p, list) and len(p) == 2 for p in pts)
+        ):
             raise InputError(source, k, "expected a non-empty list of [x, mu] pairs")
         xs = [_num(p[0], source, f"{k}[{i}][0]") * scale for i, p in enumerate(pts)]
         mus = [_num(p[1], source, f"{k}[{i}][1]") for i, p in enumerate(pts)]
-        if any(b <= a for a, b in zip(xs, xs[1:])):
+        if any(b <= a for a, b in pairwise(xs)):
             raise InputError(source, k, "breakpoints x must be strictly increasing")
         if any(not 0.0 <= m <= 1.0 for m in mus):
             raise InputError(source, k, "membership values must lie in [0, 1]")
@@ -306,37 +341,74 @@ def _explicit_sets(value: Any, source: Any, key: str, scale: float) -> tuple[Mem
 
 
 def _check_coverage(inp: SFCInput, source: Any, key: str) -> None:
-    """The memberships' sum is piecewise linear: positive everywhere iff positive at every breakpoint."""
+    """The memberships' sum is piecewise linear: positive everywhere iff positive at every
+    breakpoint."""
     pts = inp.breakpoints()
     total = sum(m(pts) for m in inp.sets)
     if np.min(total) <= 0.0:
         x = float(pts[int(np.argmin(total))])
-        raise InputError(source, key, f"no set covers x = {x:.6g} (SI): the centre average would divide by zero")
+        raise InputError(
+            source, key, f"no set covers x = {x:.6g} (SI): the centre average would divide by zero"
+        )
 
 
-def _rules(value: Any, source: Any, key: str, rows: tuple[str, ...], cols: tuple[str, ...],
-           outputs: dict[str, float]) -> tuple[tuple[str, ...], ...]:
+def _rules(
+    value: Any,
+    source: Any,
+    key: str,
+    rows: tuple[str, ...],
+    cols: tuple[str, ...],
+    outputs: dict[str, float],
+) -> tuple[tuple[str, ...], ...]:
     if not isinstance(value, list) or len(value) != len(rows):
-        raise InputError(source, key, f"expected {len(rows)} rows (error-rate sets {', '.join(rows)})")
+        raise InputError(
+            source, key, f"expected {len(rows)} rows (error-rate sets {', '.join(rows)})"
+        )
     out = []
     for r, row in enumerate(value):
         if not isinstance(row, list) or len(row) != len(cols):
-            raise InputError(source, f"{key}[{r}]", f"expected {len(cols)} entries (error sets {', '.join(cols)})")
+            raise InputError(
+                source,
+                f"{key}[{r}]",
+                f"expected {len(cols)} entries (error sets {', '.join(cols)})",
+            )
         for c, name in enumerate(row):
             if not isinstance(name, str) or name not in outputs:
-                raise InputError(source, f"{key}[{r}][{c}]", f"{name!r} is not an output set ({', '.join(outputs)})")
+                raise InputError(
+                    source,
+                    f"{key}[{r}][{c}]",
+                    f"{name!r} is not an output set ({', '.join(outputs)})",
+                )
         out.append(tuple(row))
     return tuple(out)
 
 
-_SPEC_KEYS = {"error_unit", "rate_unit", "output_unit", "inference", "defuzzification", "rules", "joints"}
-_JOINT_KEYS = {"error_partition", "rate_partition", "output", "error_sets", "rate_sets", "outputs", "rules"}
+_SPEC_KEYS = {
+    "error_unit",
+    "rate_unit",
+    "output_unit",
+    "inference",
+    "defuzzification",
+    "rules",
+    "joints",
+}
+_JOINT_KEYS = {
+    "error_partition",
+    "rate_partition",
+    "output",
+    "error_sets",
+    "rate_sets",
+    "outputs",
+    "rules",
+}
 
 
-def _input_sets(jt: dict, name: str, source: Any, where: str,
-                scale: float) -> tuple[tuple[float, ...] | None, tuple[Membership, ...]]:
+def _input_sets(
+    jt: dict, name: str, source: Any, where: str, scale: float
+) -> tuple[tuple[float, ...] | None, tuple[Membership, ...]]:
     """(partition or None, memberships) of input ``name`` ("error"/"rate") from ``<name>_partition``
-    (the five-set form) or ``<name>_sets`` (explicit), in SI (``scale`` converts the user's unit)."""
+    (the five-set form) or ``<name>_sets`` (explicit), in SI (``scale`` converts the user's unit).
+    """
     if f"{name}_partition" in jt:
         p = _partition(jt[f"{name}_partition"], source, f"{where}.{name}_partition", scale)
         return p, five_sets(p)
@@ -344,70 +416,117 @@ def _input_sets(jt: dict, name: str, source: Any, where: str,
 
 
 def parse_sfc(table: dict, n_joints: int, source: Any) -> SFCSpec:
-    """Parse and validate the ``[sfc]`` section (raw TOML table) for a robot with ``n_joints`` joints.
+    """Parse and validate the ``[sfc]`` section (raw TOML table) for a robot with ``n_joints``
+    joints.
 
     Raises:
-        InputError: unknown/missing keys, wrong types, bad partitions, unknown set names, or sets that
-            leave part of the real line uncovered. Guideline violations are *not* errors here: see
-            :mod:`sfc_verify.fuzzy_guidelines`.
+        InputError: unknown/missing keys, wrong types, bad partitions, unknown set names, or sets
+            that leave part of the real line uncovered. Guideline violations are *not* errors here:
+            see :mod:`sfc_verify.fuzzy_guidelines`.
     """
     if not isinstance(table, dict) or not table:
         raise InputError(source, "sfc", "the [sfc] section is missing or empty")
     unknown = sorted(set(table) - _SPEC_KEYS)
     if unknown:
-        raise InputError(source, f"sfc.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(_SPEC_KEYS))})")
+        raise InputError(
+            source, f"sfc.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(_SPEC_KEYS))})"
+        )
     eu, es = _unit(table, "error_unit", ERROR_UNITS, source)
     ru, rs = _unit(table, "rate_unit", RATE_UNITS, source)
     ou, os_ = _unit(table, "output_unit", OUTPUT_UNITS, source)
     inference = choice(table.get("inference", "product"), INFERENCES, source, "sfc.inference")
-    defuzz = choice(table.get("defuzzification", "centre_average"), DEFUZZIFICATIONS, source, "sfc.defuzzification")
+    defuzz = choice(
+        table.get("defuzzification", "centre_average"),
+        DEFUZZIFICATIONS,
+        source,
+        "sfc.defuzzification",
+    )
     joints_raw = table.get("joints")
     if not isinstance(joints_raw, list) or not all(isinstance(j, dict) for j in joints_raw):
-        raise InputError(source, "sfc.joints", "expected an array of tables [[sfc.joints]], one per joint")
+        raise InputError(
+            source, "sfc.joints", "expected an array of tables [[sfc.joints]], one per joint"
+        )
     if len(joints_raw) != n_joints:
-        raise InputError(source, "sfc.joints", f"expected {n_joints} joints (one per robot joint), got {len(joints_raw)}")
+        raise InputError(
+            source,
+            "sfc.joints",
+            f"expected {n_joints} joints (one per robot joint), got {len(joints_raw)}",
+        )
     joints = []
     for i, jt in enumerate(joints_raw):
         where = f"sfc.joints[{i}]"
         unknown = sorted(set(jt) - _JOINT_KEYS)
         if unknown:
-            raise InputError(source, f"{where}.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(_JOINT_KEYS))})")
+            raise InputError(
+                source,
+                f"{where}.{unknown[0]}",
+                f"unknown key (allowed: {', '.join(sorted(_JOINT_KEYS))})",
+            )
         partition = None
-        for form in (("error_partition", "error_sets"), ("rate_partition", "rate_sets"), ("output", "outputs")):
+        for form in (
+            ("error_partition", "error_sets"),
+            ("rate_partition", "rate_sets"),
+            ("output", "outputs"),
+        ):
             if (form[0] in jt) == (form[1] in jt):
-                raise InputError(source, f"{where}.{form[0]}", f"give exactly one of {form[0]} / {form[1]}")
+                raise InputError(
+                    source, f"{where}.{form[0]}", f"give exactly one of {form[0]} / {form[1]}"
+                )
         p1, err_sets = _input_sets(jt, "error", source, where, es)
         p2, rate_sets = _input_sets(jt, "rate", source, where, rs)
         if "output" in jt:
             yv = jt["output"]
             if not isinstance(yv, list) or len(yv) != 3:
-                raise InputError(source, f"{where}.output", f"expected 3 numbers [Y0, Y1, Y2], got {yv!r}")
+                raise InputError(
+                    source, f"{where}.output", f"expected 3 numbers [Y0, Y1, Y2], got {yv!r}"
+                )
             y = tuple(_num(v, source, f"{where}.output[{k}]") * os_ for k, v in enumerate(yv))
             outputs = (("NB", -y[2]), ("NS", -y[1]), ("Z", y[0]), ("PS", y[1]), ("PB", y[2]))
         else:
             y = None
             ot = jt["outputs"]
             if not isinstance(ot, dict) or not ot:
-                raise InputError(source, f"{where}.outputs", "expected a table NAME = singleton value")
-            outputs = tuple((str(k), _num(v, source, f"{where}.outputs.{k}") * os_) for k, v in ot.items())
+                raise InputError(
+                    source, f"{where}.outputs", "expected a table NAME = singleton value"
+                )
+            outputs = tuple(
+                (str(k), _num(v, source, f"{where}.outputs.{k}") * os_) for k, v in ot.items()
+            )
         okey = f"{where}.output" if "output" in jt else f"{where}.outputs"
         if not math.isfinite(2.0 * max(abs(v) for _, v in outputs)):
-            raise InputError(source, okey, "singletons too large for double precision (their differences overflow)")
+            raise InputError(
+                source,
+                okey,
+                "singletons too large for double precision (their differences overflow)",
+            )
         err = SFCInput("error", "rad", err_sets)
         rate = SFCInput("rate", "rad/s", rate_sets)
         _check_coverage(err, source, f"{where}.error")
         _check_coverage(rate, source, f"{where}.rate")
         rules_raw = jt.get("rules", table.get("rules"))
         if rules_raw is None:
-            raise InputError(source, f"{where}.rules", "no rule table (give sfc.rules or a per-joint rules)")
+            raise InputError(
+                source, f"{where}.rules", "no rule table (give sfc.rules or a per-joint rules)"
+            )
         rkey = f"{where}.rules" if "rules" in jt else "sfc.rules"
         rules = _rules(rules_raw, source, rkey, rate.names, err.names, dict(outputs))
         if p1 is not None and p2 is not None and y is not None:
             partition = (p1, p2, y)
-        joints.append(SFCJoint(index=i, error=err, rate=rate, outputs=outputs, rules=rules,
-                               inference=inference, defuzzification=defuzz, partition=partition))
-    return SFCSpec(joints=tuple(joints), source=str(source),
-                   units={"error": eu, "rate": ru, "output": ou})
+        joints.append(
+            SFCJoint(
+                index=i,
+                error=err,
+                rate=rate,
+                outputs=outputs,
+                rules=rules,
+                inference=inference,
+                defuzzification=defuzz,
+                partition=partition,
+            )
+        )
+    return SFCSpec(
+        joints=tuple(joints), source=str(source), units={"error": eu, "rate": ru, "output": ou}
+    )
 
 
 def load_sfc(scenario: Any) -> SFCSpec:

@@ -1,34 +1,34 @@
-"""The SFC constants rho_i, zeta_i, alpha_i, varphi_i, delta, beta_i (paper section 3, Properties 3-8),
-computed from the controller itself, exactly, cell by cell.
+"""The SFC constants rho_i, zeta_i, alpha_i, varphi_i, delta, beta_i (paper section 3, Properties
+3-8), computed from the controller itself, exactly, cell by cell.
 
 Why no sampling is needed. With complementary memberships and product inference the centre-average
-denominator is 1, and every membership is linear between consecutive breakpoints (constant beyond the
-outermost ones). So on every cell of the grid Q x DQ (Q: all error breakpoints, mirrored, and 0; DQ the
-same for the rate) phi is bilinear in (q~, dq~), and on the unbounded cells it is constant in the
-unbounded direction. Then, for each constant:
+denominator is 1, and every membership is linear between consecutive breakpoints (constant beyond
+the outermost ones). So on every cell of the grid Q x DQ (Q: all error breakpoints, mirrored, and 0;
+DQ the same for the rate) phi is bilinear in (q~, dq~), and on the unbounded cells it is constant in
+the unbounded direction. Then, for each constant:
 
 * rho_i = sup_{q~ != 0, dq~} D(q~, dq~) / q~ with D = phi(q~, dq~) - phi(0, dq~) (Property 3, first
-  sector). For fixed q~ the ratio is linear in dq~ on a cell, so extremal at a DQ point; for fixed dq~,
-  D is linear in q~ on a cell, (u + v q)/q is monotone in q, and on the cell touching 0 D(q) = q D(b)/b,
-  a constant ratio. So the sup is the largest D(q_k, dq_j)/q_k over the grid (q_k != 0), or the limit 0
-  at |q~| -> infinity.
+  sector). For fixed q~ the ratio is linear in dq~ on a cell, so extremal at a DQ point; for fixed
+  dq~, D is linear in q~ on a cell, (u + v q)/q is monotone in q, and on the cell touching 0 D(q) =
+  q D(b)/b, a constant ratio. So the sup is the largest D(q_k, dq_j)/q_k over the grid (q_k != 0),
+  or the limit 0 at |q~| -> infinity.
 * zeta_i (Property 3, second sector) likewise with E = phi(q~, dq~) - phi(q~, 0) over dq~; and
   zeta_i (Property 8) = sup |phi(0, dq~)| / |dq~|, one-dimensional, same argument.
-* alpha_i (Property 7) = inf_{q~ != 0, dq~} D(q~, dq~) / tanh(q~). For fixed q~, linear in dq~ on a cell
-  (tanh q~ has the sign of q~), so extremal at a DQ point. For fixed dq~ and q in a cell [a, b] (a >= 0;
-  q < 0 by mirroring), D = u + v q and f(q) = (u + v q)/tanh q has f' = sech^2(q) h(q) / tanh^2(q) with
-  h(q) = v (sinh(2q)/2 - q) - u. Since sinh(2q)/2 - q is strictly increasing on q > 0, h is monotone:
-  for v > 0, f decreases then increases, with a unique interior minimiser where h = 0 (found by Brent's
-  method on the bracketed monotone h); for v <= 0, f is unimodal with its minimum at an end. On [0, b],
-  f = (D(b)/b) q / tanh q with q/tanh q increasing from 1 (limit D(b)/b at 0+); on [a, oo), f = u/tanh q
-  (limit u at infinity when u >= 0).
+* alpha_i (Property 7) = inf_{q~ != 0, dq~} D(q~, dq~) / tanh(q~). For fixed q~, linear in dq~ on a
+  cell (tanh q~ has the sign of q~), so extremal at a DQ point. For fixed dq~ and q in a cell [a, b]
+  (a >= 0; q < 0 by mirroring), D = u + v q and f(q) = (u + v q)/tanh q has f' = sech^2(q) h(q) /
+  tanh^2(q) with h(q) = v (sinh(2q)/2 - q) - u. Since sinh(2q)/2 - q is strictly increasing on q >
+  0, h is monotone: for v > 0, f decreases then increases, with a unique interior minimiser where h
+  = 0 (found by Brent's method on the bracketed monotone h); for v <= 0, f is unimodal with its
+  minimum at an end. On [0, b], f = (D(b)/b) q / tanh q with q/tanh q increasing from 1 (limit
+  D(b)/b at 0+); on [a, oo), f = u/tanh q (limit u at infinity when u >= 0).
 * varphi_i = max |slope| of the zero set of the error input (1/rad); delta = sup |phi| (a bilinear
-  function's extremes on a rectangle are at its vertices); beta_i = 1/2: d/dx[ln cosh x - tanh^2(x)/2]
-  = tanh^3 x, so ln cosh x >= tanh^2(x)/2 with equality only at 0, and ln cosh x / tanh^2 x -> 1/2 as
-  x -> 0, so no larger beta holds (a property of tanh, the same for every joint).
+  function's extremes on a rectangle are at its vertices); beta_i = 1/2: d/dx[ln cosh x -
+  tanh^2(x)/2] = tanh^3 x, so ln cosh x >= tanh^2(x)/2 with equality only at 0, and ln cosh x /
+  tanh^2 x -> 1/2 as x -> 0, so no larger beta holds (a property of tanh, the same for every joint).
 
-Each constant carries a witness (q~ in rad, dq~ in rad/s; x for beta) at which its ratio is within 1e-9
-relative of the bound (exactly attained, or approached on a limit). Method string:
+Each constant carries a witness (q~ in rad, dq~ in rad/s; x for beta) at which its ratio is within
+1e-9 relative of the bound (exactly attained, or approached on a limit). Method string:
 ``"closed_form (cell-wise)"``.
 """
 
@@ -81,7 +81,11 @@ class Constant:
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d["witness"] = None if self.witness is None else {"q_rad": self.witness[0], "dq_rad_s": self.witness[1]}
+        d["witness"] = (
+            None
+            if self.witness is None
+            else {"q_rad": self.witness[0], "dq_rad_s": self.witness[1]}
+        )
         d["value"] = self.value if math.isfinite(self.value) else str(self.value)
         return d
 
@@ -107,8 +111,17 @@ class SFCConstants:
     sectorial: bool = True
 
     def constants(self) -> tuple[Constant, ...]:
-        return (self.rho, self.zeta_sector, self.zeta_origin, self.zeta, self.alpha, self.alpha_eq23,
-                self.varphi, self.delta, self.beta)
+        return (
+            self.rho,
+            self.zeta_sector,
+            self.zeta_origin,
+            self.zeta,
+            self.alpha,
+            self.alpha_eq23,
+            self.varphi,
+            self.delta,
+            self.beta,
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -117,37 +130,50 @@ class SFCConstants:
             "constants": {c.name: c.to_dict() for c in self.constants()},
             "alpha_eq23_disagrees": self.alpha_disagrees,
             "alpha_eq23_unsafe": self.alpha_eq23_unsafe,
-            "alpha_eq23_counterexample": None if self.alpha_eq23_counterexample is None else dict(
-                zip(("q_rad", "dq_rad_s", "ratio_N_m"), self.alpha_eq23_counterexample)),
+            "alpha_eq23_counterexample": None
+            if self.alpha_eq23_counterexample is None
+            else dict(
+                zip(("q_rad", "dq_rad_s", "ratio_N_m"), self.alpha_eq23_counterexample, strict=True)
+            ),
             "properties": {k: {"holds": v[0], "reason": v[1]} for k, v in self.properties.items()},
         }
 
 
 @dataclass(frozen=True)
 class SpecConstants:
-    """Constants of every joint (``sectorial`` False marks a controller analysed despite its guidelines)."""
+    """Constants of every joint (``sectorial`` False marks a controller analysed despite its
+    guidelines)."""
 
     joints: tuple[SFCConstants, ...]
     sectorial: bool = True
 
     def to_dict(self) -> dict[str, Any]:
-        return {"schema": "sfc-verify/sfc-constants/1", "sectorial": self.sectorial, "method": METHOD,
-                "joints": [j.to_dict() for j in self.joints]}
+        return {
+            "schema": "sfc-verify/sfc-constants/1",
+            "sectorial": self.sectorial,
+            "method": METHOD,
+            "joints": [j.to_dict() for j in self.joints],
+        }
 
 
 # --------------------------------------------------------------------------------------------------
 
+
 def _require_closed_form(joint: SFCJoint) -> None:
     if joint.inference != "product":
-        raise ClosedFormUnavailable(f"joint {joint.index + 1}: {joint.inference} inference is not piecewise "
-                                    "bilinear; the cell-wise closed form needs product inference")
+        raise ClosedFormUnavailable(
+            f"joint {joint.index + 1}: {joint.inference} inference is not piecewise "
+            "bilinear; the cell-wise closed form needs product inference"
+        )
     for inp in (joint.error, joint.rate):
         bp = inp.breakpoints()
         x = np.concatenate([bp, [bp[0] - 1.0, bp[-1] + 1.0]])
         total = sum(m(x) for m in inp.sets)
         if np.max(np.abs(total - 1.0)) > 1e-12:
-            raise ClosedFormUnavailable(f"joint {joint.index + 1}: {inp.name} memberships are not complementary; "
-                                        "the centre average is then rational, not bilinear, per cell")
+            raise ClosedFormUnavailable(
+                f"joint {joint.index + 1}: {inp.name} memberships are not complementary; "
+                "the centre average is then rational, not bilinear, per cell"
+            )
 
 
 def _sup_ratio_grid(vals: np.ndarray, den: np.ndarray) -> tuple[float, tuple[int, int] | None]:
@@ -161,8 +187,8 @@ def _sup_ratio_grid(vals: np.ndarray, den: np.ndarray) -> tuple[float, tuple[int
 
 
 def _inf_over_tanh(x: np.ndarray, d: np.ndarray) -> tuple[float, float, bool]:
-    """inf_{q > 0} D(q)/tanh(q) for D piecewise linear on the grid x (x[0] = 0, D(0) = 0), constant on
-    [x[-1], oo). Returns (value, witness q, attained)."""
+    """inf_{q > 0} D(q)/tanh(q) for D piecewise linear on the grid x (x[0] = 0, D(0) = 0), constant
+    on [x[-1], oo). Returns (value, witness q, attained)."""
     cands: list[tuple[float, float, bool]] = []
     # [0, x1]: f = (D(x1)/x1) q/tanh q, q/tanh q increasing from 1
     s = d[1] / x[1]
@@ -210,41 +236,72 @@ def compute_constants(joint: SFCJoint, sectorial: bool = True) -> SFCConstants:
     Q = joint.error.breakpoints()
     DQ = joint.rate.breakpoints()
     qq, dd = np.meshgrid(Q, DQ, indexing="ij")
-    P = phi(joint, qq, dd)                      # P[k, j] = phi(Q[k], DQ[j])
+    P = phi(joint, qq, dd)  # P[k, j] = phi(Q[k], DQ[j])
     k0 = int(np.flatnonzero(Q == 0.0)[0])
     j0 = int(np.flatnonzero(DQ == 0.0)[0])
     nzq = Q != 0.0
     nzd = DQ != 0.0
-    D = P - P[k0][None, :]                      # phi(q, dq) - phi(0, dq)
-    E = P - P[:, j0][:, None]                   # phi(q, dq) - phi(q, 0)
+    D = P - P[k0][None, :]  # phi(q, dq) - phi(0, dq)
+    E = P - P[:, j0][:, None]  # phi(q, dq) - phi(q, 0)
 
     # rho (Property 3, first sector), N m / rad
     val, idx = _sup_ratio_grid(D[nzq], Q[nzq][:, None])
     wq = (float(Q[nzq][idx[0]]), float(DQ[idx[1]])) if idx else (max(FAR, Q[-1]) * 1e3, 0.0)
-    rho = Constant("rho", f"rho_{i}", val, "N m/rad",
-                   "sup over q~ != 0, dq~ of [phi(q~,dq~) - phi(0,dq~)]/q~ (Property 3)", witness=wq,
-                   attained=idx is not None)
+    rho = Constant(
+        "rho",
+        f"rho_{i}",
+        val,
+        "N m/rad",
+        "sup over q~ != 0, dq~ of [phi(q~,dq~) - phi(0,dq~)]/q~ (Property 3)",
+        witness=wq,
+        attained=idx is not None,
+    )
     # zeta (Property 3, second sector), N m s / rad
     val, idx = _sup_ratio_grid(E[:, nzd], DQ[nzd][None, :])
     wz = (float(Q[idx[0]]), float(DQ[nzd][idx[1]])) if idx else (0.0, max(FAR, DQ[-1]) * 1e3)
-    zeta_s = Constant("zeta_sector", f"zeta_{i}", val, "N m s/rad",
-                      "sup over dq~ != 0, q~ of [phi(q~,dq~) - phi(q~,0)]/dq~ (Property 3)", witness=wz,
-                      attained=idx is not None)
+    zeta_s = Constant(
+        "zeta_sector",
+        f"zeta_{i}",
+        val,
+        "N m s/rad",
+        "sup over dq~ != 0, q~ of [phi(q~,dq~) - phi(q~,0)]/dq~ (Property 3)",
+        witness=wz,
+        attained=idx is not None,
+    )
     # zeta (Property 8), N m s / rad
     p0 = P[k0]
     if abs(P[k0, j0]) > 0.0:
-        zeta_o = Constant("zeta_origin", f"zeta_{i}", math.inf, "N m s/rad",
-                          "sup over dq~ != 0 of |phi(0,dq~)|/|dq~| (Property 8)", witness=None,
-                          note="phi(0,0) != 0: no finite zeta")
+        zeta_o = Constant(
+            "zeta_origin",
+            f"zeta_{i}",
+            math.inf,
+            "N m s/rad",
+            "sup over dq~ != 0 of |phi(0,dq~)|/|dq~| (Property 8)",
+            witness=None,
+            note="phi(0,0) != 0: no finite zeta",
+        )
     else:
         r = np.abs(p0[nzd]) / np.abs(DQ[nzd])
         m = int(np.argmax(r))
-        zeta_o = Constant("zeta_origin", f"zeta_{i}", float(r[m]), "N m s/rad",
-                          "sup over dq~ != 0 of |phi(0,dq~)|/|dq~| (Property 8)", witness=(0.0, float(DQ[nzd][m])))
+        zeta_o = Constant(
+            "zeta_origin",
+            f"zeta_{i}",
+            float(r[m]),
+            "N m s/rad",
+            "sup over dq~ != 0 of |phi(0,dq~)|/|dq~| (Property 8)",
+            witness=(0.0, float(DQ[nzd][m])),
+        )
     zb = zeta_s if zeta_s.value >= zeta_o.value else zeta_o
-    zeta = Constant("zeta", f"zeta_{i}", zb.value, "N m s/rad",
-                    "max of the Property 3 and Property 8 zeta: one zeta valid for both", witness=zb.witness,
-                    attained=zb.attained, note="conditions (26)/(80) use Property 8 (zeta_origin)")
+    zeta = Constant(
+        "zeta",
+        f"zeta_{i}",
+        zb.value,
+        "N m s/rad",
+        "max of the Property 3 and Property 8 zeta: one zeta valid for both",
+        witness=zb.witness,
+        attained=zb.attained,
+        note="conditions (26)/(80) use Property 8 (zeta_origin)",
+    )
 
     # alpha (Property 7), N m
     pos = Q >= 0.0
@@ -258,16 +315,28 @@ def compute_constants(joint: SFCJoint, sectorial: bool = True) -> SFCConstants:
         v, w, att = _inf_over_tanh(xn, -D[neg, j][::-1])
         if v < best[0]:
             best = (v, -w, att, float(DQ[j]))
-    alpha = Constant("alpha", f"alpha_{i}", best[0], "N m",
-                     "inf over q~ != 0, dq~ of [phi(q~,dq~) - phi(0,dq~)]/tanh(q~) (Property 7)",
-                     witness=(float(best[1]), float(best[3])), attained=bool(best[2]))
+    alpha = Constant(
+        "alpha",
+        f"alpha_{i}",
+        best[0],
+        "N m",
+        "inf over q~ != 0, dq~ of [phi(q~,dq~) - phi(0,dq~)]/tanh(q~) (Property 7)",
+        witness=(float(best[1]), float(best[3])),
+        attained=bool(best[2]),
+    )
 
     # varphi: sup |mu'| of the error's zero set, 1/rad
     sets = joint.error.sets
     z = max(sets, key=lambda s: float(s(0.0)))
-    varphi = Constant("varphi", f"varphi_{i}", max(abs(s) for s in z.slopes()), "1/rad",
-                      f"sup |d mu_{z.name}/d q~| (Property 7)", witness=None,
-                      note=f"zero set {z.name}; piecewise-linear slopes")
+    varphi = Constant(
+        "varphi",
+        f"varphi_{i}",
+        max(abs(s) for s in z.slopes()),
+        "1/rad",
+        f"sup |d mu_{z.name}/d q~| (Property 7)",
+        witness=None,
+        note=f"zero set {z.name}; piecewise-linear slopes",
+    )
 
     # alpha by eq. (23): varphi * |min adjacent-to-zero-column consequent jump|
     c = joint.consequents
@@ -275,17 +344,26 @@ def compute_constants(joint: SFCJoint, sectorial: bool = True) -> SFCConstants:
     if len(sets) % 2 == 1 and len(sets) >= 3:
         jumps = np.concatenate([c[:, c0 + 1] - c[:, c0], c[:, c0] - c[:, c0 - 1]])
         a23 = varphi.value * abs(float(np.min(jumps)))
-        note23 = (f"varphi_{i} = {varphi.value:.6g} 1/rad times min jump {float(np.min(jumps)):.6g} N m; "
-                  "the slope of phi at q~ = 0, used by the paper as alpha (valid for all q~ only if it is <= alpha)")
+        note23 = (
+            f"varphi_{i} = {varphi.value:.6g} 1/rad times min jump {float(np.min(jumps)):.6g} N m; "
+            "the slope of phi at q~ = 0, used by the paper as alpha (valid for all q~ only if it is <= alpha)"
+        )
     else:
         a23, note23 = math.nan, "no zero column (even number of error sets)"
-    alpha23 = Constant("alpha_eq23", f"alpha_{i} (eq. 23)", a23, "N m",
-                       "paper eq. (23): varphi_i |min consequent jump next to the zero column|",
-                       method="paper formula (23)", witness=None, note=note23)
+    alpha23 = Constant(
+        "alpha_eq23",
+        f"alpha_{i} (eq. 23)",
+        a23,
+        "N m",
+        "paper eq. (23): varphi_i |min consequent jump next to the zero column|",
+        method="paper formula (23)",
+        witness=None,
+        note=note23,
+    )
     disagrees = not (abs(a23 - alpha.value) <= 1e-9 * max(abs(alpha.value), 1e-300))
     unsafe = bool(a23 > alpha.value * (1 + 1e-9))
     counter = _counterexample(Q, DQ, D, a23) if unsafe else None
-    if unsafe and counter is None:   # fall back on alpha's own witness
+    if unsafe and counter is None:  # fall back on alpha's own witness
         wq, wd = alpha.witness
         r = float((phi(joint, wq, wd) - phi(joint, 0.0, wd)) / math.tanh(wq))
         counter = (wq, wd, r) if r < a23 else None
@@ -293,27 +371,54 @@ def compute_constants(joint: SFCJoint, sectorial: bool = True) -> SFCConstants:
     # delta (Property 5): sup |phi|, N m
     kd = np.unravel_index(int(np.argmax(np.abs(P))), P.shape)
     ymax = float(np.max(np.abs([v for _, v in joint.outputs])))
-    delta = Constant("delta", f"delta_{i}", float(np.abs(P[kd])), "N m", "sup |phi(q~,dq~)| (Property 5)",
-                     witness=(float(Q[kd[0]]), float(DQ[kd[1]])),
-                     note=f"max |singleton| = {ymax:.6g} N m (the paper's definition of delta)")
-    beta = Constant("beta", f"beta_{i}", 0.5, "1", "largest beta with ln cosh x >= beta tanh^2 x for all x (eq. 57)",
-                    witness=(NEAR, 0.0), attained=False,
-                    note="d/dx[ln cosh x - tanh^2 x / 2] = tanh^3 x; ratio -> 1/2 as x -> 0")
+    delta = Constant(
+        "delta",
+        f"delta_{i}",
+        float(np.abs(P[kd])),
+        "N m",
+        "sup |phi(q~,dq~)| (Property 5)",
+        witness=(float(Q[kd[0]]), float(DQ[kd[1]])),
+        note=f"max |singleton| = {ymax:.6g} N m (the paper's definition of delta)",
+    )
+    beta = Constant(
+        "beta",
+        f"beta_{i}",
+        0.5,
+        "1",
+        "largest beta with ln cosh x >= beta tanh^2 x for all x (eq. 57)",
+        witness=(NEAR, 0.0),
+        attained=False,
+        note="d/dx[ln cosh x - tanh^2 x / 2] = tanh^3 x; ratio -> 1/2 as x -> 0",
+    )
 
     props = _properties(joint, Q, DQ, P, D, E, k0, j0, alpha.value, zeta_o.value)
-    return SFCConstants(joint=joint.index, rho=rho, zeta_sector=zeta_s, zeta_origin=zeta_o, zeta=zeta,
-                        alpha=alpha, alpha_eq23=alpha23, varphi=varphi, delta=delta, beta=beta,
-                        alpha_disagrees=bool(disagrees), alpha_eq23_unsafe=unsafe,
-                        alpha_eq23_counterexample=counter, properties=props,
-                        sectorial=sectorial)
+    return SFCConstants(
+        joint=joint.index,
+        rho=rho,
+        zeta_sector=zeta_s,
+        zeta_origin=zeta_o,
+        zeta=zeta,
+        alpha=alpha,
+        alpha_eq23=alpha23,
+        varphi=varphi,
+        delta=delta,
+        beta=beta,
+        alpha_disagrees=bool(disagrees),
+        alpha_eq23_unsafe=unsafe,
+        alpha_eq23_counterexample=counter,
+        properties=props,
+        sectorial=sectorial,
+    )
 
 
-def _counterexample(Q: np.ndarray, DQ: np.ndarray, D: np.ndarray,
-                    bound: float) -> tuple[float, float, float] | None:
-    """The point of smallest |q~| among grid vertices and cell midpoints (in q~) where
-    D(q~, dq~)/tanh(q~) < bound: a witness (found by direct evaluation) that bound is not a valid alpha."""
+def _counterexample(
+    Q: np.ndarray, DQ: np.ndarray, D: np.ndarray, bound: float
+) -> tuple[float, float, float] | None:
+    """The point of smallest |q~| among grid vertices and cell midpoints (in q~) where D(q~,
+    dq~)/tanh(q~) < bound: a witness (found by direct evaluation) that bound is not a valid alpha.
+    """
     qm = (Q[:-1] + Q[1:]) / 2
-    Dm = (D[:-1] + D[1:]) / 2                  # D is linear in q~ on each cell
+    Dm = (D[:-1] + D[1:]) / 2  # D is linear in q~ on each cell
     qs = np.concatenate([Q, qm])
     Ds = np.concatenate([D, Dm])
     keep = qs != 0.0
@@ -326,27 +431,46 @@ def _counterexample(Q: np.ndarray, DQ: np.ndarray, D: np.ndarray,
     return float(qs[k[0]]), float(DQ[k[1]]), float(r[k[0], k[1]])
 
 
-def _properties(joint: SFCJoint, Q, DQ, P, D, E, k0: int, j0: int, alpha: float,
-                zeta_o: float) -> dict[str, tuple[bool, str]]:
+def _properties(
+    joint: SFCJoint, Q, DQ, P, D, E, k0: int, j0: int, alpha: float, zeta_o: float
+) -> dict[str, tuple[bool, str]]:
     """Which of Properties 1-8 hold, decided on the grid (bilinear cells, see module docstring)."""
     out: dict[str, tuple[bool, str]] = {}
     out["P1"] = (bool(P[k0, j0] == 0.0), f"phi(0,0) = {P[k0, j0]:.3g} N m")
     scale = max(1.0, float(np.max(np.abs(P))))
-    odd = float(np.max(np.abs(P + P[::-1, ::-1])))   # grids are symmetric: Q[::-1] = -Q
-    out["P2"] = (bool(odd <= 1e-12 * scale), f"max |phi(q,dq) + phi(-q,-dq)| = {odd:.3g} N m on the grid")
+    odd = float(np.max(np.abs(P + P[::-1, ::-1])))  # grids are symmetric: Q[::-1] = -Q
+    out["P2"] = (
+        bool(odd <= 1e-12 * scale),
+        f"max |phi(q,dq) + phi(-q,-dq)| = {odd:.3g} N m on the grid",
+    )
     sq = np.sign(Q)[:, None] * D
     sd = np.sign(DQ)[None, :] * E
     p3q = bool(np.all(sq[Q != 0.0] > 0))
     p3d = bool(np.all(sd[:, DQ != 0.0] > 0))
-    out["P3"] = (p3q and p3d, "q~ [phi(q~,dq~) - phi(0,dq~)] > 0 and dq~ [phi(q~,dq~) - phi(q~,0)] > 0 "
-                 + ("for all nonzero arguments" if p3q and p3d else "fail somewhere (a grid vertex is <= 0)"))
+    out["P3"] = (
+        p3q and p3d,
+        "q~ [phi(q~,dq~) - phi(0,dq~)] > 0 and dq~ [phi(q~,dq~) - phi(q~,0)] > 0 "
+        + (
+            "for all nonzero arguments" if p3q and p3d else "fail somewhere (a grid vertex is <= 0)"
+        ),
+    )
     row = P[:, j0]
     posv, negv = row[Q > 0], row[Q < 0]
-    p4 = bool(P[k0, j0] == 0.0 and (np.all(posv > 0) or np.all(posv < 0)) and (np.all(negv > 0) or np.all(negv < 0)))
+    p4 = bool(
+        P[k0, j0] == 0.0
+        and (np.all(posv > 0) or np.all(posv < 0))
+        and (np.all(negv > 0) or np.all(negv < 0))
+    )
     out["P4"] = (p4, "phi(q~,0) = 0 only at q~ = 0" if p4 else "phi(q~,0) vanishes at some q~ != 0")
     ymax = float(np.max(np.abs([v for _, v in joint.outputs])))
-    out["P5"] = (bool(np.max(np.abs(P)) <= ymax * (1 + 1e-12)), f"|phi| <= max |singleton| = {ymax:.6g} N m")
-    out["P7"] = (bool(alpha > 0), f"alpha = {alpha:.6g} N m " + ("> 0" if alpha > 0 else "<= 0: Property 7 fails"))
+    out["P5"] = (
+        bool(np.max(np.abs(P)) <= ymax * (1 + 1e-12)),
+        f"|phi| <= max |singleton| = {ymax:.6g} N m",
+    )
+    out["P7"] = (
+        bool(alpha > 0),
+        f"alpha = {alpha:.6g} N m " + ("> 0" if alpha > 0 else "<= 0: Property 7 fails"),
+    )
     out["P8"] = (math.isfinite(zeta_o), f"zeta (Property 8) = {zeta_o:.6g} N m s/rad")
     return out
 

@@ -1,10 +1,10 @@
 """The design guidelines of a sectorial fuzzy controller (paper section 3, quoting ref. [10]).
 
-Each guideline is a named check with pass/fail and a one-line reason. Memberships are piecewise linear
-(:mod:`sfc_verify.fuzzy`), so a check at every breakpoint (of all sets, mirrored, plus 0) and at every
-midpoint between them decides it on the whole real line. Numerical comparisons use an absolute
-tolerance of 1e-12 on memberships (dimensionless, in [0, 1]) and on consequents relative to the
-largest singleton, only to absorb the rounding of the degree-to-radian conversion.
+Each guideline is a named check with pass/fail and a one-line reason. Memberships are piecewise
+linear (:mod:`sfc_verify.fuzzy`), so a check at every breakpoint (of all sets, mirrored, plus 0) and
+at every midpoint between them decides it on the whole real line. Numerical comparisons use an
+absolute tolerance of 1e-12 on memberships (dimensionless, in [0, 1]) and on consequents relative to
+the largest singleton, only to absorb the rounding of the degree-to-radian conversion.
 """
 
 from __future__ import annotations
@@ -33,7 +33,8 @@ GUIDELINES = {
 
 @dataclass(frozen=True)
 class GuidelineCheck:
-    """One guideline check: ``name`` (a key of :data:`GUIDELINES`), ``passed`` and a one-line ``reason``."""
+    """One guideline check: ``name`` (a key of :data:`GUIDELINES`), ``passed`` and a one-line
+    ``reason``."""
 
     name: str
     passed: bool
@@ -44,7 +45,12 @@ class GuidelineCheck:
         return GUIDELINES[self.name]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "guideline": self.guideline, "passed": self.passed, "reason": self.reason}
+        return {
+            "name": self.name,
+            "guideline": self.guideline,
+            "passed": self.passed,
+            "reason": self.reason,
+        }
 
 
 @dataclass(frozen=True)
@@ -63,12 +69,17 @@ class JointGuidelines:
         return tuple(c for c in self.checks if not c.passed)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"joint": self.joint + 1, "sectorial": self.passed, "checks": [c.to_dict() for c in self.checks]}
+        return {
+            "joint": self.joint + 1,
+            "sectorial": self.passed,
+            "checks": [c.to_dict() for c in self.checks],
+        }
 
 
 @dataclass(frozen=True)
 class GuidelineReport:
-    """Guideline checks of every joint; ``sectorial`` is True only when every check of every joint passes."""
+    """Guideline checks of every joint; ``sectorial`` is True only when every check of every joint
+    passes."""
 
     joints: tuple[JointGuidelines, ...]
 
@@ -86,6 +97,7 @@ class NotSectorialError(InputError):
 
 # --------------------------------------------------------------------------------------------------
 
+
 def _probe(inp: SFCInput) -> np.ndarray:
     """Breakpoints, midpoints and a point beyond each end (decides any PL property)."""
     bp = inp.breakpoints()
@@ -97,9 +109,14 @@ def _odd(j: SFCJoint) -> GuidelineCheck:
     counts = {"error": len(j.error.sets), "rate": len(j.rate.sets), "output": len(j.outputs)}
     even = [f"{k} has {v}" for k, v in counts.items() if v % 2 == 0]
     if even:
-        return GuidelineCheck("odd_number_of_sets", False, "even number of sets: " + ", ".join(even))
-    return GuidelineCheck("odd_number_of_sets", True,
-                          f"{counts['error']} error, {counts['rate']} rate and {counts['output']} output sets")
+        return GuidelineCheck(
+            "odd_number_of_sets", False, "even number of sets: " + ", ".join(even)
+        )
+    return GuidelineCheck(
+        "odd_number_of_sets",
+        True,
+        f"{counts['error']} error, {counts['rate']} rate and {counts['output']} output sets",
+    )
 
 
 def _symmetric(j: SFCJoint) -> GuidelineCheck:
@@ -112,17 +129,25 @@ def _symmetric(j: SFCJoint) -> GuidelineCheck:
             gap = np.max(np.abs(s(x) - mirror(-x)))
             if gap > TOL:
                 xm = float(x[int(np.argmax(np.abs(s(x) - mirror(-x))))])
-                return GuidelineCheck(name, False, f"{inp.name} set {s.name}(x) != {mirror.name}(-x) at x = {xm:.6g}")
+                return GuidelineCheck(
+                    name, False, f"{inp.name} set {s.name}(x) != {mirror.name}(-x) at x = {xm:.6g}"
+                )
     y = np.array([v for _, v in j.outputs])
     scale = max(1.0, float(np.max(np.abs(y))))
     ys = np.sort(y)
     if np.max(np.abs(ys + ys[::-1])) > TOL * scale:
-        return GuidelineCheck(name, False, f"output singletons {ys.tolist()} are not symmetric about zero")
+        return GuidelineCheck(
+            name, False, f"output singletons {ys.tolist()} are not symmetric about zero"
+        )
     c = j.consequents
     if c.shape == c[::-1, ::-1].shape and np.max(np.abs(c + c[::-1, ::-1])) > TOL * scale:
         r, k = np.unravel_index(int(np.argmax(np.abs(c + c[::-1, ::-1]))), c.shape)
-        return GuidelineCheck(name, False, f"rule table not odd: rule ({j.rate.names[r]}, {j.error.names[k]}) "
-                                           f"is not minus its mirror rule")
+        return GuidelineCheck(
+            name,
+            False,
+            f"rule table not odd: rule ({j.rate.names[r]}, {j.error.names[k]}) "
+            f"is not minus its mirror rule",
+        )
     return GuidelineCheck(name, True, "memberships, singletons and rule table are odd-symmetric")
 
 
@@ -135,15 +160,23 @@ def _complementary(j: SFCJoint) -> GuidelineCheck:
         bad = np.abs(total - 1.0) > TOL
         if np.any(bad):
             xb = float(x[np.argmax(bad)])
-            return GuidelineCheck(name, False, f"{inp.name} memberships sum to {total[np.argmax(bad)]:.6g} "
-                                               f"at x = {xb:.6g}, not 1")
+            return GuidelineCheck(
+                name,
+                False,
+                f"{inp.name} memberships sum to {total[np.argmax(bad)]:.6g} at x = {xb:.6g}, not 1",
+            )
         for col in range(x.size):
             nz = np.flatnonzero(mu[:, col] > TOL)
             if nz.size > 2 or (nz.size == 2 and nz[1] - nz[0] != 1):
                 names = [inp.sets[i].name for i in nz]
-                return GuidelineCheck(name, False, f"{inp.name} sets {names} overlap at x = {x[col]:.6g} "
-                                                   f"(only adjacent sets may)")
-    return GuidelineCheck(name, True, "adjacent memberships sum to 1 everywhere and only neighbours overlap")
+                return GuidelineCheck(
+                    name,
+                    False,
+                    f"{inp.name} sets {names} overlap at x = {x[col]:.6g} (only adjacent sets may)",
+                )
+    return GuidelineCheck(
+        name, True, "adjacent memberships sum to 1 everywhere and only neighbours overlap"
+    )
 
 
 def _unimodal(v: np.ndarray) -> bool:
@@ -159,7 +192,11 @@ def _single_peak(j: SFCJoint) -> GuidelineCheck:
         x = _probe(inp)
         for s in inp.sets:
             if not _unimodal(s(x)):
-                return GuidelineCheck(name, False, f"{inp.name} set {s.name} is not convex (it has more than one hump)")
+                return GuidelineCheck(
+                    name,
+                    False,
+                    f"{inp.name} set {s.name} is not convex (it has more than one hump)",
+                )
         n = len(inp.sets)
         if n % 2 == 0:
             return GuidelineCheck(name, False, f"{inp.name} has no middle (zero) set: {n} sets")
@@ -170,12 +207,17 @@ def _single_peak(j: SFCJoint) -> GuidelineCheck:
         if at0 != 1.0 or np.any(others >= 1.0 - TOL):
             xs = x[x != 0.0][others >= 1.0 - TOL]
             where = f"also 1 at x = {float(xs[0]):.6g}" if xs.size else f"mu(0) = {at0:g}"
-            return GuidelineCheck(name, False, f"{inp.name} zero set {z.name} has no isolated peak at 0 ({where}: "
-                                               f"trapezoid-like)")
+            return GuidelineCheck(
+                name,
+                False,
+                f"{inp.name} zero set {z.name} has no isolated peak at 0 ({where}: trapezoid-like)",
+            )
         for s in inp.sets:
             if s is not z and float(s(0.0)) > TOL:
                 return GuidelineCheck(name, False, f"{inp.name} set {s.name} is nonzero at 0")
-    return GuidelineCheck(name, True, "the zero sets have one isolated maximum (1 at 0); all sets convex")
+    return GuidelineCheck(
+        name, True, "the zero sets have one isolated maximum (1 at 0); all sets convex"
+    )
 
 
 def _monotone(j: SFCJoint) -> GuidelineCheck:
@@ -184,10 +226,14 @@ def _monotone(j: SFCJoint) -> GuidelineCheck:
     scale = max(1.0, float(np.max(np.abs(c))))
     rows = np.flatnonzero(np.any(np.diff(c, axis=1) < -TOL * scale, axis=1))
     if rows.size:
-        return GuidelineCheck(name, False, f"row {j.rate.names[rows[0]]} decreases from left to right")
+        return GuidelineCheck(
+            name, False, f"row {j.rate.names[rows[0]]} decreases from left to right"
+        )
     cols = np.flatnonzero(np.any(np.diff(c, axis=0) < -TOL * scale, axis=0))
     if cols.size:
-        return GuidelineCheck(name, False, f"column {j.error.names[cols[0]]} decreases from top to bottom")
+        return GuidelineCheck(
+            name, False, f"column {j.error.names[cols[0]]} decreases from top to bottom"
+        )
     if c.shape[0] % 2 == 0 or c.shape[1] % 2 == 0:
         return GuidelineCheck(name, False, "no zero row/column (even number of sets)")
     y00 = c[c.shape[0] // 2, c.shape[1] // 2]
@@ -205,26 +251,46 @@ def _adjacent(j: SFCJoint) -> GuidelineCheck:
     for r in (r0 - 1, r0 + 1):
         same = np.flatnonzero(c[r] == c[r0])
         if same.size:
-            return GuidelineCheck(name, False, f"row {j.rate.names[r]} repeats the zero row's consequent in column "
-                                               f"{j.error.names[same[0]]}")
+            return GuidelineCheck(
+                name,
+                False,
+                f"row {j.rate.names[r]} repeats the zero row's consequent in column "
+                f"{j.error.names[same[0]]}",
+            )
     for k in (c0 - 1, c0 + 1):
         same = np.flatnonzero(c[:, k] == c[:, c0])
         if same.size:
-            return GuidelineCheck(name, False, f"column {j.error.names[k]} repeats the zero column's consequent in "
-                                               f"row {j.rate.names[same[0]]}")
-    return GuidelineCheck(name, True, "rows/columns next to the zero row/column differ from it in every entry")
+            return GuidelineCheck(
+                name,
+                False,
+                f"column {j.error.names[k]} repeats the zero column's consequent in "
+                f"row {j.rate.names[same[0]]}",
+            )
+    return GuidelineCheck(
+        name, True, "rows/columns next to the zero row/column differ from it in every entry"
+    )
 
 
 def _inference(j: SFCJoint) -> GuidelineCheck:
     ok = j.inference == "product" and j.defuzzification == "centre_average"
-    return GuidelineCheck("product_centre_average", ok,
-                          f"{j.inference} inference, {j.defuzzification} defuzzification")
+    return GuidelineCheck(
+        "product_centre_average",
+        ok,
+        f"{j.inference} inference, {j.defuzzification} defuzzification",
+    )
 
 
 def check_joint(joint: SFCJoint) -> JointGuidelines:
     """Every guideline check for one joint, in the order of :data:`GUIDELINES`."""
-    checks = (_odd(joint), _symmetric(joint), _complementary(joint), _single_peak(joint), _monotone(joint),
-              _adjacent(joint), _inference(joint))
+    checks = (
+        _odd(joint),
+        _symmetric(joint),
+        _complementary(joint),
+        _single_peak(joint),
+        _monotone(joint),
+        _adjacent(joint),
+        _inference(joint),
+    )
     return JointGuidelines(joint.index, checks)
 
 
@@ -233,9 +299,11 @@ def check_guidelines(spec: SFCSpec) -> GuidelineReport:
     return GuidelineReport(tuple(check_joint(j) for j in spec.joints))
 
 
-def require_sectorial(spec: SFCSpec, report: GuidelineReport | None = None, allow: bool = False) -> GuidelineReport:
-    """The guideline report; unless ``allow`` (``--allow-non-sectorial``), :class:`NotSectorialError`
-    naming the first guideline a joint breaks."""
+def require_sectorial(
+    spec: SFCSpec, report: GuidelineReport | None = None, allow: bool = False
+) -> GuidelineReport:
+    """The guideline report; unless ``allow`` (``--allow-non-sectorial``),
+    :class:`NotSectorialError` naming the first guideline a joint breaks."""
     report = report or check_guidelines(spec)
     if allow:
         return report
@@ -243,7 +311,10 @@ def require_sectorial(spec: SFCSpec, report: GuidelineReport | None = None, allo
         if jg.failures:
             f = jg.failures[0]
             more = f" (and {len(jg.failures) - 1} more)" if len(jg.failures) > 1 else ""
-            raise NotSectorialError(spec.source, f"sfc.joints[{jg.joint}]",
-                                    f"not a sectorial fuzzy controller: breaks guideline '{f.name}' "
-                                    f"({f.guideline}): {f.reason}{more}; use --allow-non-sectorial to analyse it anyway")
+            raise NotSectorialError(
+                spec.source,
+                f"sfc.joints[{jg.joint}]",
+                f"not a sectorial fuzzy controller: breaks guideline '{f.name}' "
+                f"({f.guideline}): {f.reason}{more}; use --allow-non-sectorial to analyse it anyway",
+            )
     return report

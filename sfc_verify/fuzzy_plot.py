@@ -13,8 +13,13 @@ from sfc_verify.fuzzy import SFCJoint, phi
 _TO_USER = {"deg": 180.0 / math.pi, "rad": 1.0, "deg/s": 180.0 / math.pi, "rad/s": 1.0}
 
 
-def plot_control_surface(joint: SFCJoint, path: str | Path, error_unit: str = "deg", rate_unit: str = "deg/s",
-                         points: int = 121) -> Path:
+def plot_control_surface(
+    joint: SFCJoint,
+    path: str | Path,
+    error_unit: str = "deg",
+    rate_unit: str = "deg/s",
+    points: int = 121,
+) -> Path:
     """Write the control surface of ``joint`` to ``path`` (PNG); axes in the given units (default:
     degrees, as in the paper's Tables 3-4). Returns the path written."""
     import matplotlib
@@ -39,8 +44,8 @@ def plot_control_surface(joint: SFCJoint, path: str | Path, error_unit: str = "d
     ax.set_zlabel("phi [N m]")
     ax.set_title(f"SFC joint {joint.index + 1}: control surface")
     ax2 = fig.add_subplot(1, 2, 2)
-    # pcolormesh, not contourf: contour levels leave plateaus that sit exactly on the top/bottom level
-    # (phi = +-Y2 up to round-off) unfilled.
+    # pcolormesh, not contourf: contour levels leave plateaus that sit exactly on the top/bottom
+    # level (phi = +-Y2 up to round-off) unfilled.
     cs = ax2.pcolormesh(E * ke, DE * kr, Z, cmap="viridis", shading="auto", rasterized=True)
     fig.colorbar(cs, ax=ax2, label="phi [N m]")
     bp_e = joint.error.breakpoints() * ke

@@ -2,9 +2,10 @@
 
 Every sub-command that takes ``--scenario`` starts here: the file is loaded (:func:`load_scenario`),
 its arm is loaded and checked against the trajectory (one trajectory joint per arm joint), and every
-section *present* in the file is parsed by the module that owns it — also the sections the command does
-not need — so a typo in ``[simulation]`` is an error for ``sfc-verify bounds`` too, not a surprise later.
-Sections a command needs but the file lacks are reported by that command's own parser.
+section *present* in the file is parsed by the module that owns it — also the sections the command
+does not need — so a typo in ``[simulation]`` is an error for ``sfc-verify bounds`` too, not a
+surprise later. Sections a command needs but the file lacks are reported by that command's own
+parser.
 """
 
 from __future__ import annotations
@@ -23,8 +24,11 @@ def load_robot(sc: Scenario) -> RobotModel:
     """The scenario's arm; a trajectory with a different number of joints is an InputError."""
     robot = RobotModel.from_urdf(sc.urdf)
     if sc.trajectory.n != robot.n:
-        raise InputError(sc.path, "trajectory", f"has {sc.trajectory.n} joints, the arm {robot.name} "
-                                                f"({sc.urdf.name}) has {robot.n}")
+        raise InputError(
+            sc.path,
+            "trajectory",
+            f"has {sc.trajectory.n} joints, the arm {robot.name} ({sc.urdf.name}) has {robot.n}",
+        )
     return robot
 
 
@@ -44,8 +48,8 @@ def validate_sections(sc: Scenario, robot: RobotModel) -> None:
 
 
 def load_checked(scenario: str | Path | Scenario | None) -> tuple[Scenario, RobotModel]:
-    """Load a scenario (path, bundled name, ``None`` for the default, or a loaded Scenario) and its arm,
-    and validate every section present; returns (scenario, robot)."""
+    """Load a scenario (path, bundled name, ``None`` for the default, or a loaded Scenario) and its
+    arm, and validate every section present; returns (scenario, robot)."""
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     robot = load_robot(sc)
     validate_sections(sc, robot)

@@ -2,8 +2,8 @@
 
 JSON has no literal for infinity or NaN (Python's ``json`` would write ``Infinity`` / ``NaN``, which
 strict parsers reject). Every non-finite float is written as the string ``"inf"``, ``"-inf"`` or
-``"nan"`` — the encoding ``sfc-verify model --json`` uses for absent limits — and the text is produced
-with ``allow_nan=False``, so no non-standard literal can slip through.
+``"nan"`` — the encoding ``sfc-verify model --json`` uses for absent limits — and the text is
+produced with ``allow_nan=False``, so no non-standard literal can slip through.
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
-"""PNG plots of a simulation in the layout of the paper's Figures 8-11 (errors and torques of the three
-controllers, per joint), plus the NN weight norms. Matplotlib with the non-interactive Agg backend."""
+"""PNG plots of a simulation in the layout of the paper's Figures 8-11 (errors and torques of the
+three controllers, per joint), plus the NN weight norms. Matplotlib with the non-interactive Agg
+backend."""
 
 from __future__ import annotations
 
@@ -30,7 +31,9 @@ def plot_result(result, out_dir: str | Path) -> list[Path]:
                 ax.plot(r.t, y, lw=0.8, label=LABELS.get(name, name))
             ax.set_xlabel("t [s]")
             ax.set_ylabel(f"{'q~' if kind == 'error' else 'tau'}_{i + 1} [{unit}]")
-            ax.set_title(f"{'Position error' if kind == 'error' else 'Applied torque'}, joint {i + 1}")
+            ax.set_title(
+                f"{'Position error' if kind == 'error' else 'Applied torque'}, joint {i + 1}"
+            )
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
             fig.tight_layout()

@@ -13,8 +13,8 @@ INFIMA = ("alpha", "beta")
 def ratio(joint, name: str, q: float, dq: float) -> float:
     """The quantity whose sup/inf the constant ``name`` is, at (q~ rad, dq~ rad/s); for beta, x = q.
 
-    Evaluated in np.longdouble: near q~ = 0, phi(q~, dq~) - phi(0, dq~) cancels, and float64 rounding
-    alone would then be ~1e-9 relative.
+    Evaluated in np.longdouble: near q~ = 0, phi(q~, dq~) - phi(0, dq~) cancels, and float64
+    rounding alone would then be ~1e-9 relative.
     """
     q, dq = np.longdouble(q), np.longdouble(dq)
     zero = np.longdouble(0.0)
@@ -29,7 +29,7 @@ def ratio(joint, name: str, q: float, dq: float) -> float:
     if name == "delta":
         return float(abs(phi(joint, q, dq)))
     if name == "beta":
-        return float(np.log1p(2 * np.sinh(q / 2) ** 2) / np.tanh(q) ** 2)   # ln cosh q / tanh^2 q
+        return float(np.log1p(2 * np.sinh(q / 2) ** 2) / np.tanh(q) ** 2)  # ln cosh q / tanh^2 q
     raise KeyError(name)
 
 

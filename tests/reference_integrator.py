@@ -1,9 +1,9 @@
 """An independent plain-NumPy simulation of the paper's experiment, written from the equations.
 
-Nothing here calls sfc_verify's control laws, fuzzy controller, dynamics or integrators: the 2-DOF model
-is the closed form of paper section 6.1 (with lc2 = 0.048 m), the trajectory is differentiated by hand,
-the SFC is the five-set centre average of Tables 2-4, the NN law is (33)-(37), the integrator a
-hand-written fixed-step classic RK4. Used by tests/test_simulate.py (validation) and
+Nothing here calls sfc_verify's control laws, fuzzy controller, dynamics or integrators: the 2-DOF
+model is the closed form of paper section 6.1 (with lc2 = 0.048 m), the trajectory is differentiated
+by hand, the SFC is the five-set centre average of Tables 2-4, the NN law is (33)-(37), the
+integrator a hand-written fixed-step classic RK4. Used by tests/test_simulate.py (validation) and
 benchmarks/bench_simulate.py (the "straightforward NumPy loop" baseline).
 """
 
@@ -29,10 +29,17 @@ C = np.array([math.pi / 18, 25 * math.pi / 36])
 D = np.array([2.0, 1.8])
 WF = np.array([15.0, 3.5])
 # Tables 3-4: (P11, P12, P13) deg, (P21, P22, P23) deg/s, (Y1, Y2) N m
-SFC = [((6.518, 53.770, 125.5), (122.2, 138.5, 871.8), (82.29, 204.5)),
-       ((5.982, 36.67, 163.5), (153.8, 318.7, 1016.0), (15.0, 180.0))]
-RULES = [["NB", "NB", "NS", "Z", "Z"], ["NB", "NB", "NS", "Z", "Z"], ["NS", "NS", "Z", "PS", "PS"],
-         ["Z", "Z", "PS", "PB", "PB"], ["Z", "Z", "PS", "PB", "PB"]]
+SFC = [
+    ((6.518, 53.770, 125.5), (122.2, 138.5, 871.8), (82.29, 204.5)),
+    ((5.982, 36.67, 163.5), (153.8, 318.7, 1016.0), (15.0, 180.0)),
+]
+RULES = [
+    ["NB", "NB", "NS", "Z", "Z"],
+    ["NB", "NB", "NS", "Z", "Z"],
+    ["NS", "NS", "Z", "PS", "PS"],
+    ["Z", "Z", "PS", "PB", "PB"],
+    ["Z", "Z", "PS", "PB", "PB"],
+]
 
 
 def mass(q):
@@ -47,7 +54,9 @@ def coriolis(q, dq):
 
 def gravity(q):
     s12 = math.sin(q[0] + q[1])
-    return np.array([(M1 * LC1 + M2 * L1) * G0 * math.sin(q[0]) + M2 * LC2 * G0 * s12, M2 * LC2 * G0 * s12])
+    return np.array(
+        [(M1 * LC1 + M2 * L1) * G0 * math.sin(q[0]) + M2 * LC2 * G0 * s12, M2 * LC2 * G0 * s12]
+    )
 
 
 def desired(t):
@@ -118,8 +127,8 @@ def control(kind, t, q, dq, V, W, p=Params):
     dsig = 1 - sig**2
     r = de + p.gamma * np.tanh(e)
     tau = W.T @ sig + phi + p.delta * np.sign(r)
-    dV = p.R * np.outer(x, (W @ r) * dsig)                 # R x_d r^T W^T sigma'
-    dW = p.F * np.outer(sig - dsig * s, r)                 # F (sigma - sigma' V^T x_d) r^T
+    dV = p.R * np.outer(x, (W @ r) * dsig)  # R x_d r^T W^T sigma'
+    dW = p.F * np.outer(sig - dsig * s, r)  # F (sigma - sigma' V^T x_d) r^T
     return tau, dV, dW
 
 
@@ -130,7 +139,8 @@ def plant_accel(q, dq, tau):
 
 
 def simulate(kind, horizon, h, V0=None, W0=None, rate_hz=None, p=Params):
-    """Fixed-step classic RK4; continuous controller, or (rate_hz) ZOH with rectangular-rule weights.
+    """Fixed-step classic RK4; continuous controller, or (rate_hz) ZOH with rectangular-rule
+    weights.
 
     Returns (t, e (2 x N), tau_cmd (2 x N)) logged at the start of every step."""
     N = int(round(horizon / h))
@@ -152,7 +162,10 @@ def simulate(kind, horizon, h, V0=None, W0=None, rate_hz=None, p=Params):
             if k % K == 0:
                 tau_hold, dV, dW = control(kind, t, q, dq, V, W, p)
                 if nn:
-                    V, W = V + K * h * dV, W + K * h * dW   # applied after this period's torque is fixed
+                    V, W = (
+                        V + K * h * dV,
+                        W + K * h * dW,
+                    )  # applied after this period's torque is fixed
                     # the torque of the period uses the weights before the update (already computed)
             qd, _, _ = desired(t)
             es[:, k], taus[:, k] = qd - q, tau_hold
@@ -167,8 +180,12 @@ def simulate(kind, horizon, h, V0=None, W0=None, rate_hz=None, p=Params):
         qd, _, _ = desired(t)
         es[:, k], taus[:, k] = qd - q, tau1
         if nn:
-            _, v2, a2, dV2, dW2 = f(t + h / 2, q + h / 2 * v1, dq + h / 2 * a1, V + h / 2 * dV1, W + h / 2 * dW1)
-            _, v3, a3, dV3, dW3 = f(t + h / 2, q + h / 2 * v2, dq + h / 2 * a2, V + h / 2 * dV2, W + h / 2 * dW2)
+            _, v2, a2, dV2, dW2 = f(
+                t + h / 2, q + h / 2 * v1, dq + h / 2 * a1, V + h / 2 * dV1, W + h / 2 * dW1
+            )
+            _, v3, a3, dV3, dW3 = f(
+                t + h / 2, q + h / 2 * v2, dq + h / 2 * a2, V + h / 2 * dV2, W + h / 2 * dW2
+            )
             _, v4, a4, dV4, dW4 = f(t + h, q + h * v3, dq + h * a3, V + h * dV3, W + h * dW3)
             V = V + h / 6 * (dV1 + 2 * dV2 + 2 * dV3 + dV4)
             W = W + h / 6 * (dW1 + 2 * dW2 + 2 * dW3 + dW4)

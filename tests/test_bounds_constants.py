@@ -1,14 +1,15 @@
-"""compute_constants on the CICESE arm: every constant certified, sound against 10^5 samples + local
+"""robot_constants on the CICESE arm: every constant certified, sound against 10^5 samples + local
 ascent, within the requested gap, book >= tight, and the closed forms the 2-DOF arm has."""
 
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
 
-from sfc_verify.bounds import compute_constants
+from sfc_verify.bounds import robot_constants
 from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
 from sfc_verify.bounds.interval import PolyObjective, local_ascent
 from sfc_verify.bounds.lift import RobotPolys
@@ -24,7 +25,7 @@ TOL = 1e-3
 def cicese():
     sc = load_scenario()
     robot = RobotModel.from_urdf(sc.urdf)
-    return robot, sc.trajectory, compute_constants(robot, sc.trajectory, rel_tol=TOL)
+    return robot, sc.trajectory, robot_constants(robot, sc.trajectory, rel_tol=TOL)
 
 
 def sampled_sup(obj: PolyObjective, count: int = 100_000, seed: int = 7) -> float:
@@ -79,7 +80,11 @@ def test_book_upper_beats_samples_and_local_ascent(cicese, name):
     robot, _, rc = cicese
     P = RobotPolys.from_tree(robot.tree)
     entries, mult = book_entries(P, name)
-    best = max(sampled_sup(PolyObjective(s * p, joint_domain(P.n)), 20_000) for p in entries for s in (1, -1))
+    best = max(
+        sampled_sup(PolyObjective(s * p, joint_domain(P.n)), 20_000)
+        for p in entries
+        for s in (1, -1)
+    )
     assert rc.get(name, "book").upper >= mult * best
 
 
@@ -130,7 +135,12 @@ def test_k_h2_satisfies_its_inequality_on_samples(cicese):
         qd, dqd, ddqd = traj(t)
         qt = rng.normal(0, 1.5, 2)
         q = qd - qt
-        h0 = (robot.M(qd) - robot.M(q)) @ ddqd + (robot.C(qd, dqd) - robot.C(q, dqd)) @ dqd + robot.g(qd) - robot.g(q)
+        h0 = (
+            (robot.M(qd) - robot.M(q)) @ ddqd
+            + (robot.C(qd, dqd) - robot.C(q, dqd)) @ dqd
+            + robot.g(qd)
+            - robot.g(q)
+        )
         assert np.linalg.norm(h0) <= k * np.linalg.norm(np.tanh(qt)) + 1e-9
 
 
@@ -148,7 +158,7 @@ def test_to_dict_matches_the_schema(cicese):
 def test_sampled_only_is_never_certified():
     sc = load_scenario()
     robot = RobotModel.from_urdf(sc.urdf)
-    rc = compute_constants(robot, sc.trajectory, methods=["sampled"])
+    rc = robot_constants(robot, sc.trajectory, methods=["sampled"])
     for name in NAMES:
         if name == "k_h1_necessary":
             continue  # its rigorous end is an attained witness, not a method choice
@@ -158,7 +168,8 @@ def test_sampled_only_is_never_certified():
 
 
 def test_mass_matrix_diameter_closed_form():
-    """CICESE: M(x) - M(y) = t2 (cos x2 - cos y2) [[2, 1], [1, 0]], so sup ||.|| = 2 t2 (1 + sqrt 2)."""
+    """CICESE: M(x) - M(y) = t2 (cos x2 - cos y2) [[2, 1], [1, 0]], so sup ||.|| = 2 t2 (1 + sqrt
+    2)."""
     from sfc_verify.bounds.eig_interval import mass_matrix_diameter
 
     robot = RobotModel.from_urdf(load_scenario().urdf)
@@ -172,7 +183,7 @@ def test_mass_matrix_diameter_closed_form():
 def test_necessary_k_h2_below_the_certified_one(cicese):
     """Any valid k_h2 is >= ||h0||/||tanh q~|| at every (t, q~); the sampled maximum of that ratio
     must therefore stay below the certified tight k_h2."""
-    from sfc_verify.bounds.constants import k_h2_necessary_sampled
+    from sfc_verify.bounds.robot_constants import k_h2_necessary_sampled
 
     robot, traj, rc = cicese
     nec, _, _ = k_h2_necessary_sampled(robot, traj, seed=4)
@@ -180,18 +191,18 @@ def test_necessary_k_h2_below_the_certified_one(cicese):
 
 
 def test_residual_at_kappa_one_reproduces_k_h1_k_h2_and_decreases():
-    """Re-evaluating k_h1, k_h2 for q_d(t / kappa) from the stored enclosures: kappa = 1 gives back the
-    computed values, and both decrease with kappa (the what-if analysis relies on this)."""
+    """Re-evaluating k_h1, k_h2 for q_d(t / kappa) from the stored enclosures: kappa = 1 gives back
+    the computed values, and both decrease with kappa (the what-if analysis relies on this)."""
+    from sfc_verify.bounds.robot_constants import robot_constants
     from sfc_verify.robot.model import RobotModel
     from sfc_verify.scenario import load_scenario
-    from sfc_verify.bounds.constants import compute_constants
 
     sc = load_scenario()
-    rc = compute_constants(RobotModel.from_urdf(sc.urdf), sc.trajectory)
+    rc = robot_constants(RobotModel.from_urdf(sc.urdf), sc.trajectory)
     for variant in ("book", "tight"):
         r1 = rc.residual_at(1.0, variant)
         assert r1["k_h1"] == pytest.approx(rc.get("k_h1", variant).value, rel=1e-12)
         assert r1["k_h2"] == pytest.approx(rc.get("k_h2", variant).value, rel=1e-12)
         vals = [rc.residual_at(k, variant) for k in (1.0, 2.0, 10.0, float("inf"))]
-        assert all(a["k_h2"] > b["k_h2"] for a, b in zip(vals, vals[1:]))
+        assert all(a["k_h2"] > b["k_h2"] for a, b in pairwise(vals))
         assert vals[-1]["k_h1"] == 0.0

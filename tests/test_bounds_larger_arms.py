@@ -1,43 +1,50 @@
-"""Soundness on the UR5 3-DOF and 6-DOF arms: every certified upper bound (lower, for lambda_min) holds
-against 10^5 random samples plus local ascent. Slow: the constants of these arms take tens of seconds."""
+"""Soundness on the UR5 3-DOF and 6-DOF arms: every certified upper bound (lower, for lambda_min)
+holds against 10^5 random samples plus local ascent. Slow: the constants of these arms take tens of
+seconds."""
 
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
 
-from sfc_verify.bounds import compute_constants
+from sfc_verify.bounds import robot_constants
 from sfc_verify.bounds.forms import book_entries, joint_domain, tight_problem
 from sfc_verify.bounds.interval import PolyObjective, local_ascent
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.spec import NAMES, VARIANTS
-from sfc_verify.commands.bounds import paper_like_trajectory
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
+from sfc_verify.trajectory import paper_trajectory
 
 SAMPLES = 100_000
 
 
-def _unit(X):
-    return X / np.linalg.norm(X, axis=-1, keepdims=True)
+def multilinear_samples(T: np.ndarray, rng, top: int = 150, starts: int = 3) -> float:
+    """A lower estimate of sup_q sup_{|x_i| = 1} |T_q(x_1, ..., x_k)|, found independently of the
+    product's own search (bounds.sampled uses alternating ascent): for the ``top`` sampled q with
+    the largest Frobenius norm, BFGS on free vectors normalised inside the objective, from random
+    starts. Any value found is attained, so a certified upper bound must be at least as large."""
+    from scipy.optimize import minimize
 
-
-def multilinear_samples(T: np.ndarray, rng, iters: int = 15) -> float:
-    """T: (N, d1, ..., dk) tensors at N sampled q; random unit vectors refined by alternating ascent
-    (a local optimiser in the unit vectors, one per sample); returns the largest |T(x1..xk)| found."""
-    N, dims = T.shape[0], T.shape[1:]
-    xs = [_unit(rng.standard_normal((N, d))) for d in dims]
+    dims = T.shape[1:]
     letters = "abcdefgh"[: len(dims)]
-    for _ in range(iters):
-        for a in range(len(dims)):
-            others = ",".join(f"n{letters[b]}" for b in range(len(dims)) if b != a)
-            spec = f"n{letters}," + others + f"->n{letters[a]}"
-            R = np.einsum(spec, T, *[xs[b] for b in range(len(dims)) if b != a])
-            xs[a] = _unit(R + 1e-300)
-    spec = f"n{letters}," + ",".join(f"n{l}" for l in letters) + "->n"
-    return float(np.abs(np.einsum(spec, T, *xs)).max())
+    spec = f"{letters}," + ",".join(letters) + "->"
+    order = np.argsort(np.linalg.norm(T.reshape(len(T), -1), axis=1))[::-1][:top]
+    cuts = np.cumsum((0,) + dims)
+
+    def value(v: np.ndarray, Tq: np.ndarray) -> float:
+        xs = [v[a:b] / max(np.linalg.norm(v[a:b]), 1e-300) for a, b in pairwise(cuts)]
+        return -abs(float(np.einsum(spec, Tq, *xs)))
+
+    best = 0.0
+    for i in order:
+        for _ in range(starts):
+            res = minimize(value, rng.standard_normal(cuts[-1]), args=(T[i],), method="BFGS")
+            best = max(best, -value(res.x, T[i]))
+    return best
 
 
 def tensors(robot, P, name, Q):
@@ -48,8 +55,17 @@ def tensors(robot, P, name, Q):
         return np.array([robot.christoffel(q) for q in Q])
     if name == "k_C2":
         h = 1e-6
-        return np.array([np.stack([(robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
-                                   for e in np.eye(n)]) for q in Q])
+        return np.array(
+            [
+                np.stack(
+                    [
+                        (robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
+                        for e in np.eye(n)
+                    ]
+                )
+                for q in Q
+            ]
+        )
     if name == "k_g":
         return np.array([robot.dg_dq(q) for q in Q])
     raise KeyError(name)
@@ -58,7 +74,7 @@ def tensors(robot, P, name, Q):
 @pytest.fixture(scope="module", params=["ur5_3dof", "ur5_6dof"])
 def arm(request):
     robot = RobotModel.from_urdf(resolve_urdf(request.param))
-    rc = compute_constants(robot, paper_like_trajectory(robot.n), budget_s=2.0)
+    rc = robot_constants(robot, paper_trajectory(robot.n), budget_s=2.0)
     return robot, RobotPolys.from_tree(robot.tree), rc
 
 
@@ -68,7 +84,9 @@ def test_all_present_certified_and_book_at_least_tight(arm):
     for name in NAMES:
         for v in VARIANTS:
             r = rc.get(name, v)
-            assert r.certified and r.lower is not None and r.upper is not None and r.lower <= r.upper, (name, v)
+            assert (
+                r.certified and r.lower is not None and r.upper is not None and r.lower <= r.upper
+            ), (name, v)
     for name in ("k_M", "k_C1", "k_C2", "k_g", "k_h1", "k_h2"):
         assert rc.get(name, "book").value >= rc.get(name, "tight").value
 

@@ -1,4 +1,5 @@
-"""The cos/sin-lift polynomials: exact against Pinocchio, rigorous enclosures (Arb and NumPy intervals)."""
+"""The cos/sin-lift polynomials: exact against Pinocchio, rigorous enclosures (Arb and NumPy
+intervals)."""
 
 from __future__ import annotations
 
@@ -31,9 +32,13 @@ def test_polynomials_match_pinocchio(arm):
         np.testing.assert_allclose(M, robot.M(q), atol=1e-12)
         np.testing.assert_allclose(g, robot.g(q), atol=1e-11)
         if n <= 3:
-            c = np.array([[[P.c[i][j][k].eval_np(q) for k in range(n)] for j in range(n)] for i in range(n)])
+            c = np.array(
+                [[[P.c[i][j][k].eval_np(q) for k in range(n)] for j in range(n)] for i in range(n)]
+            )
             np.testing.assert_allclose(c, robot.christoffel(q), atol=1e-12)
-            D = np.array([[[P.dM[k][i][j].eval_np(q) for j in range(n)] for i in range(n)] for k in range(n)])
+            D = np.array(
+                [[[P.dM[k][i][j].eval_np(q) for j in range(n)] for i in range(n)] for k in range(n)]
+            )
             np.testing.assert_allclose(D, robot.dM_dq(q), atol=1e-12)
             G = np.array([[P.dg[i][j].eval_np(q) for j in range(n)] for i in range(n)])
             np.testing.assert_allclose(G, robot.dg_dq(q), atol=1e-10)
@@ -75,7 +80,7 @@ def test_arb_and_numpy_enclosures_contain_samples(arm):
         lo = rng.uniform(-3, 3, n)
         hi = lo + rng.uniform(0, 0.5, n)
         flo, fhi = fam.eval(lo[None], hi[None])
-        cs = cs_balls([(a, b) for a, b in zip(lo, hi)])
+        cs = cs_balls([(a, b) for a, b in zip(lo, hi, strict=True)])
         X = rng.uniform(lo, hi, size=(2000, n))
         for k, p in enumerate(polys):
             vals = p.eval_np(X)

@@ -21,7 +21,9 @@ def test_sos_bound_is_valid_and_tight():
     th = np.random.default_rng(0).uniform(-np.pi, np.pi, size=(20000, 2))
     lam = []
     for a, b in th:
-        A = np.array([[2 + np.cos(a) * np.cos(b), 0.5 * np.sin(a)], [0.5 * np.sin(a), 1 - 0.3 * np.cos(b)]])
+        A = np.array(
+            [[2 + np.cos(a) * np.cos(b), 0.5 * np.sin(a)], [0.5 * np.sin(a), 1 - 0.3 * np.cos(b)]]
+        )
         lam.append(np.linalg.eigvalsh(A)[-1])
     assert bound >= max(lam)
     assert bound <= max(lam) + 1e-3

@@ -1,5 +1,5 @@
-"""Certified sup norms of the paper trajectory over all t >= 0: commensurate and incommensurate tails,
-time scaling."""
+"""Certified sup norms of the paper trajectory over all t >= 0: commensurate and incommensurate
+tails, time scaling."""
 
 from __future__ import annotations
 
@@ -12,8 +12,14 @@ from sfc_verify.trajectory import PaperTrajectory
 
 
 def _traj(w, kappa=1.0):
-    return PaperTrajectory(a=np.array([0.3, -0.2]), b=np.array([0.5, 0.4]), c=np.array([0.2, 0.6]),
-                           d=np.array([2.0, 1.0]), w=np.array(w, dtype=float), slow_down=kappa)
+    return PaperTrajectory(
+        a=np.array([0.3, -0.2]),
+        b=np.array([0.5, 0.4]),
+        c=np.array([0.2, 0.6]),
+        d=np.array([2.0, 1.0]),
+        w=np.array(w, dtype=float),
+        slow_down=kappa,
+    )
 
 
 def test_common_period():
@@ -30,7 +36,7 @@ def test_incommensurate_tail_uses_the_torus_bound():
         s = np.linalg.norm(tr(t)[order], axis=0).max()
         assert nb.upper >= s and s * (1 - 1e-3) <= nb.lower <= nb.upper
         assert "torus" in nb.note
-        amp = math.sqrt(sum((c * w**order) ** 2 for c, w in zip(tr.c, tr.w)))
+        amp = math.sqrt(sum((c * w**order) ** 2 for c, w in zip(tr.c, tr.w, strict=True)))
         assert nb.upper >= amp  # the limit set reaches the torus bound
 
 

@@ -50,8 +50,12 @@ def test_model_rejects_wrong_q_count(capsys):
 
 
 def test_python_dash_m_entry_point():
-    out = subprocess.run([sys.executable, "-m", "sfc_verify", "model", "--urdf", "ur5_6dof"],
-                         capture_output=True, text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "sfc_verify", "model", "--urdf", "ur5_6dof"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert "6 DOF" in out
 
 
@@ -61,11 +65,14 @@ def test_unknown_option_shows_the_sub_command_usage(capsys, command):
         main([command, "--no-such-option"])
     assert exc.value.code == 2
     err = capsys.readouterr().err
-    assert f"usage: sfc-verify {command}" in err and "unrecognized arguments: --no-such-option" in err
+    assert (
+        f"usage: sfc-verify {command}" in err and "unrecognized arguments: --no-such-option" in err
+    )
 
 
 def test_json_outputs_have_no_nan_literals(capsys):
     """model --json and sfc --json (the fast ones) parse under a strict JSON reader."""
+
     def reject(name):
         raise ValueError(name)
 

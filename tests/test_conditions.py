@@ -7,11 +7,30 @@ import math
 import numpy as np
 import pytest
 
-from sfc_verify.conditions import INPUTS, Quantity, evaluate, feasible_gamma, overall_verdict, variant_status
+from sfc_verify.conditions import (
+    INPUTS,
+    Quantity,
+    evaluate,
+    feasible_gamma,
+    overall_verdict,
+    variant_status,
+)
 
-BASE = dict(lambda_min_M=0.07, lambda_max_M=2.6, k_C1=0.17, k_h1=1.0, k_h2=20.0, qd_dot_max=8.0,
-            lambda_min_A=700.0, lambda_min_AB=350.0, lambda_max_Z=5.0, lambda_min_Fv=30.0, lambda_max_Fv=30.0,
-            gamma=0.4, n=2)
+BASE = dict(
+    lambda_min_M=0.07,
+    lambda_max_M=2.6,
+    k_C1=0.17,
+    k_h1=1.0,
+    k_h2=20.0,
+    qd_dot_max=8.0,
+    lambda_min_A=700.0,
+    lambda_min_AB=350.0,
+    lambda_max_Z=5.0,
+    lambda_min_Fv=30.0,
+    lambda_max_Fv=30.0,
+    gamma=0.4,
+    n=2,
+)
 
 
 def inputs(certified=True, **over):
@@ -52,7 +71,9 @@ def test_gamma_set_agrees_with_pointwise_evaluation():
     gs = feasible_gamma(q)
     assert len(gs.intervals) == 1
     lo, hi = gs.intervals[0]
-    for g in np.concatenate([np.geomspace(lo / 10, hi * 10, 400), [lo * (1 + 1e-9), hi * (1 - 1e-9)]]):
+    for g in np.concatenate(
+        [np.geomspace(lo / 10, hi * 10, 400), [lo * (1 + 1e-9), hi * (1 - 1e-9)]]
+    ):
         conds = evaluate({**q, "gamma": Quantity("gamma", float(g), "1/s", "given", True)})
         assert all(c.status == "holds" for c in conds) == gs.contains(float(g)), g
 
@@ -68,7 +89,9 @@ def test_gamma_set_empty_when_78a_fails():
 
 
 def test_verdict_fails_names_conditions():
-    v = overall_verdict({"book": evaluate(inputs(lambda_min_Fv=0.175)), "tight": evaluate(inputs())})
+    v = overall_verdict(
+        {"book": evaluate(inputs(lambda_min_Fv=0.175)), "tight": evaluate(inputs())}
+    )
     assert v.status == "proven" and v.per_variant == {"book": "fails", "tight": "proven"}
     v = overall_verdict({"book": evaluate(inputs(lambda_min_Fv=0.175))})
     assert v.status == "fails" and "(78b)" in v.reason and "(80)" in v.reason

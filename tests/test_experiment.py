@@ -51,26 +51,29 @@ def _sim(**kw):
     return parse_simulation(base, 2, SRC)
 
 
-@pytest.mark.parametrize("bad, key", [
-    ({"step_s": -0.001}, "simulation.step_s"),
-    ({"step_s": math.nan}, "simulation.step_s"),
-    ({"horizon_s": 0.0}, "simulation.horizon_s"),
-    ({"step_s": 0.0003}, "simulation.step_s"),            # 10 s is not a whole number of 0.3 ms steps
-    ({"integrator": "euler"}, "simulation.integrator"),
-    ({"steady_from_s": 10.0}, "simulation.steady_from_s"),
-    ({"controller_rate_hz": 300.0}, "simulation.controller_rate_hz"),
-    ({"controller_float32": True}, "simulation.controller_float32"),
-    ({"q0": [0.0]}, "simulation.q0"),
-    ({"jit": "yes"}, "simulation.jit"),
-    ({"angle_unit": "grad"}, "simulation.angle_unit"),
-    ({"horizon": 10.0}, "simulation.horizon"),
-    # QA regressions: no TypeError for non-string choices, no run that cannot fit in memory
-    ({"angle_unit": ["deg"]}, "simulation.angle_unit"),
-    ({"integrator": ["rk4"]}, "simulation.integrator"),
-    ({"controller_rate_hz": "NONE"}, "simulation.controller_rate_hz"),
-    ({"horizon_s": 1e9}, "simulation.step_s"),
-    ({"step_s": 1e-12, "horizon_s": 10.0}, "simulation.step_s"),
-])
+@pytest.mark.parametrize(
+    "bad, key",
+    [
+        ({"step_s": -0.001}, "simulation.step_s"),
+        ({"step_s": math.nan}, "simulation.step_s"),
+        ({"horizon_s": 0.0}, "simulation.horizon_s"),
+        ({"step_s": 0.0003}, "simulation.step_s"),  # 10 s is not a whole number of 0.3 ms steps
+        ({"integrator": "euler"}, "simulation.integrator"),
+        ({"steady_from_s": 10.0}, "simulation.steady_from_s"),
+        ({"controller_rate_hz": 300.0}, "simulation.controller_rate_hz"),
+        ({"controller_float32": True}, "simulation.controller_float32"),
+        ({"q0": [0.0]}, "simulation.q0"),
+        ({"jit": "yes"}, "simulation.jit"),
+        ({"angle_unit": "grad"}, "simulation.angle_unit"),
+        ({"horizon": 10.0}, "simulation.horizon"),
+        # QA regressions: no TypeError for non-string choices, no run that cannot fit in memory
+        ({"angle_unit": ["deg"]}, "simulation.angle_unit"),
+        ({"integrator": ["rk4"]}, "simulation.integrator"),
+        ({"controller_rate_hz": "NONE"}, "simulation.controller_rate_hz"),
+        ({"horizon_s": 1e9}, "simulation.step_s"),
+        ({"step_s": 1e-12, "horizon_s": 10.0}, "simulation.step_s"),
+    ],
+)
 def test_bad_simulation(bad, key):
     with pytest.raises(InputError) as exc:
         _sim(**bad)
@@ -92,26 +95,41 @@ def test_missing_required():
 
 
 def _ctrl(**nn):
-    base = {"hidden_neurons": 20, "gamma_per_s": 0.4, "delta_N_m": 0.69, "r_gain": 2.6, "f_gain": 2.2}
+    base = {
+        "hidden_neurons": 20,
+        "gamma_per_s": 0.4,
+        "delta_N_m": 0.69,
+        "r_gain": 2.6,
+        "f_gain": 2.2,
+    }
     base.update(nn)
-    return parse_controllers({"pd_ff": {"kp_N_m_per_rad": [225.0, 10.0], "kv_N_m_s_per_rad": [70.0, 4.0]},
-                              "sfc_nn": base}, 2, SRC)
+    return parse_controllers(
+        {
+            "pd_ff": {"kp_N_m_per_rad": [225.0, 10.0], "kv_N_m_s_per_rad": [70.0, 4.0]},
+            "sfc_nn": base,
+        },
+        2,
+        SRC,
+    )
 
 
-@pytest.mark.parametrize("bad, key", [
-    ({"hidden_neurons": 0}, "controllers.sfc_nn.hidden_neurons"),
-    ({"hidden_neurons": 2.5}, "controllers.sfc_nn.hidden_neurons"),
-    ({"gamma_per_s": -0.4}, "controllers.sfc_nn.gamma_per_s"),
-    ({"delta_N_m": [0.69]}, "controllers.sfc_nn.delta_N_m"),
-    ({"activation": "relu"}, "controllers.sfc_nn.activation"),
-    ({"alpha": 7.7}, "controllers.sfc_nn.alpha"),
-    ({"pretrain": {"method": "magic"}}, "controllers.sfc_nn.pretrain.method"),
-    ({"pretrain": {"seed": -1}}, "controllers.sfc_nn.pretrain.seed"),
-    ({"hidden_neurons": 10**9}, "controllers.sfc_nn.hidden_neurons"),
-    ({"activation": ["tanh"]}, "controllers.sfc_nn.activation"),
-    ({"pretrain": {"seed": 2**70}}, "controllers.sfc_nn.pretrain.seed"),
-    ({"pretrain": {"samples": 10**12}}, "controllers.sfc_nn.pretrain.samples"),
-])
+@pytest.mark.parametrize(
+    "bad, key",
+    [
+        ({"hidden_neurons": 0}, "controllers.sfc_nn.hidden_neurons"),
+        ({"hidden_neurons": 2.5}, "controllers.sfc_nn.hidden_neurons"),
+        ({"gamma_per_s": -0.4}, "controllers.sfc_nn.gamma_per_s"),
+        ({"delta_N_m": [0.69]}, "controllers.sfc_nn.delta_N_m"),
+        ({"activation": "relu"}, "controllers.sfc_nn.activation"),
+        ({"alpha": 7.7}, "controllers.sfc_nn.alpha"),
+        ({"pretrain": {"method": "magic"}}, "controllers.sfc_nn.pretrain.method"),
+        ({"pretrain": {"seed": -1}}, "controllers.sfc_nn.pretrain.seed"),
+        ({"hidden_neurons": 10**9}, "controllers.sfc_nn.hidden_neurons"),
+        ({"activation": ["tanh"]}, "controllers.sfc_nn.activation"),
+        ({"pretrain": {"seed": 2**70}}, "controllers.sfc_nn.pretrain.seed"),
+        ({"pretrain": {"samples": 10**12}}, "controllers.sfc_nn.pretrain.samples"),
+    ],
+)
 def test_bad_controllers(bad, key):
     with pytest.raises(InputError) as exc:
         _ctrl(**bad)
@@ -122,13 +140,16 @@ def test_scalar_delta_broadcasts():
     assert _ctrl().sfc_nn.delta.tolist() == [0.69, 0.69]
 
 
-@pytest.mark.parametrize("bad, key", [
-    ({"coulomb_negative_N_m": [-8.049, 1.734]}, "plant.coulomb_negative_N_m[0]"),
-    ({"mass_scale": [1.0, 0.0]}, "plant.mass_scale[1]"),
-    ({"saturation": "yes"}, "plant.saturation"),
-    ({"friction": 1.0}, "plant.friction"),
-    ({"viscous_N_m_s_per_rad": [math.inf, 0.1]}, "plant.viscous_N_m_s_per_rad[0]"),
-])
+@pytest.mark.parametrize(
+    "bad, key",
+    [
+        ({"coulomb_negative_N_m": [-8.049, 1.734]}, "plant.coulomb_negative_N_m[0]"),
+        ({"mass_scale": [1.0, 0.0]}, "plant.mass_scale[1]"),
+        ({"saturation": "yes"}, "plant.saturation"),
+        ({"friction": 1.0}, "plant.friction"),
+        ({"viscous_N_m_s_per_rad": [math.inf, 0.1]}, "plant.viscous_N_m_s_per_rad[0]"),
+    ],
+)
 def test_bad_plant(bad, key):
     with pytest.raises(InputError) as exc:
         parse_plant(bad, 2, np.ones(2), np.ones(2), np.array([150.0, 15.0]), SRC)
@@ -145,5 +166,7 @@ def test_plant_defaults_from_urdf():
 
 def test_sfc_ff_takes_no_keys():
     with pytest.raises(InputError, match=r"\[controllers.sfc_ff\] takes no keys") as exc:
-        parse_controllers({"pd_ff": {"kp_N_m_per_rad": 1.0, "kv_N_m_s_per_rad": 1.0}, "sfc_ff": {"x": 1}}, 2, SRC)
+        parse_controllers(
+            {"pd_ff": {"kp_N_m_per_rad": 1.0, "kv_N_m_s_per_rad": 1.0}, "sfc_ff": {"x": 1}}, 2, SRC
+        )
     assert exc.value.element == "controllers.sfc_ff.x"

@@ -32,13 +32,18 @@ def raw_sfc():
 
 def _grid(joint) -> tuple[np.ndarray, np.ndarray]:
     """Dense grid: every breakpoint exactly, points between them, and far outside the partitions."""
+
     def axis(inp):
         bp = inp.breakpoints()
         mids = (bp[:-1] + bp[1:]) / 2
         far = np.array([1e6, 1e3, 50.0, 3 * bp[-1], bp[-1] * (1 + 1e-12)])
         dense = np.linspace(-1.5 * bp[-1], 1.5 * bp[-1], 301)
-        return np.unique(np.concatenate([bp, mids, far, -far, dense, np.nextafter(bp, np.inf),
-                                         np.nextafter(bp, -np.inf)]))
+        return np.unique(
+            np.concatenate(
+                [bp, mids, far, -far, dense, np.nextafter(bp, np.inf), np.nextafter(bp, -np.inf)]
+            )
+        )
+
     e, de = np.meshgrid(axis(joint.error), axis(joint.rate), indexing="ij")
     return e.ravel(), de.ravel()
 
@@ -77,7 +82,8 @@ def test_casadi_mx_and_hashable_spec(spec):
 
 @pytest.mark.parametrize("k", [0, 1])
 def test_paper_table_reduces_to_bilinear(spec, k):
-    """With Table 2 the NB/NS and PS/PB rows and columns coincide: phi depends on P11, P21, Y1, Y2 only.
+    """With Table 2 the NB/NS and PS/PB rows and columns coincide: phi depends on P11, P21, Y1, Y2
+    only.
 
     s_j = sat(x_j / P_j1); phi = Y1 (s1 + s2) + (Y2 - 2 Y1) s1 s2 when s1 s2 > 0, else Y1 (s1 + s2).
     """
@@ -122,28 +128,37 @@ def _bad(raw, **edits):
     return t
 
 
-@pytest.mark.parametrize("edits, key", [
-    ({"error_unit": "grad"}, "sfc.error_unit"),
-    ({"rate_unit": None}, "sfc.rate_unit"),
-    ({"bogus": 1}, "sfc.bogus"),
-    ({"inference": "max"}, "sfc.inference"),
-    ({"defuzzification": "centroid"}, "sfc.defuzzification"),
-    ({"joints__0__error_partition": [0, 10, 5, 20]}, "sfc.joints[0].error_partition"),
-    ({"joints__0__error_partition": [0, 10, 20]}, "sfc.joints[0].error_partition"),
-    ({"joints__1__output": [0, "x", 2]}, "sfc.joints[1].output[1]"),
-    ({"joints__1__output": [0, float("inf"), 2]}, "sfc.joints[1].output[1]"),
-    ({"rules": [["NB"] * 5] * 4}, "sfc.rules"),
-    ({"joints__0__rules": [["NB"] * 5] * 4 + [["NB", "NB", "XX", "Z", "Z"]]}, "sfc.joints[0].rules[4][2]"),
-    ({"joints__0__error_sets": {"Z": [[0, 1]]}}, "sfc.joints[0].error_partition"),
-    # QA regressions: non-string values are InputErrors (not TypeError: unhashable), overflowing
-    # magnitudes are rejected instead of giving infinite constants
-    ({"rate_unit": ["deg/s"]}, "sfc.rate_unit"),
-    ({"output_unit": {"a": 1}}, "sfc.output_unit"),
-    ({"inference": ["product"]}, "sfc.inference"),
-    ({"rules": [[["NB"], "NB", "NS", "Z", "Z"]] + [["NB"] * 5] * 4}, "sfc.rules[0][0]"),
-    ({"joints__0__error_partition": [0, 1e-320, 2e-320, 3e-320]}, "sfc.joints[0].error_partition"),
-    ({"joints__0__output": [0.0, 1e308, 1.7e308]}, "sfc.joints[0].output"),
-])
+@pytest.mark.parametrize(
+    "edits, key",
+    [
+        ({"error_unit": "grad"}, "sfc.error_unit"),
+        ({"rate_unit": None}, "sfc.rate_unit"),
+        ({"bogus": 1}, "sfc.bogus"),
+        ({"inference": "max"}, "sfc.inference"),
+        ({"defuzzification": "centroid"}, "sfc.defuzzification"),
+        ({"joints__0__error_partition": [0, 10, 5, 20]}, "sfc.joints[0].error_partition"),
+        ({"joints__0__error_partition": [0, 10, 20]}, "sfc.joints[0].error_partition"),
+        ({"joints__1__output": [0, "x", 2]}, "sfc.joints[1].output[1]"),
+        ({"joints__1__output": [0, float("inf"), 2]}, "sfc.joints[1].output[1]"),
+        ({"rules": [["NB"] * 5] * 4}, "sfc.rules"),
+        (
+            {"joints__0__rules": [["NB"] * 5] * 4 + [["NB", "NB", "XX", "Z", "Z"]]},
+            "sfc.joints[0].rules[4][2]",
+        ),
+        ({"joints__0__error_sets": {"Z": [[0, 1]]}}, "sfc.joints[0].error_partition"),
+        # QA regressions: non-string values are InputErrors (not TypeError: unhashable), overflowing
+        # magnitudes are rejected instead of giving infinite constants
+        ({"rate_unit": ["deg/s"]}, "sfc.rate_unit"),
+        ({"output_unit": {"a": 1}}, "sfc.output_unit"),
+        ({"inference": ["product"]}, "sfc.inference"),
+        ({"rules": [[["NB"], "NB", "NS", "Z", "Z"]] + [["NB"] * 5] * 4}, "sfc.rules[0][0]"),
+        (
+            {"joints__0__error_partition": [0, 1e-320, 2e-320, 3e-320]},
+            "sfc.joints[0].error_partition",
+        ),
+        ({"joints__0__output": [0.0, 1e308, 1.7e308]}, "sfc.joints[0].output"),
+    ],
+)
 def test_bad_input_names_the_key(raw_sfc, edits, key):
     with pytest.raises(InputError) as exc:
         parse_sfc(_bad(raw_sfc, **edits), 2, "x.toml")
@@ -158,8 +173,11 @@ def test_wrong_joint_count(raw_sfc):
 
 def test_uncovered_input_is_rejected(raw_sfc):
     t = _bad(raw_sfc, joints__0__error_partition=None)
-    t["joints"][0]["error_sets"] = {"N": [[-2, 1], [-1, 0]], "Z": [[-1, 0], [0, 1], [0.5, 0]],
-                                    "P": [[1, 0], [2, 1]]}
+    t["joints"][0]["error_sets"] = {
+        "N": [[-2, 1], [-1, 0]],
+        "Z": [[-1, 0], [0, 1], [0.5, 0]],
+        "P": [[1, 0], [2, 1]],
+    }
     with pytest.raises(InputError, match="divide by zero") as exc:
         parse_sfc(t, 2, "x.toml")
     assert exc.value.element == "sfc.joints[0].error"
@@ -170,9 +188,12 @@ def test_explicit_sets_match_partition_form(raw_sfc, spec):
     t = _bad(raw_sfc, joints__0__error_partition=None, joints__0__output=None)
     p = [0.0, 6.518, 53.770, 125.5]
     t["joints"][0]["error_sets"] = {
-        "NB": [[-p[3], 1], [-p[2], 0]], "NS": [[-p[3], 0], [-p[2], 1], [-p[1], 1], [0, 0]],
-        "Z": [[-p[1], 0], [0, 1], [p[1], 0]], "PS": [[0, 0], [p[1], 1], [p[2], 1], [p[3], 0]],
-        "PB": [[p[2], 0], [p[3], 1]]}
+        "NB": [[-p[3], 1], [-p[2], 0]],
+        "NS": [[-p[3], 0], [-p[2], 1], [-p[1], 1], [0, 0]],
+        "Z": [[-p[1], 0], [0, 1], [p[1], 0]],
+        "PS": [[0, 0], [p[1], 1], [p[2], 1], [p[3], 0]],
+        "PB": [[p[2], 0], [p[3], 1]],
+    }
     t["joints"][0]["outputs"] = {"NB": -204.5, "NS": -82.29, "Z": 0.0, "PS": 82.29, "PB": 204.5}
     other = parse_sfc(t, 2, "x.toml")
     e, de = _grid(spec.joints[0])
@@ -182,23 +203,39 @@ def test_explicit_sets_match_partition_form(raw_sfc, spec):
 # --------------------------------------------------------------------------------------------------
 # Guidelines
 
-from sfc_verify.fuzzy_guidelines import GUIDELINES, NotSectorialError, check_guidelines, require_sectorial  # noqa: E402
+from sfc_verify.fuzzy_guidelines import (
+    GUIDELINES,
+    NotSectorialError,
+    check_guidelines,
+    require_sectorial,
+)  # noqa: E402
 
-# With five output levels the guidelines force Table 2 entry by entry (zero row/column must be
-# [NS NS Z PS PS] to leave room for strictly smaller/larger neighbours, and so on). A second table
-# meeting every guideline therefore needs more output sets: seven levels NB < NM < NS < Z < PS < PM < PB.
-TABLE_B = [["NB", "NB", "NM", "NS", "Z"],
-           ["NB", "NM", "NS", "Z", "PS"],
-           ["NM", "NS", "Z", "PS", "PM"],
-           ["NS", "Z", "PS", "PM", "PB"],
-           ["Z", "PS", "PM", "PB", "PB"]]
+# With five output levels the guidelines force Table 2 entry by entry (zero row/column must be [NS
+# NS Z PS PS] to leave room for strictly smaller/larger neighbours, and so on). A second table
+# meeting every guideline therefore needs more output sets: seven levels NB < NM < NS < Z < PS < PM
+# < PB.
+TABLE_B = [
+    ["NB", "NB", "NM", "NS", "Z"],
+    ["NB", "NM", "NS", "Z", "PS"],
+    ["NM", "NS", "Z", "PS", "PM"],
+    ["NS", "Z", "PS", "PM", "PB"],
+    ["Z", "PS", "PM", "PB", "PB"],
+]
 
 
 def table_b(raw, levels=((40.0, 100.0, 204.5), (15.0, 60.0, 180.0))):
     t = _bad(raw, rules=TABLE_B)
     for k, (a, b, c) in enumerate(levels):
         del t["joints"][k]["output"]
-        t["joints"][k]["outputs"] = {"NB": -c, "NM": -b, "NS": -a, "Z": 0.0, "PS": a, "PM": b, "PB": c}
+        t["joints"][k]["outputs"] = {
+            "NB": -c,
+            "NM": -b,
+            "NS": -a,
+            "Z": 0.0,
+            "PS": a,
+            "PM": b,
+            "PB": c,
+        }
     return t
 
 
@@ -230,26 +267,37 @@ def _explicit_error_sets(raw, sets):
 
 
 P = [0.0, 6.518, 53.770, 125.5]
-STD_SETS = {"NB": [[-P[3], 1], [-P[2], 0]], "NS": [[-P[3], 0], [-P[2], 1], [-P[1], 1], [0, 0]],
-            "Z": [[-P[1], 0], [0, 1], [P[1], 0]], "PS": [[0, 0], [P[1], 1], [P[2], 1], [P[3], 0]],
-            "PB": [[P[2], 0], [P[3], 1]]}
+STD_SETS = {
+    "NB": [[-P[3], 1], [-P[2], 0]],
+    "NS": [[-P[3], 0], [-P[2], 1], [-P[1], 1], [0, 0]],
+    "Z": [[-P[1], 0], [0, 1], [P[1], 0]],
+    "PS": [[0, 0], [P[1], 1], [P[2], 1], [P[3], 0]],
+    "PB": [[P[2], 0], [P[3], 1]],
+}
 
 
-@pytest.mark.parametrize("case, expected", [
-    ("four_error_sets", "odd_number_of_sets"),
-    ("asymmetric_singletons", "symmetric_about_zero"),
-    ("asymmetric_partition", "symmetric_about_zero"),
-    ("wide_zero_set", "complementary_adjacent"),
-    ("trapezoid_zero", "single_peak_zero_set"),
-    ("decreasing_row", "consequents_monotone"),
-    ("nonzero_origin", "consequents_monotone"),
-    ("repeated_column", "adjacent_to_zero_differs"),
-    ("minimum_inference", "product_centre_average"),
-])
+@pytest.mark.parametrize(
+    "case, expected",
+    [
+        ("four_error_sets", "odd_number_of_sets"),
+        ("asymmetric_singletons", "symmetric_about_zero"),
+        ("asymmetric_partition", "symmetric_about_zero"),
+        ("wide_zero_set", "complementary_adjacent"),
+        ("trapezoid_zero", "single_peak_zero_set"),
+        ("decreasing_row", "consequents_monotone"),
+        ("nonzero_origin", "consequents_monotone"),
+        ("repeated_column", "adjacent_to_zero_differs"),
+        ("minimum_inference", "product_centre_average"),
+    ],
+)
 def test_each_guideline_can_fail(raw_sfc, case, expected):
     if case == "four_error_sets":
-        sets = {"NB": [[-P[2], 1], [-P[1], 0]], "NS": [[-P[2], 0], [-P[1], 1], [0, 0]],
-                "PS": [[-0.0, 0], [P[1], 1], [P[2], 0]], "PB": [[P[1], 0], [P[2], 1]]}
+        sets = {
+            "NB": [[-P[2], 1], [-P[1], 0]],
+            "NS": [[-P[2], 0], [-P[1], 1], [0, 0]],
+            "PS": [[-0.0, 0], [P[1], 1], [P[2], 0]],
+            "PB": [[P[1], 0], [P[2], 1]],
+        }
         sets["NS"] = [[-P[2], 0], [-P[1], 1], [0, 0.5], [P[1], 0]]
         sets["PS"] = [[-P[1], 0], [0, 0.5], [P[1], 1], [P[2], 0]]
         t = _explicit_error_sets(raw_sfc, sets)
@@ -276,7 +324,7 @@ def test_each_guideline_can_fail(raw_sfc, case, expected):
         t = _bad(raw_sfc, joints__0__output=[1.0, 82.29, 204.5])
     elif case == "repeated_column":
         rules = copy.deepcopy(raw_sfc["rules"])
-        rules[0][1] = "NS"   # column NS now repeats the zero column's NS in row NB
+        rules[0][1] = "NS"  # column NS now repeats the zero column's NS in row NB
         t = _bad(raw_sfc, rules=rules)
     else:
         t = _bad(raw_sfc, inference="minimum")
@@ -284,8 +332,13 @@ def test_each_guideline_can_fail(raw_sfc, case, expected):
     assert expected in failed, failed
 
 
-@pytest.mark.parametrize("name, guideline", [("sfc_trapezoid_zero.toml", "single_peak_zero_set"),
-                                             ("sfc_repeated_rule.toml", "adjacent_to_zero_differs")])
+@pytest.mark.parametrize(
+    "name, guideline",
+    [
+        ("sfc_trapezoid_zero.toml", "single_peak_zero_set"),
+        ("sfc_repeated_rule.toml", "adjacent_to_zero_differs"),
+    ],
+)
 def test_bad_scenarios_are_rejected_naming_the_guideline(name, guideline):
     s = load_sfc(load_scenario(DATA / name))
     with pytest.raises(NotSectorialError) as exc:
@@ -328,7 +381,9 @@ def test_paper_constants_match_the_bilinear_closed_form(spec, k):
     d = float(phi(j, qc, dqc) - phi(j, 0.0, dqc))
     assert d / math.tanh(qc) == pytest.approx(ratio) and ratio < c.alpha_eq23.value
     assert all(ok for ok, _ in c.properties.values()), c.properties
-    assert all(x.method == "closed_form (cell-wise)" for x in c.constants() if x.name != "alpha_eq23")
+    assert all(
+        x.method == "closed_form (cell-wise)" for x in c.constants() if x.name != "alpha_eq23"
+    )
     d = c.to_dict()
     assert d["constants"]["rho"]["unit"] == "N m/rad" and d["constants"]["alpha"]["unit"] == "N m"
 
@@ -339,11 +394,15 @@ def test_paper_constants_are_tight(spec, k):
 
 
 def test_alpha_with_interior_minimum_matches_brute_force(raw_sfc):
-    """A controller (rad units, Table B) where inf D/tanh q sits inside the cell [P12, P13] = [0.3, 3] rad:
-    in row NS, D = u + v q there with u, v > 0 (D rises from Y1 to 2 Y1). Cross-check against a dense
-    evaluation (independent of the cell-wise argument)."""
-    t = _bad(table_b(raw_sfc, levels=((1.0, 5.0, 8.0), (15.0, 60.0, 180.0))), error_unit="rad",
-             rate_unit="rad/s", joints__0__error_partition=[0.0, 0.1, 0.3, 3.0])
+    """A controller (rad units, Table B) where inf D/tanh q sits inside the cell [P12, P13] = [0.3,
+    3] rad: in row NS, D = u + v q there with u, v > 0 (D rises from Y1 to 2 Y1). Cross-check
+    against a dense evaluation (independent of the cell-wise argument)."""
+    t = _bad(
+        table_b(raw_sfc, levels=((1.0, 5.0, 8.0), (15.0, 60.0, 180.0))),
+        error_unit="rad",
+        rate_unit="rad/s",
+        joints__0__error_partition=[0.0, 0.1, 0.3, 3.0],
+    )
     j = parse_sfc(t, 2, "x.toml").joints[0]
     assert check_guidelines(parse_sfc(t, 2, "x.toml")).joints[0].passed
     c = compute_constants(j)
@@ -356,8 +415,14 @@ def test_alpha_with_interior_minimum_matches_brute_force(raw_sfc):
     assert best >= c.alpha.value * (1 - 1e-12)
     assert best <= c.alpha.value * (1 + 1e-6)
     assert_tight(j, c)
-    ends = [(phi(j, q0, dq) - phi(j, 0.0, dq)) / math.tanh(q0) for q0 in (0.3, 3.0) for dq in j.rate.breakpoints()]
-    assert c.alpha.value < min(min(ends), 2.0)   # below every cell-end value and the limit 2 Y1 at infinity
+    ends = [
+        (phi(j, q0, dq) - phi(j, 0.0, dq)) / math.tanh(q0)
+        for q0 in (0.3, 3.0)
+        for dq in j.rate.breakpoints()
+    ]
+    assert c.alpha.value < min(
+        min(ends), 2.0
+    )  # below every cell-end value and the limit 2 Y1 at infinity
 
 
 def test_table_b_constants_tight_and_properties(raw_sfc):
@@ -380,7 +445,7 @@ def test_repeated_rule_breaks_property3_strictness():
     c = compute_constants(s.joints[0], sectorial=False)
     assert not c.properties["P3"][0] and not c.sectorial and c.to_dict()["sectorial"] is False
     j = s.joints[0]
-    q, dq = 3.0, -2.2   # column PB, row NS (dq~ between -P22 and -P21, i.e. -138.5..-122.2 deg/s)
+    q, dq = 3.0, -2.2  # column PB, row NS (dq~ between -P22 and -P21, i.e. -138.5..-122.2 deg/s)
     assert dq * float(phi(j, q, dq) - phi(j, q, 0.0)) <= 0.0
 
 
@@ -401,7 +466,9 @@ def test_cli_help(capsys):
 def test_cli_missing_section_is_input_error(tmp_path, capsys):
     text = (REPO / "sim" / "paper_cicese.toml").read_text().split("\n[sfc]")[0]
     path = tmp_path / "no_sfc.toml"
-    path.write_text(text.replace('urdf = "cicese_2dof.urdf"', f'urdf = "{REPO / "urdf" / "cicese_2dof.urdf"}"'))
+    path.write_text(
+        text.replace('urdf = "cicese_2dof.urdf"', f'urdf = "{REPO / "urdf" / "cicese_2dof.urdf"}"')
+    )
     assert main(["sfc", "--scenario", str(path)]) == 2
     assert "[sfc] section is missing" in capsys.readouterr().err
 
@@ -419,7 +486,10 @@ def test_cli_json(spec, capsys):
     assert doc["sectorial"] is True
     j1 = doc["constants"]["joints"][0]["constants"]
     assert j1["rho"]["value"] == compute_constants(spec.joints[0]).rho.value
-    assert j1["alpha"]["method"] == "closed_form (cell-wise)" and j1["alpha_eq23"]["method"] == "paper formula (23)"
+    assert (
+        j1["alpha"]["method"] == "closed_form (cell-wise)"
+        and j1["alpha_eq23"]["method"] == "paper formula (23)"
+    )
 
 
 def test_cli_rejects_non_sectorial(capsys):
@@ -442,7 +512,9 @@ def test_cli_plot(tmp_path, capsys):
     assert main(["sfc", "--plot", str(tmp_path / "plots")]) == 0
     pngs = sorted((tmp_path / "plots").glob("*.png"))
     assert [p.name for p in pngs] == ["sfc_surface_joint1.png", "sfc_surface_joint2.png"]
-    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000 for p in pngs)
+    assert all(
+        p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000 for p in pngs
+    )
     assert not list((tmp_path / "plots").glob("*.tmp"))
 
 
@@ -454,9 +526,12 @@ def _monotone_odd_tables():
     out = []
 
     def ok(r, c, v):
-        return ((c == 0 or T[r][c - 1] is None or T[r][c - 1] <= v)
-                and (r == 0 or T[r - 1][c] is None or T[r - 1][c] <= v)
-                and (T[4 - r][4 - c] is None or T[4 - r][4 - c] == -v) and ((r, c) != (2, 2) or v == 0))
+        return (
+            (c == 0 or T[r][c - 1] is None or T[r][c - 1] <= v)
+            and (r == 0 or T[r - 1][c] is None or T[r - 1][c] <= v)
+            and (T[4 - r][4 - c] is None or T[4 - r][4 - c] == -v)
+            and ((r, c) != (2, 2) or v == 0)
+        )
 
     def rec(i):
         if i == 25:
@@ -477,6 +552,7 @@ def _monotone_odd_tables():
                 if mirror:
                     T[4 - r][4 - c] = None
                 T[r][c] = None
+
     rec(0)
     return out
 
@@ -503,8 +579,11 @@ def test_guidelines_force_table_2_with_five_levels(spec):
 
 def test_p12_p13_p22_p23_do_not_change_the_paper_controller(raw_sfc, spec):
     """Table 2 merges NB/NS and PS/PB, so only P11 and P21 (and Y1, Y2) shape phi."""
-    t = _bad(raw_sfc, joints__0__error_partition=[0.0, 6.518, 20.0, 300.0],
-             joints__0__rate_partition=[0.0, 122.2, 500.0, 501.0])
+    t = _bad(
+        raw_sfc,
+        joints__0__error_partition=[0.0, 6.518, 20.0, 300.0],
+        joints__0__rate_partition=[0.0, 122.2, 500.0, 501.0],
+    )
     other = parse_sfc(t, 2, "x.toml").joints[0]
     e, de = _grid(spec.joints[0])
     assert np.allclose(phi(other, e, de), phi(spec.joints[0], e, de), rtol=0, atol=1e-12 * 204.5)

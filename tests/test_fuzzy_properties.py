@@ -1,6 +1,7 @@
-"""Property-based tests (hypothesis): Properties 1-8 of section 3 hold with the computed constants, at
-random points (|q~| <= 10 rad, |dq~| <= 100 rad/s, and every breakpoint), for random controllers that
-meet the guidelines, and every constant is tight (its witness is within 1e-9 relative of the bound).
+"""Property-based tests (hypothesis): Properties 1-8 of section 3 hold with the computed constants,
+at random points (|q~| <= 10 rad, |dq~| <= 100 rad/s, and every breakpoint), for random controllers
+that meet the guidelines, and every constant is tight (its witness is within 1e-9 relative of the
+bound).
 
 Comparisons carry a rounding allowance of 1e-12 (max |singleton|) N m: phi sums ~25 products, each
 rounded to ~1e-16 relative, so this is ~100x the rounding error and far below any modelling effect.
@@ -20,11 +21,13 @@ from sfc_verify.fuzzy_constants import compute_constants
 from sfc_verify.fuzzy_guidelines import check_guidelines
 from sfc_verify.scenario import load_scenario
 
-TABLE_B = [["NB", "NB", "NM", "NS", "Z"],
-           ["NB", "NM", "NS", "Z", "PS"],
-           ["NM", "NS", "Z", "PS", "PM"],
-           ["NS", "Z", "PS", "PM", "PB"],
-           ["Z", "PS", "PM", "PB", "PB"]]
+TABLE_B = [
+    ["NB", "NB", "NM", "NS", "Z"],
+    ["NB", "NM", "NS", "Z", "PS"],
+    ["NM", "NS", "Z", "PS", "PM"],
+    ["NS", "Z", "PS", "PM", "PB"],
+    ["Z", "PS", "PM", "PB", "PB"],
+]
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -37,7 +40,10 @@ def _partition(draw, lo, hi):
 @st.composite
 def controllers(draw):
     """A one-joint SFC in rad, rad/s, N m meeting every guideline (Table 2 or a seven-level table)."""
-    joint = {"error_partition": _partition(draw, 1e-3, 2.0), "rate_partition": _partition(draw, 1e-2, 20.0)}
+    joint = {
+        "error_partition": _partition(draw, 1e-3, 2.0),
+        "rate_partition": _partition(draw, 1e-2, 20.0),
+    }
     y1 = draw(st.floats(0.1, 300.0))
     y2 = y1 + draw(st.floats(1e-3 * y1, 300.0))
     if draw(st.booleans()):
@@ -47,7 +53,13 @@ def controllers(draw):
         y3 = y2 + draw(st.floats(1e-3 * y2, 300.0))
         joint["outputs"] = {"NB": -y3, "NM": -y2, "NS": -y1, "Z": 0.0, "PS": y1, "PM": y2, "PB": y3}
         rules = TABLE_B
-    table = {"error_unit": "rad", "rate_unit": "rad/s", "output_unit": "N m", "rules": rules, "joints": [joint]}
+    table = {
+        "error_unit": "rad",
+        "rate_unit": "rad/s",
+        "output_unit": "N m",
+        "rules": rules,
+        "joints": [joint],
+    }
     spec = parse_sfc(table, 1, "hypothesis")
     assert check_guidelines(spec).sectorial
     return spec.joints[0]
@@ -76,8 +88,8 @@ def test_properties_1_to_8_hold_with_the_computed_constants(joint, pts):
     c = compute_constants(joint)
     q, dq = _points(joint, [p[0] for p in pts], [p[1] for p in pts])
     f = phi(joint, q, dq)
-    f0q = phi(joint, 0.0, dq)          # phi(0, dq~)
-    fq0 = phi(joint, q, 0.0)           # phi(q~, 0)
+    f0q = phi(joint, 0.0, dq)  # phi(0, dq~)
+    fq0 = phi(joint, q, 0.0)  # phi(q~, 0)
     y = joint.consequents
     ymax = float(np.max(np.abs(y)))
     tol = 1e-12 * ymax
@@ -130,15 +142,18 @@ def test_eq23_is_the_slope_at_zero_and_exact_alpha_never_exceeds_it(joint):
     assert abs(float(np.min(r)) - c.alpha_eq23.value) <= 1e-6 * c.alpha_eq23.value
     if c.alpha_eq23_unsafe:
         qc, dqc, val = c.alpha_eq23_counterexample
-        assert (float(phi(joint, qc, dqc) - phi(joint, 0.0, dqc))) / math.tanh(qc) < c.alpha_eq23.value
+        assert (float(phi(joint, qc, dqc) - phi(joint, 0.0, dqc))) / math.tanh(
+            qc
+        ) < c.alpha_eq23.value
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.floats(1e-6, 10.0), st.booleans())
 def test_beta_half_is_valid(x, negative):
-    """ln cosh x >= tanh^2(x) / 2 (eq. 57 with beta = 1/2), in 50-digit arithmetic: the gap is ~x^4/4,
-    relative ~x^2/2 >= 5e-13 on this range, far above the arithmetic's rounding. (Below 1e-6 the
-    inequality is decided by the analytic argument, d/dx[ln cosh x - tanh^2 x / 2] = tanh^3 x.)"""
+    """ln cosh x >= tanh^2(x) / 2 (eq. 57 with beta = 1/2), in 50-digit arithmetic: the gap is
+    ~x^4/4, relative ~x^2/2 >= 5e-13 on this range, far above the arithmetic's rounding. (Below 1e-6
+    the inequality is decided by the analytic argument, d/dx[ln cosh x - tanh^2 x / 2] = tanh^3 x.)
+    """
     import mpmath
 
     with mpmath.workdps(50):

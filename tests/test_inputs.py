@@ -1,6 +1,6 @@
-"""A scenario is validated as a whole (sfc_verify/inputs.py): every section present is parsed, whatever
-the sub-command uses, and a trajectory that does not fit the arm is an error. The commands here fail
-before any computation (no bounds, no simulation)."""
+"""A scenario is validated as a whole (sfc_verify/inputs.py): every section present is parsed,
+whatever the sub-command uses, and a trajectory that does not fit the arm is an error. The commands
+here fail before any computation (no bounds, no simulation)."""
 
 from __future__ import annotations
 

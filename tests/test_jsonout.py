@@ -13,14 +13,26 @@ from sfc_verify.jsonout import dumps, encode
 def _strict(text: str):
     def reject(name):
         raise ValueError(f"non-standard literal {name}")
+
     return json.loads(text, parse_constant=reject)
 
 
 def test_non_finite_numbers_become_strings():
-    doc = {"a": math.inf, "b": [-math.inf, math.nan, 1.5], "c": np.float64("nan"), "d": np.array([1.0, np.inf]),
-           "e": (np.int64(3), None, "x", True)}
+    doc = {
+        "a": math.inf,
+        "b": [-math.inf, math.nan, 1.5],
+        "c": np.float64("nan"),
+        "d": np.array([1.0, np.inf]),
+        "e": (np.int64(3), None, "x", True),
+    }
     got = _strict(dumps(doc))
-    assert got == {"a": "inf", "b": ["-inf", "nan", 1.5], "c": "nan", "d": [1.0, "inf"], "e": [3, None, "x", True]}
+    assert got == {
+        "a": "inf",
+        "b": ["-inf", "nan", 1.5],
+        "c": "nan",
+        "d": [1.0, "inf"],
+        "e": [3, None, "x", True],
+    }
 
 
 def test_finite_values_unchanged():

@@ -12,7 +12,9 @@ from sfc_verify import lyapunov as L
 def test_Q3_has_the_papers_structure():
     der = L.derive()
     g = L.gamma
-    expected = sp.Matrix([[der.a, -(der.b / g + der.c) / 2], [-(der.b / g + der.c) / 2, der.d / g - der.e]])
+    expected = sp.Matrix(
+        [[der.a, -(der.b / g + der.c) / 2], [-(der.b / g + der.c) / 2, der.d / g - der.e]]
+    )
     assert sp.simplify(der.Q3 - expected) == sp.zeros(2, 2)
     assert sp.simplify(der.a - (L.lam_A - L.k_h2)) == 0
     assert sp.simplify(der.c - (L.lam_Z + L.fv_max + L.k_h1 + L.k_C1 * L.qd_dot)) == 0
@@ -31,7 +33,8 @@ def test_derived_80_equals_printed_80():
 
 
 def test_det_polynomial_sign_matches_80_where_78b_holds():
-    """4 gamma^2 det Q3 > 0 iff (80), in exact rational arithmetic at random points where (78b) holds."""
+    """4 gamma^2 det Q3 > 0 iff (80), in exact rational arithmetic at random points where (78b)
+    holds."""
     der = L.derive()
     rnd = random.Random(7)
     excess80 = L.lam_A - der.rhs_80
@@ -45,7 +48,9 @@ def test_det_polynomial_sign_matches_80_where_78b_holds():
         assert (der.d - L.gamma * der.e).xreplace(val) > 0
         rhs = der.rhs_80.xreplace(val)  # independent of lambda_A
         assert rhs.is_Rational
-        val[L.lam_A] = rhs * sp.Rational(rnd.choice([rnd.randint(500, 999), rnd.randint(1001, 1500)]), 1000)
+        val[L.lam_A] = rhs * sp.Rational(
+            rnd.choice([rnd.randint(500, 999), rnd.randint(1001, 1500)]), 1000
+        )
         holds80 = bool(excess80.xreplace(val) > 0)
         assert bool(der.det_poly.xreplace(val) > 0) == holds80
         agree[holds80] += 1

@@ -6,11 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
+from conftest import ARM_NAMES
 
 from sfc_verify.robot.casadi_dynamics import build_casadi_dynamics
 from sfc_verify.robot.symbolic import build_symbolic_dynamics
-
-from conftest import ARM_NAMES
 
 # Table 1 with lc2 = 0.048 m (shared/notes/paper-notes.md, section 1)
 L1, LC1, LC2, M1, M2, I1, I2, G0 = 0.45, 0.091, 0.048, 23.902, 3.880, 1.266, 0.093, 9.81
@@ -28,7 +27,10 @@ def notes_closed_form(sym=False):
 
 def states(n, count, seed):
     rng = np.random.default_rng(seed)
-    return [(rng.uniform(-np.pi, np.pi, n) * 2, rng.normal(0, 3, n), rng.normal(0, 10, n)) for _ in range(count)]
+    return [
+        (rng.uniform(-np.pi, np.pi, n) * 2, rng.normal(0, 3, n), rng.normal(0, 10, n))
+        for _ in range(count)
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -49,10 +51,15 @@ def test_cicese_matches_notes_closed_form_to_1e12(cicese):
 
 
 def test_cicese_authors_hard_coded_model(cicese):
-    """The authors' simulation: M = [[2.351 + 0.168 c2, 0.102 + 0.084 c2], [., 0.102]], g = 9.81 [3.921 .., 0.186 ..]
-    (3 significant digits); lc2 = 0.048 m reproduces every coefficient."""
+    """The authors' simulation: M = [[2.351 + 0.168 c2, 0.102 + 0.084 c2], [., 0.102]], g = 9.81
+    [3.921 .., 0.186 ..] (3 significant digits); lc2 = 0.048 m reproduces every coefficient."""
     th1, th2, th3, ga, gb = notes_closed_form()
-    assert (round(th1, 3), round(2 * th2, 3), round(th3, 3), round(th2, 3)) == (2.352, 0.168, 0.102, 0.084)
+    assert (round(th1, 3), round(2 * th2, 3), round(th3, 3), round(th2, 3)) == (
+        2.352,
+        0.168,
+        0.102,
+        0.084,
+    )
     assert (round(ga / G0, 3), round(gb / G0, 3)) == (3.921, 0.186)
 
 
@@ -61,7 +68,9 @@ def test_cicese_sympy_equals_notes_exactly(cicese):
     q1, q2 = sd.q
     dq1, dq2 = sd.dq
     th1, th2, th3, ga, gb = notes_closed_form(sym=True)
-    M_notes = sp.Matrix([[th1 + 2 * th2 * sp.cos(q2), th3 + th2 * sp.cos(q2)], [th3 + th2 * sp.cos(q2), th3]])
+    M_notes = sp.Matrix(
+        [[th1 + 2 * th2 * sp.cos(q2), th3 + th2 * sp.cos(q2)], [th3 + th2 * sp.cos(q2), th3]]
+    )
     C_notes = th2 * sp.sin(q2) * sp.Matrix([[-dq2, -(dq1 + dq2)], [dq1, 0]])
     g_notes = sp.Matrix([ga * sp.sin(q1) + gb * sp.sin(q1 + q2), gb * sp.sin(q1 + q2)])
     assert sp.simplify(sd.M - M_notes) == sp.zeros(2, 2)
@@ -77,9 +86,15 @@ def test_casadi_agrees_with_pinocchio_to_1e10(arms, casadi_models, name):
         np.testing.assert_allclose(np.array(cd.C(q, dq)), arm.C(q, dq), rtol=0, atol=1e-10)
         np.testing.assert_allclose(np.array(cd.g(q)).ravel(), arm.g(q), rtol=0, atol=1e-10)
         chris = np.array(cd.christoffel(q)).reshape(arm.n, arm.n, arm.n, order="F")  # [j, k, i]
-        np.testing.assert_allclose(np.transpose(chris, (2, 0, 1)), arm.christoffel(q), rtol=0, atol=1e-10)
-        np.testing.assert_allclose(np.array(cd.inverse_dynamics(q, dq, ddq)).ravel(),
-                                   arm.inverse_dynamics(q, dq, ddq), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(
+            np.transpose(chris, (2, 0, 1)), arm.christoffel(q), rtol=0, atol=1e-10
+        )
+        np.testing.assert_allclose(
+            np.array(cd.inverse_dynamics(q, dq, ddq)).ravel(),
+            arm.inverse_dynamics(q, dq, ddq),
+            rtol=0,
+            atol=1e-9,
+        )
         tau = arm.inverse_dynamics(q, dq, ddq) + arm.friction(dq)
         fd = np.array(cd.forward_dynamics(q, dq, tau, arm.viscous, arm.coulomb)).ravel()
         np.testing.assert_allclose(fd, ddq, rtol=1e-9, atol=1e-9)
@@ -97,8 +112,12 @@ def test_sympy_agrees_with_pinocchio_3dof(arms, name):
     fg = sp.lambdify([sd.q], sd.g, "numpy")
     for q, dq, _ in states(arm.n, 20, seed=3):
         np.testing.assert_allclose(np.array(fM(q), dtype=float), arm.M(q), rtol=0, atol=1e-10)
-        np.testing.assert_allclose(np.array(fC(q, dq), dtype=float), arm.C(q, dq), rtol=0, atol=1e-10)
-        np.testing.assert_allclose(np.array(fg(q), dtype=float).ravel(), arm.g(q), rtol=0, atol=1e-10)
+        np.testing.assert_allclose(
+            np.array(fC(q, dq), dtype=float), arm.C(q, dq), rtol=0, atol=1e-10
+        )
+        np.testing.assert_allclose(
+            np.array(fg(q), dtype=float).ravel(), arm.g(q), rtol=0, atol=1e-10
+        )
 
 
 def test_sympy_refuses_large_arms(arms):
@@ -138,7 +157,9 @@ def test_dM_dq_and_christoffel_against_finite_differences(arms, name):
         for k in range(arm.n):
             e = np.zeros(arm.n)
             e[k] = h
-            np.testing.assert_allclose(D[k], (arm.M(q + e) - arm.M(q - e)) / (2 * h), rtol=0, atol=1e-7)
+            np.testing.assert_allclose(
+                D[k], (arm.M(q + e) - arm.M(q - e)) / (2 * h), rtol=0, atol=1e-7
+            )
         c = arm.christoffel(q)
         for i in range(arm.n):
             for j in range(arm.n):

@@ -1,5 +1,5 @@
-"""Output folders (sfc_verify/outdir.py): a bad --out / --plot / --plots is exit 2 before any work, and
-nothing is created."""
+"""Output folders (sfc_verify/outdir.py): a bad --out / --plot / --plots is exit 2 before any work,
+and nothing is created."""
 
 from __future__ import annotations
 
@@ -29,12 +29,15 @@ def test_unwritable_place():
         check_output_dir("/proc/sfc-verify-test", "--out")
 
 
-@pytest.mark.parametrize("argv", [
-    ["report", "--no-simulate", "--out", "{file}"],
-    ["report", "--no-simulate", "--out", "{file}/sub"],
-    ["sfc", "--plot", "{file}"],
-    ["simulate", "--plots", "{file}/sub"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["report", "--no-simulate", "--out", "{file}"],
+        ["report", "--no-simulate", "--out", "{file}/sub"],
+        ["sfc", "--plot", "{file}"],
+        ["simulate", "--plots", "{file}/sub"],
+    ],
+)
 def test_commands_check_the_folder_first(tmp_path, capsys, argv):
     f = tmp_path / "afile"
     f.write_text("x")

@@ -14,17 +14,32 @@ REPO = Path(__file__).resolve().parent.parent
 
 @pytest.mark.slow
 def test_wheel_contains_bundled_data_and_finds_it(tmp_path):
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
-                    str(tmp_path), str(REPO)], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(REPO)],
+        check=True,
+        capture_output=True,
+    )
     wheel = next(tmp_path.glob("sfc_verify-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
-    for f in ("sfc_verify/urdf/cicese_2dof.urdf", "sfc_verify/urdf/ur5_6dof.urdf", "sfc_verify/sim/paper_cicese.toml"):
+    for f in (
+        "sfc_verify/urdf/cicese_2dof.urdf",
+        "sfc_verify/urdf/ur5_6dof.urdf",
+        "sfc_verify/sim/paper_cicese.toml",
+    ):
         assert f in names
     # unpack and import from there, outside the checkout
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
-    code = ("import sfc_verify.resources as r; print(r.sim_dir()); print(r.urdf_dir()); "
-            "print(r.resolve_scenario(None).is_file())")
-    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={"PYTHONPATH": str(site)},
-                         capture_output=True, text=True, check=True).stdout.split()
+    code = (
+        "import sfc_verify.resources as r; print(r.sim_dir()); print(r.urdf_dir()); "
+        "print(r.resolve_scenario(None).is_file())"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env={"PYTHONPATH": str(site)},
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
     assert out[0].startswith(str(site)) and out[1].startswith(str(site)) and out[2] == "True"

@@ -38,8 +38,8 @@ def test_record_structure_and_paper_verdict(full):
     assert rec["schema"] == "sfc-verify/report/1"
     assert set(rec["conditions"]) == {"book", "tight"}
     assert [c["id"] for c in rec["conditions"]["tight"]] == ["63", "78a", "78b", "80"]
-    # Never assumed: computed. The paper's gains fail (78b) because lambda_min{F_v} = 0.175 N m s/rad
-    # is below any valid k_h1 (the necessary lower bound is ~0.99 N m s/rad).
+    # Never assumed: computed. The paper's gains fail (78b) because lambda_min{F_v} = 0.175 N m
+    # s/rad is below any valid k_h1 (the necessary lower bound is ~0.99 N m s/rad).
     assert rec["verdict"]["status"] == "fails"
     nec = rec["constants"]["constants"]["k_h1_necessary"]["tight"]
     assert nec["lower"] > rec["condition_inputs"]["tight"]["lambda_min_Fv"]["value"]
@@ -67,7 +67,9 @@ def test_conditions_recomputed_from_the_recorded_inputs(full):
         assert again == rec["conditions"][var]
         v = {k: x.value for k, x in q.items()}
         c78b = rec["conditions"][var][2]
-        assert c78b["rhs"] == pytest.approx(v["gamma"] * (v["n"] * v["k_C1"] + v["lambda_max_M"]) + v["k_h1"])
+        assert c78b["rhs"] == pytest.approx(
+            v["gamma"] * (v["n"] * v["k_C1"] + v["lambda_max_M"]) + v["k_h1"]
+        )
 
 
 def test_markdown_latex_json_show_the_same_numbers(full):
@@ -88,8 +90,10 @@ def test_markdown_latex_json_show_the_same_numbers(full):
     assert "FAILS" in md and "FAILS" in tx
 
 
-@pytest.mark.skipif(shutil.which("pdflatex") is None and not os.environ.get("CI"),
-                    reason="pdflatex not installed (CI installs it and runs this test)")
+@pytest.mark.skipif(
+    shutil.which("pdflatex") is None and not os.environ.get("CI"),
+    reason="pdflatex not installed (CI installs it and runs this test)",
+)
 def test_latex_compiles_with_pdflatex(full):
     _, out = full
     pdf = compile_pdf(out / f"{REPORT_STEM}.tex")
@@ -112,7 +116,7 @@ def _assert_close(a, b, path="$"):
             _assert_close(a[k], b[k], f"{path}.{k}")
     elif isinstance(a, list):
         assert isinstance(b, list) and len(a) == len(b), f"{path}: lengths"
-        for i, (x, y) in enumerate(zip(a, b)):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _assert_close(x, y, f"{path}[{i}]")
     elif isinstance(a, float) and isinstance(b, (int, float)) and not isinstance(b, bool):
         assert math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-9), f"{path}: {a} != {b}"
@@ -132,9 +136,12 @@ def test_committed_report_matches_a_fresh_run(full):
         a = (out / f"{REPORT_STEM}{ext}").read_text().split(marker)[0]
         b = (COMMITTED / f"{REPORT_STEM}{ext}").read_text().split(marker)[0]
         ts = re.compile(r"generated \d{4}-\d\d-\d\dT[\d:]+\+00:00")
-        assert ts.sub("generated <time>", a) == ts.sub("generated <time>", b), f"reports/{REPORT_STEM}{ext} is stale"
+        assert ts.sub("generated <time>", a) == ts.sub("generated <time>", b), (
+            f"reports/{REPORT_STEM}{ext} is stale"
+        )
     assert sorted(p.name for p in (out / "figures").iterdir()) == sorted(
-        p.name for p in (COMMITTED / "figures").iterdir())
+        p.name for p in (COMMITTED / "figures").iterdir()
+    )
 
 
 def test_record_holds_no_machine_specific_path(full):
@@ -155,14 +162,19 @@ def test_document_is_pure_rendering(full):
 DEFAULT = (sim_dir() / "paper_cicese.toml").read_text()
 
 BAD = {
-    "unknown key": (DEFAULT.replace("[robot]\n", "[robot]\ncolour = \"red\"\n"), "robot.colour"),
+    "unknown key": (DEFAULT.replace("[robot]\n", '[robot]\ncolour = "red"\n'), "robot.colour"),
     "negative gamma": (re.sub(r"gamma_per_s = [0-9.]+", "gamma_per_s = -0.4", DEFAULT), "gamma"),
     "NaN gain": (re.sub(r"gamma_per_s = [0-9.]+", "gamma_per_s = nan", DEFAULT), "gamma"),
     "missing trajectory key": (DEFAULT.replace("w = [15.0, 3.5]", ""), "trajectory.w"),
-    "missing gains": (re.sub(r"gamma_per_s = [0-9.]+.*\n", "\n", DEFAULT), "controllers.sfc_nn.gamma_per_s"),
+    "missing gains": (
+        re.sub(r"gamma_per_s = [0-9.]+.*\n", "\n", DEFAULT),
+        "controllers.sfc_nn.gamma_per_s",
+    ),
     "bad schema": (DEFAULT.replace('schema = "sfc-verify/scenario/1"', 'schema = "x/1"'), "schema"),
-    "non-sectorial SFC": (DEFAULT.replace('  ["NS", "NS", "Z",  "PS", "PS"],', '  ["NS", "Z", "Z",  "PS", "PS"],'),
-                          "guideline"),
+    "non-sectorial SFC": (
+        DEFAULT.replace('  ["NS", "NS", "Z",  "PS", "PS"],', '  ["NS", "Z", "Z",  "PS", "PS"],'),
+        "guideline",
+    ),
 }
 
 
@@ -188,7 +200,9 @@ def test_check_exit_codes(capsys):
 
 def test_report_alias(tmp_path, capsys):
     out = tmp_path / "r"
-    assert main(["--report", "--out", str(out), "--no-simulate"]) == 0  # written; the verdict is in the files
+    assert (
+        main(["--report", "--out", str(out), "--no-simulate"]) == 0
+    )  # written; the verdict is in the files
     assert (out / f"{REPORT_STEM}.md").exists() and (out / f"{REPORT_STEM}.json").exists()
     rec = json.loads((out / f"{REPORT_STEM}.json").read_text())
     assert rec["simulation"] is None and rec["delta_condition"] is None
@@ -196,11 +210,14 @@ def test_report_alias(tmp_path, capsys):
 
 def test_a_scenario_that_passes_is_proven(tmp_path, capsys):
     """Heavy viscous friction (1000 N m s/rad) and SFC outputs scaled by 100: the conditions become
-    feasible; with gamma inside the computed set the verdict is proven (exit 0), outside it fails."""
+    feasible; with gamma inside the computed set the verdict is proven (exit 0), outside it fails.
+    """
     from sfc_verify.resources import urdf_dir
 
     urdf = (urdf_dir() / "cicese_2dof.urdf").read_text()
-    urdf = urdf.replace('damping="2.288"', 'damping="1000"').replace('damping="0.175"', 'damping="1000"')
+    urdf = urdf.replace('damping="2.288"', 'damping="1000"').replace(
+        'damping="0.175"', 'damping="1000"'
+    )
     (tmp_path / "heavy.urdf").write_text(urdf)
     text = DEFAULT.replace('urdf = "cicese_2dof.urdf"', 'urdf = "heavy.urdf"')
     text = text.replace("output = [0.0, 82.29, 204.5]", "output = [0.0, 8229.0, 20450.0]")

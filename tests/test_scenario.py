@@ -1,5 +1,5 @@
-"""Scenario files (sfc_verify/scenario.py): every malformed file or key is an InputError naming the file
-and the key, never a traceback (QA regression cases)."""
+"""Scenario files (sfc_verify/scenario.py): every malformed file or key is an InputError naming the
+file and the key, never a traceback (QA regression cases)."""
 
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ def _set(path, value):
         for k in path[:-1]:
             d = d[k]
         d[path[-1]] = value
+
     return edit
 
 
@@ -39,15 +40,27 @@ CASES = {
     "urdf not a string": (_set(("robot", "urdf"), 5), "robot.urdf", "expected a string"),
     "urdf a list": (_set(("robot", "urdf"), ["a.urdf"]), "robot.urdf", "expected a string"),
     "urdf empty": (_set(("robot", "urdf"), ""), "robot.urdf", "must not be empty"),
-    "urdf missing file": (_set(("robot", "urdf"), "/nonexistent/arm.urdf"), "robot.urdf", "not found"),
+    "urdf missing file": (
+        _set(("robot", "urdf"), "/nonexistent/arm.urdf"),
+        "robot.urdf",
+        "not found",
+    ),
     "urdf a directory": (_set(("robot", "urdf"), "/"), "robot.urdf", "is not a file"),
-    "angle_unit a list": (_set(("trajectory", "angle_unit"), ["deg"]), "trajectory.angle_unit", "is not one of"),
+    "angle_unit a list": (
+        _set(("trajectory", "angle_unit"), ["deg"]),
+        "trajectory.angle_unit",
+        "is not one of",
+    ),
     "kind a number": (_set(("trajectory", "kind"), 1), "trajectory.kind", "is not one of"),
     "empty trajectory": (_set(("trajectory", "a"), []), "trajectory.a", "at least one value"),
     "name a number": (_set(("name",), 3), "name", "expected a string"),
     "description a list": (_set(("description",), [1]), "description", "expected a string"),
     "robot a string": (_set(("robot",), "x"), "robot", "must be a table"),
-    "trajectory NaN": (_set(("trajectory", "c"), [float("nan"), 1.0]), "trajectory.c[0]", "not a finite number"),
+    "trajectory NaN": (
+        _set(("trajectory", "c"), [float("nan"), 1.0]),
+        "trajectory.c[0]",
+        "not a finite number",
+    ),
 }
 
 
@@ -62,11 +75,14 @@ def test_bad_scenario_names_file_and_key(tmp_path, case):
     assert problem in info.value.problem
 
 
-@pytest.mark.parametrize("content, problem", [
-    (b"", "the scenario is empty"),
-    (b'schema = "sfc-verify/scenario/1"\n# caf\xe9\n', "not a UTF-8 text file"),
-    (b"[robot\n", "malformed TOML"),
-])
+@pytest.mark.parametrize(
+    "content, problem",
+    [
+        (b"", "the scenario is empty"),
+        (b'schema = "sfc-verify/scenario/1"\n# caf\xe9\n', "not a UTF-8 text file"),
+        (b"[robot\n", "malformed TOML"),
+    ],
+)
 def test_bad_file_content(tmp_path, content, problem):
     p = tmp_path / "s.toml"
     p.write_bytes(content)

@@ -29,55 +29,127 @@ def _write(tmp_path: Path, text: str, name: str = "arm.urdf") -> Path:
 
 
 CASES = {
-    "prismatic": (GOOD.replace('name="joint2" type="continuous"', 'name="joint2" type="prismatic"'),
-                  ["joint 'joint2'", "prismatic"]),
-    "floating": (GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="floating"'),
-                 ["joint 'joint1'", "floating"]),
-    "planar": (GOOD.replace('name="joint2" type="continuous"', 'name="joint2" type="planar"'),
-               ["joint 'joint2'", "planar"]),
-    "zero mass": (GOOD.replace('<mass value="3.88"/>', '<mass value="0"/>'), ["link 'link2'", "mass 0 kg"]),
-    "negative mass": (GOOD.replace('<mass value="23.902"/>', '<mass value="-1.5"/>'),
-                      ["link 'link1'", "mass -1.5 kg is not positive"]),
-    "non-PD inertia": (GOOD.replace('iyy="0.093"', 'iyy="-0.093"'), ["link 'link2'", "not positive definite"]),
-    "triangle inequality": (GOOD.replace('ixx="0.093" ixy="0" ixz="0" iyy="0.093" iyz="0" izz="0.093"',
-                                         'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.093"'),
-                            ["link 'link2'", "triangle inequality"]),
-    "branching": (GOOD.replace("</robot>", '''  <joint name="joint3" type="revolute">
+    "prismatic": (
+        GOOD.replace('name="joint2" type="continuous"', 'name="joint2" type="prismatic"'),
+        ["joint 'joint2'", "prismatic"],
+    ),
+    "floating": (
+        GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="floating"'),
+        ["joint 'joint1'", "floating"],
+    ),
+    "planar": (
+        GOOD.replace('name="joint2" type="continuous"', 'name="joint2" type="planar"'),
+        ["joint 'joint2'", "planar"],
+    ),
+    "zero mass": (
+        GOOD.replace('<mass value="3.88"/>', '<mass value="0"/>'),
+        ["link 'link2'", "mass 0 kg"],
+    ),
+    "negative mass": (
+        GOOD.replace('<mass value="23.902"/>', '<mass value="-1.5"/>'),
+        ["link 'link1'", "mass -1.5 kg is not positive"],
+    ),
+    "non-PD inertia": (
+        GOOD.replace('iyy="0.093"', 'iyy="-0.093"'),
+        ["link 'link2'", "not positive definite"],
+    ),
+    "triangle inequality": (
+        GOOD.replace(
+            'ixx="0.093" ixy="0" ixz="0" iyy="0.093" iyz="0" izz="0.093"',
+            'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.093"',
+        ),
+        ["link 'link2'", "triangle inequality"],
+    ),
+    "branching": (
+        GOOD.replace(
+            "</robot>",
+            """  <joint name="joint3" type="revolute">
     <parent link="link1"/><child link="link3"/><axis xyz="0 1 0"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/>
   </joint>
   <link name="link3"><inertial><mass value="1"/>
     <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
-</robot>'''), ["link 'link1'", "branching"]),
-    "missing limit": (GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"'),
-                      ["joint 'joint1'", "<limit"]),
-    "undefined link": (GOOD.replace('<child link="link2"/>', '<child link="nolink"/>'),
-                       ["joint 'joint2'", "'nolink' is not defined"]),
-    "not a number": (GOOD.replace('damping="2.288"', 'damping="fast"'), ["joint 'joint1' <dynamics>", "not a number"]),
-    "NaN": (GOOD.replace('damping="2.288"', 'damping="nan"'), ["joint 'joint1' <dynamics>", "not finite"]),
-    "zero axis": (GOOD.replace('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>', 1), ["joint 'joint1' <axis>", "zero"]),
-    # QA regressions. urdfdom silently drops an <inertial> with a missing off-diagonal or a bad origin
-    # (M(q) then lacks the rotational inertia): they must be errors.
-    "missing ixy": (GOOD.replace('ixx="0.093" ixy="0" ixz="0"', 'ixx="0.093" ixz="0"'),
-                    ["link 'link2' <inertial> <inertia>", "'ixy' is missing"]),
-    "NaN centre of mass": (GOOD.replace('<origin xyz="0 0 -0.048" rpy="0 0 0"/>', '<origin xyz="0 0 nan" rpy="0 0 0"/>'),
-                           ["link 'link2' <inertial> <origin>", "three finite numbers"]),
-    "short joint origin": (GOOD.replace('<origin xyz="0 0 -0.45" rpy="0 0 0"/>', '<origin xyz="0 -0.45" rpy="0 0 0"/>'),
-                           ["joint 'joint2' <origin>", "three finite numbers"]),
-    "infinite rpy": (GOOD.replace('<origin xyz="0 0 -0.45" rpy="0 0 0"/>', '<origin xyz="0 0 -0.45" rpy="0 inf 0"/>'),
-                     ["joint 'joint2' <origin>", "'rpy'"]),
-    "huge mass": (GOOD.replace('<mass value="3.88"/>', '<mass value="1e300"/>'), ["link 'link2'", "outside"]),
-    "tiny mass": (GOOD.replace('<mass value="3.88"/>', '<mass value="1e-300"/>'), ["link 'link2'", "outside"]),
-    "huge offset": (GOOD.replace('<origin xyz="0 0 -0.048" rpy="0 0 0"/>', '<origin xyz="0 0 1e300" rpy="0 0 0"/>'),
-                    ["link 'link2' <inertial> <origin>", "exceeds"]),
-    "last joint moves no mass": (GOOD.replace(LINK2, '  <link name="link2"/>'),
-                                 ["joint 'joint2'", "moves no link with mass"]),
-    "unnamed joint": (GOOD.replace('name="joint2" type', 'type'), ["<joint>", "no name"]),
-    "duplicate joint name": (GOOD.replace('name="joint2"', 'name="joint1"'), ["joint 'joint1'", "defined twice"]),
-    "mimic joint": (GOOD.replace('<dynamics damping="0.175"', '<mimic joint="joint1"/><dynamics damping="0.175"'),
-                    ["joint 'joint2' <mimic>", "not supported"]),
-    "revolute without bounds": (GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"'),
-                                ["joint 'joint1' <limit>", "absent: 0 by the URDF specification"]),
+</robot>""",
+        ),
+        ["link 'link1'", "branching"],
+    ),
+    "missing limit": (
+        GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"'),
+        ["joint 'joint1'", "<limit"],
+    ),
+    "undefined link": (
+        GOOD.replace('<child link="link2"/>', '<child link="nolink"/>'),
+        ["joint 'joint2'", "'nolink' is not defined"],
+    ),
+    "not a number": (
+        GOOD.replace('damping="2.288"', 'damping="fast"'),
+        ["joint 'joint1' <dynamics>", "not a number"],
+    ),
+    "NaN": (
+        GOOD.replace('damping="2.288"', 'damping="nan"'),
+        ["joint 'joint1' <dynamics>", "not finite"],
+    ),
+    "zero axis": (
+        GOOD.replace('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>', 1),
+        ["joint 'joint1' <axis>", "zero"],
+    ),
+    # QA regressions. urdfdom silently drops an <inertial> with a missing off-diagonal or a bad
+    # origin (M(q) then lacks the rotational inertia): they must be errors.
+    "missing ixy": (
+        GOOD.replace('ixx="0.093" ixy="0" ixz="0"', 'ixx="0.093" ixz="0"'),
+        ["link 'link2' <inertial> <inertia>", "'ixy' is missing"],
+    ),
+    "NaN centre of mass": (
+        GOOD.replace(
+            '<origin xyz="0 0 -0.048" rpy="0 0 0"/>', '<origin xyz="0 0 nan" rpy="0 0 0"/>'
+        ),
+        ["link 'link2' <inertial> <origin>", "three finite numbers"],
+    ),
+    "short joint origin": (
+        GOOD.replace(
+            '<origin xyz="0 0 -0.45" rpy="0 0 0"/>', '<origin xyz="0 -0.45" rpy="0 0 0"/>'
+        ),
+        ["joint 'joint2' <origin>", "three finite numbers"],
+    ),
+    "infinite rpy": (
+        GOOD.replace(
+            '<origin xyz="0 0 -0.45" rpy="0 0 0"/>', '<origin xyz="0 0 -0.45" rpy="0 inf 0"/>'
+        ),
+        ["joint 'joint2' <origin>", "'rpy'"],
+    ),
+    "huge mass": (
+        GOOD.replace('<mass value="3.88"/>', '<mass value="1e300"/>'),
+        ["link 'link2'", "outside"],
+    ),
+    "tiny mass": (
+        GOOD.replace('<mass value="3.88"/>', '<mass value="1e-300"/>'),
+        ["link 'link2'", "outside"],
+    ),
+    "huge offset": (
+        GOOD.replace(
+            '<origin xyz="0 0 -0.048" rpy="0 0 0"/>', '<origin xyz="0 0 1e300" rpy="0 0 0"/>'
+        ),
+        ["link 'link2' <inertial> <origin>", "exceeds"],
+    ),
+    "last joint moves no mass": (
+        GOOD.replace(LINK2, '  <link name="link2"/>'),
+        ["joint 'joint2'", "moves no link with mass"],
+    ),
+    "unnamed joint": (GOOD.replace('name="joint2" type', "type"), ["<joint>", "no name"]),
+    "duplicate joint name": (
+        GOOD.replace('name="joint2"', 'name="joint1"'),
+        ["joint 'joint1'", "defined twice"],
+    ),
+    "mimic joint": (
+        GOOD.replace(
+            '<dynamics damping="0.175"', '<mimic joint="joint1"/><dynamics damping="0.175"'
+        ),
+        ["joint 'joint2' <mimic>", "not supported"],
+    ),
+    "revolute without bounds": (
+        GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"'),
+        ["joint 'joint1' <limit>", "absent: 0 by the URDF specification"],
+    ),
 }
 
 
@@ -135,7 +207,8 @@ def test_friction_and_limits_read_from_urdf(cicese):
 
 
 def test_urdfdom_messages_are_errors_not_noise(tmp_path, capfd):
-    """Whatever urdfdom prints on stderr means it skipped something: an InputError, and no C++ noise."""
+    """Whatever urdfdom prints on stderr means it skipped something: an InputError, and no C++
+    noise."""
     from sfc_verify.robot import urdf as urdf_module
 
     # bypass the XML checks that normally catch this first, to exercise the last line of defence

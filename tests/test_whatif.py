@@ -10,9 +10,21 @@ import pytest
 from sfc_verify import whatif
 from sfc_verify.conditions import INPUTS, Quantity, feasible_gamma
 
-BASE = dict(lambda_min_M=0.0877, lambda_max_M=2.53, k_C1=0.138, k_h1=1.11, k_h2=60.0, qd_dot_max=8.07,
-            lambda_min_A=400.0, lambda_min_AB=200.0, lambda_max_Z=5.0, lambda_min_Fv=0.175, lambda_max_Fv=2.288,
-            gamma=0.1, n=2)
+BASE = dict(
+    lambda_min_M=0.0877,
+    lambda_max_M=2.53,
+    k_C1=0.138,
+    k_h1=1.11,
+    k_h2=60.0,
+    qd_dot_max=8.07,
+    lambda_min_A=400.0,
+    lambda_min_AB=200.0,
+    lambda_max_Z=5.0,
+    lambda_min_Fv=0.175,
+    lambda_max_Fv=2.288,
+    gamma=0.1,
+    n=2,
+)
 
 
 def inputs(**over):
@@ -36,8 +48,12 @@ def test_slow_down_is_the_smallest_feasible_kappa():
     assert w.feasible and w.value > 1
     for kappa, expect in ((w.value * (1 + 1e-6), True), (w.value * (1 - 1e-6), False)):
         kh1, kh2 = residual_model(kappa)
-        qq = {**q, "qd_dot_max": Quantity("qd_dot_max", 8.07 / kappa, "rad/s", "x", True),
-              "k_h1": Quantity("k_h1", kh1, "", "x", True), "k_h2": Quantity("k_h2", kh2, "", "x", True)}
+        qq = {
+            **q,
+            "qd_dot_max": Quantity("qd_dot_max", 8.07 / kappa, "rad/s", "x", True),
+            "k_h1": Quantity("k_h1", kh1, "", "x", True),
+            "k_h2": Quantity("k_h2", kh2, "", "x", True),
+        }
         assert feasible(qq) == expect
 
 
@@ -52,10 +68,16 @@ def test_friction_answer_is_feasible_and_just_below_is_not():
     w = whatif.friction(q)
     assert w.feasible
     f = w.value
-    up = {**q, "lambda_min_Fv": Quantity("a", f * 1.000001, "", "x", True),
-          "lambda_max_Fv": Quantity("b", max(2.288, f * 1.000001), "", "x", True)}
-    down = {**q, "lambda_min_Fv": Quantity("a", f * 0.999999, "", "x", True),
-            "lambda_max_Fv": Quantity("b", max(2.288, f * 0.999999), "", "x", True)}
+    up = {
+        **q,
+        "lambda_min_Fv": Quantity("a", f * 1.000001, "", "x", True),
+        "lambda_max_Fv": Quantity("b", max(2.288, f * 1.000001), "", "x", True),
+    }
+    down = {
+        **q,
+        "lambda_min_Fv": Quantity("a", f * 0.999999, "", "x", True),
+        "lambda_max_Fv": Quantity("b", max(2.288, f * 0.999999), "", "x", True),
+    }
     assert feasible(up) and not feasible(down)
 
 
@@ -75,8 +97,13 @@ def test_lambda_min_A_needed_is_the_minimum_over_gamma():
 def test_necessary_condition_implies_infeasible():
     rng = np.random.default_rng(3)
     for _ in range(300):
-        over = {"lambda_min_A": rng.uniform(1, 500), "k_h2": rng.uniform(1, 100), "lambda_min_Fv": rng.uniform(0.1, 50),
-                "k_h1": rng.uniform(0, 5), "lambda_max_Z": rng.uniform(0, 50)}
+        over = {
+            "lambda_min_A": rng.uniform(1, 500),
+            "k_h2": rng.uniform(1, 100),
+            "lambda_min_Fv": rng.uniform(0.1, 50),
+            "k_h1": rng.uniform(0, 5),
+            "lambda_max_Z": rng.uniform(0, 50),
+        }
         over["lambda_max_Fv"] = over["lambda_min_Fv"] * rng.uniform(1, 3)
         q = inputs(**over)
         if not whatif.necessary_ad_bc(q).feasible:
@@ -84,7 +111,13 @@ def test_necessary_condition_implies_infeasible():
 
 
 def test_fuzzy_gain_scaling():
-    q = inputs(lambda_min_A=50.0, lambda_min_AB=25.0, lambda_max_Z=1.0, lambda_min_Fv=30.0, lambda_max_Fv=30.0)
+    q = inputs(
+        lambda_min_A=50.0,
+        lambda_min_AB=25.0,
+        lambda_max_Z=1.0,
+        lambda_min_Fv=30.0,
+        lambda_max_Fv=30.0,
+    )
     w = whatif.fuzzy_gain(q, delta_max=100.0, effort_limits=[150.0, 15.0])
     assert w.feasible and w.value > 1
     assert "torque limit" in w.explanation  # s * 100 N m exceeds 15 N m

@@ -33,8 +33,11 @@ def _is_table_array(v: Any) -> bool:
 
 def dumps(doc: dict, prefix: str = "") -> str:
     """TOML text of ``doc``: scalars and lists inline, sub-tables and arrays of tables as sections."""
-    lines = [f"{json.dumps(str(k))} = {_value(v)}" for k, v in doc.items()
-             if not isinstance(v, dict) and not _is_table_array(v)]
+    lines = [
+        f"{json.dumps(str(k))} = {_value(v)}"
+        for k, v in doc.items()
+        if not isinstance(v, dict) and not _is_table_array(v)
+    ]
     out = "\n".join(lines) + ("\n" if lines else "")
     for k, v in doc.items():
         name = f"{prefix}{json.dumps(str(k))}"

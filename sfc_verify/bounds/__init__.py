@@ -1,6 +1,6 @@
-"""Robot constants with declared, certified methods (issue 4): :func:`compute_constants`."""
+"""Robot constants with declared, certified methods (issue 4): :func:`robot_constants`."""
 
-from sfc_verify.bounds.constants import RobotConstants, compute_constants
 from sfc_verify.bounds.result import METHODS, BoundResult
+from sfc_verify.bounds.robot_constants import RobotConstants, robot_constants
 
-__all__ = ["BoundResult", "METHODS", "RobotConstants", "compute_constants"]
+__all__ = ["BoundResult", "METHODS", "RobotConstants", "robot_constants"]

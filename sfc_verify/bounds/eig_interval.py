@@ -1,23 +1,23 @@
-"""Interval branch and bound for lambda_max{M} and lambda_min{M} over the joint torus only (no sphere
-angles), for arms where the Rayleigh-quotient formulation has too many dimensions (n >= 3).
+"""Interval branch and bound for lambda_max{M} and lambda_min{M} over the joint torus only (no
+sphere angles), for arms where the Rayleigh-quotient formulation has too many dimensions (n >= 3).
 
 On a box X with midpoint m: A = the float matrix nearest M(m); every entry of M(q) - A over X is
 enclosed (the natural and the centred forms of the entry polynomials, NumPy intervals), giving a
 radius matrix R with |M(q) - A| <= R entrywise, hence ||M(q) - A||_2 <= max row sum of R =: eps and,
-by Weyl, lambda_max(M(q)) <= lambda_max(A) + eps, lambda_min(M(q)) >= lambda_min(A) - eps.
-lambda(A) is enclosed rigorously without trusting the eigen-solver: with V from ``eigh`` (nearly
-orthogonal), B = V'AV and W = V'V are computed with the a-priori error bound (2n + 2) eps |V|'|A||V|
-of floating-point products; Gershgorin discs of B enclose its eigenvalues; and by Ostrowski's theorem
-lambda_k(V'AV) = theta_k lambda_k(A) with theta_k in [1 - eta, 1 + eta], eta >= ||W - I||_2. The bound
-converges linearly in the box width (Weyl), so the requested gap may need a large budget.
+by Weyl, lambda_max(M(q)) <= lambda_max(A) + eps, lambda_min(M(q)) >= lambda_min(A) - eps. lambda(A)
+is enclosed rigorously without trusting the eigen-solver: with V from ``eigh`` (nearly orthogonal),
+B = V'AV and W = V'V are computed with the a-priori error bound (2n + 2) eps |V|'|A||V| of
+floating-point products; Gershgorin discs of B enclose its eigenvalues; and by Ostrowski's theorem
+lambda_k(V'AV) = theta_k lambda_k(A) with theta_k in [1 - eta, 1 + eta], eta >= ||W - I||_2. The
+bound converges linearly in the box width (Weyl), so the requested gap may need a large budget.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.trigpoly import TrigPoly
 from sfc_verify.bounds.npinterval import CompiledFamily
+from sfc_verify.bounds.trigpoly import TrigPoly
 
 _EPS = np.finfo(float).eps
 
@@ -60,7 +60,8 @@ def eig_enclosure(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
 
 
 class EigObjective:
-    """Maximise sign * lambda_{max|min}(M(q)) (sign +1: lambda_max; -1: -lambda_min) over joint boxes."""
+    """Maximise sign * lambda_{max|min}(M(q)) (sign +1: lambda_max; -1: -lambda_min) over joint
+    boxes."""
 
     def __init__(self, S: list[list[TrigPoly]], which: str) -> None:
         """``S``: a symmetric matrix of polynomials (for example M(q), or M(x) - M(y))."""
@@ -125,4 +126,6 @@ def mass_matrix_diameter(M: list[list[TrigPoly]], rel_tol: float, budget_s: floa
     shift = {v: v + n for v in range(n)}
     D = [[M[i][j] - M[i][j].rename(shift) for j in range(n)] for i in range(n)]
     obj = EigObjective(D, "max")
-    return maximize_batch(obj, lambda l, u: u - l <= rel_tol * max(abs(l), abs(u)), budget_s=budget_s)
+    return maximize_batch(
+        obj, lambda l, u: u - l <= rel_tol * max(abs(l), abs(u)), budget_s=budget_s
+    )

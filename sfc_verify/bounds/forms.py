@@ -1,16 +1,16 @@
 """The robot constants as maximisation problems over the joint torus (and unit spheres).
 
-Angle variables 0..n-1 are the joint angles (each over [-pi, pi]: a revolute arm's dynamics depend on q
-only through cos q_i and sin q_i, and joint limits are ignored, so the constants hold for every
-configuration). A unit vector u in R^n is parametrised by n-1 hyperspherical angles,
-u_1 = cos p_1, u_2 = sin p_1 cos p_2, ..., u_n = sin p_1 ... sin p_{n-1}, p_1..p_{n-2} in [0, pi],
-p_{n-1} in [-pi, pi], which keeps every objective a polynomial on the cos/sin lift. Every objective
-below is even in each unit vector (a quadratic form, or the squared norm of a multilinear map), so the
-last angle is restricted to [0, pi]: the closed half-sphere u_n >= 0 contains u or -u for every u.
+Angle variables 0..n-1 are the joint angles (each over [-pi, pi]: a revolute arm's dynamics depend
+on q only through cos q_i and sin q_i, and joint limits are ignored, so the constants hold for every
+configuration). A unit vector u in R^n is parametrised by n-1 hyperspherical angles, u_1 = cos p_1,
+u_2 = sin p_1 cos p_2, ..., u_n = sin p_1 ... sin p_{n-1}, p_1..p_{n-2} in [0, pi], p_{n-1} in [-pi,
+pi], which keeps every objective a polynomial on the cos/sin lift. Every objective below is even in
+each unit vector (a quadratic form, or the squared norm of a multilinear map), so the last angle is
+restricted to [0, pi]: the closed half-sphere u_n >= 0 contains u or -u for every u.
 
 Tight constants (Kelly et al., ch. 4; paper notes section 5), each the supremum in its definition:
     lambda_max{M} = sup_{q,|v|=1} v'M(q)v,   lambda_min{M} = inf_{q,|v|=1} v'M(q)v,
-    k_M  = sup_{q,|u|=|z|=1} || sum_k u_k dM/dq_k(q) z ||          (Lipschitz constant of q -> M(q)),
+    k_M  = sup_{q,|u|=|z|=1} || sum_k u_k dM/dq_k(q) z ||  (Lipschitz constant of q -> M(q)),
     k_C1 = sup_{q,|x|=|y|=1} || C(q, x) y ||,
     k_C2 = sup_{q,|u|=|x|=|y|=1} || sum_l u_l dC/dq_l(q, x) y ||,
     k_g  = sup_{q,|u|=1} || dg/dq(q) u ||,   g_max = sup_q || g(q) ||.
@@ -48,10 +48,12 @@ def sphere(first: int, n: int) -> tuple[list[TrigPoly], dict[int, tuple[float, f
     return comps, dom
 
 
-def sub_sphere(first: int, n: int, support: list[int]) -> tuple[list[TrigPoly], dict[int, tuple[float, float]]]:
-    """A unit vector in R^n that is zero outside the coordinates ``support`` (angles from ``first``).
-    Used when the multilinear map ignores the other coordinates: the supremum is the same, with fewer
-    angles to search."""
+def sub_sphere(
+    first: int, n: int, support: list[int]
+) -> tuple[list[TrigPoly], dict[int, tuple[float, float]]]:
+    """A unit vector in R^n that is zero outside the coordinates ``support`` (angles from
+    ``first``). Used when the multilinear map ignores the other coordinates: the supremum is the
+    same, with fewer angles to search."""
     comps, dom = sphere(first, max(len(support), 1))
     full = [TrigPoly() for _ in range(n)]
     for k, idx in enumerate(support or [0]):
@@ -67,7 +69,7 @@ def _nonzero(x) -> bool:
 
 def _dot(a, b) -> TrigPoly:
     out = TrigPoly()
-    for x, y in zip(a, b):
+    for x, y in zip(a, b, strict=True):
         if not x.is_zero() and not y.is_zero():
             out = out + x * y
     return out
@@ -97,7 +99,11 @@ def tight_problem(P: RobotPolys, name: str) -> Problem:
     if name in ("lambda_max_M", "lambda_min_M"):
         v, dv = sphere(n, n)
         f = _dot(v, [_dot(P.M[i], v) for i in range(n)])
-        return Problem(f if name == "lambda_max_M" else -f, {**dom, **dv}, "id" if name == "lambda_max_M" else "neg")
+        return Problem(
+            f if name == "lambda_max_M" else -f,
+            {**dom, **dv},
+            "id" if name == "lambda_max_M" else "neg",
+        )
     if name == "g_max":
         return Problem(_sqnorm(P.g), dom, "sqrt")
     if name == "k_g":
@@ -110,19 +116,32 @@ def tight_problem(P: RobotPolys, name: str) -> Problem:
         return Problem(_sqnorm([_dot(A[i], z) for i in range(n)]), {**dom, **du, **dz}, "sqrt")
     if name == "k_C1":
         x, dx = sub_sphere(n, n, [i for i in range(n) if _nonzero(P.c[i])])
-        y, dy = sub_sphere(2 * n - 1, n, [j for j in range(n) if _nonzero([P.c[i][j] for i in range(n)])])
+        y, dy = sub_sphere(
+            2 * n - 1, n, [j for j in range(n) if _nonzero([P.c[i][j] for i in range(n)])]
+        )
         # [C(q, x) y]_k = sum_ij c_ijk x_i y_j
-        w = [_dot(x, [_dot([P.c[i][j][k] for j in range(n)], y) for i in range(n)]) for k in range(n)]
+        w = [
+            _dot(x, [_dot([P.c[i][j][k] for j in range(n)], y) for i in range(n)]) for k in range(n)
+        ]
         return Problem(_sqnorm(w), {**dom, **dx, **dy}, "sqrt")
-    if name == "k_C_diag":  # sup_{q,|v|=1} ||C(q, v) v||: the bound on ||C(q, v) v|| / ||v||^2 used in B
+    if (
+        name == "k_C_diag"
+    ):  # sup_{q,|v|=1} ||C(q, v) v||: the bound on ||C(q, v) v|| / ||v||^2 used in B
         v, dv = sphere(n, n)
-        w = [_dot(v, [_dot([P.c[i][j][k] for j in range(n)], v) for i in range(n)]) for k in range(n)]
+        w = [
+            _dot(v, [_dot([P.c[i][j][k] for j in range(n)], v) for i in range(n)]) for k in range(n)
+        ]
         return Problem(_sqnorm(w), {**dom, **dv}, "sqrt")
     if name == "k_C2":
         u, du = sub_sphere(n, n, [l for l in range(n) if _nonzero(P.dc[l])])
-        x, dx = sub_sphere(2 * n - 1, n, [i for i in range(n) if _nonzero([P.dc[l][i] for l in range(n)])])
-        y, dy = sub_sphere(3 * n - 2, n, [j for j in range(n)
-                                          if _nonzero([P.dc[l][i][j] for l in range(n) for i in range(n)])])
+        x, dx = sub_sphere(
+            2 * n - 1, n, [i for i in range(n) if _nonzero([P.dc[l][i] for l in range(n)])]
+        )
+        y, dy = sub_sphere(
+            3 * n - 2,
+            n,
+            [j for j in range(n) if _nonzero([P.dc[l][i][j] for l in range(n) for i in range(n)])],
+        )
         w = []
         for k in range(n):
             total = TrigPoly()
@@ -145,7 +164,8 @@ BOOK = {
 
 
 def book_entries(P: RobotPolys, name: str) -> tuple[list[TrigPoly], int]:
-    """Distinct non-zero entries whose max |.| the book formula for ``name`` uses, and its multiplier."""
+    """Distinct non-zero entries whose max |.| the book formula for ``name`` uses, and its
+    multiplier."""
     family, mult = BOOK[name]
     arr = getattr(P, family)
 

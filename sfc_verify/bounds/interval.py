@@ -1,17 +1,19 @@
-"""Rigorous branch-and-bound maximisation of a polynomial on the cos/sin lift (python-flint Arb balls).
+"""Rigorous branch-and-bound maximisation of a polynomial on the cos/sin lift (python-flint Arb
+balls).
 
 The objective is a :class:`~sfc_verify.bounds.trigpoly.TrigPoly` f in a set of angle variables, each
-ranging over an interval (joint angles over [-pi, pi], sphere angles over their hyperspherical ranges).
-On a box X with midpoint m and half-widths r, the upper bound is the smaller of the natural ball
-extension f(X) and the centred (mean-value) form
+ranging over an interval (joint angles over [-pi, pi], sphere angles over their hyperspherical
+ranges). On a box X with midpoint m and half-widths r, the upper bound is the smaller of the natural
+ball extension f(X) and the centred (mean-value) form
 
     f(x) <= f(m) + sum_k |df/dtheta_k (X)| r_k,
 
 both evaluated in ball arithmetic, so every bound is rigorous. The centred form converges
-quadratically near a smooth maximiser, which keeps the number of boxes small. Lower bounds are values
-f(x) at witness points (box midpoints, samples refined by local ascent), evaluated in ball arithmetic
-and rounded down, so they are attained values. The search stops when ``gap_ok(lower, upper)`` holds, or
-when the time or box budget runs out; the upper bound is then still rigorous, only looser.
+quadratically near a smooth maximiser, which keeps the number of boxes small. Lower bounds are
+values f(x) at witness points (box midpoints, samples refined by local ascent), evaluated in ball
+arithmetic and rounded down, so they are attained values. The search stops when ``gap_ok(lower,
+upper)`` holds, or when the time or box budget runs out; the upper bound is then still rigorous,
+only looser.
 """
 
 from __future__ import annotations
@@ -43,7 +45,11 @@ class PolyObjective:
         used = self.fv.variables()
         self.domain = {v: r for v, r in full.items() if v in used}  # unused angles: no splitting
         self.grads = {v: self.f.diff(v).absorb_residues() for v in self.domain}
-        extra = set().union(*(g.variables() for g in self.grads.values())) - set(self.domain) if self.grads else set()
+        extra = (
+            set().union(*(g.variables() for g in self.grads.values())) - set(self.domain)
+            if self.grads
+            else set()
+        )
         for v in extra:  # a variable kept alive by a derivative only (not expected, but stay sound)
             self.domain[v] = full[v]
             self.grads[v] = self.f.diff(v).absorb_residues()
@@ -100,9 +106,11 @@ class PolyObjective:
         return rng.uniform(lo, hi, size=(count, len(lo)))
 
 
-def local_ascent(obj: PolyObjective, X: np.ndarray, steps: int = 60) -> tuple[np.ndarray, np.ndarray]:
-    """Gradient ascent with per-point backtracking from every row of X (vectorised). Returns the final
-    points and their floating-point values (never below the starting values)."""
+def local_ascent(
+    obj: PolyObjective, X: np.ndarray, steps: int = 60
+) -> tuple[np.ndarray, np.ndarray]:
+    """Gradient ascent with per-point backtracking from every row of X (vectorised). Returns the
+    final points and their floating-point values (never below the starting values)."""
     X = X.copy()
     fx = obj.value_np(X)
     if X.shape[1] == 0:
@@ -122,9 +130,11 @@ def local_ascent(obj: PolyObjective, X: np.ndarray, steps: int = 60) -> tuple[np
     return X, fx
 
 
-def sample_witness(obj: PolyObjective, count: int, seed: int = 0, refine: int = 32) -> tuple[float, dict[int, float]]:
-    """Best attained value from ``count`` uniform samples; the ``refine`` best are refined by local ascent.
-    Returns (rigorous value at the best point, the point)."""
+def sample_witness(
+    obj: PolyObjective, count: int, seed: int = 0, refine: int = 32
+) -> tuple[float, dict[int, float]]:
+    """Best attained value from ``count`` uniform samples; the ``refine`` best are refined by local
+    ascent. Returns (rigorous value at the best point, the point)."""
     rng = np.random.default_rng(seed)
     X = obj.random(rng, count)
     f = obj.value_np(X)
@@ -146,9 +156,15 @@ class BnBResult:
     converged: bool
 
 
-def maximize(obj: PolyObjective, gap_ok: Callable[[float, float], bool], budget_s: float = 10.0,
-             max_boxes: int = 200_000, lower: float = -math.inf, witness: dict[int, float] | None = None,
-             min_width: float = 1e-9) -> BnBResult:
+def maximize(
+    obj: PolyObjective,
+    gap_ok: Callable[[float, float], bool],
+    budget_s: float = 10.0,
+    max_boxes: int = 200_000,
+    lower: float = -math.inf,
+    witness: dict[int, float] | None = None,
+    min_width: float = 1e-9,
+) -> BnBResult:
     """Best-first branch and bound of ``obj`` over its domain (see the module docstring)."""
     t0 = time.perf_counter()
     root = dict(obj.domain)
@@ -190,8 +206,13 @@ def maximize(obj: PolyObjective, gap_ok: Callable[[float, float], bool], budget_
     upper = -heap[0][0] if heap else lower
     if not heap:
         converged = True
-    return BnBResult(lower=lower, upper=max(upper, lower), witness=witness or {}, boxes=boxes,
-                     converged=converged)
+    return BnBResult(
+        lower=lower,
+        upper=max(upper, lower),
+        witness=witness or {},
+        boxes=boxes,
+        converged=converged,
+    )
 
 
 def _compiled(obj: PolyObjective):
@@ -199,8 +220,10 @@ def _compiled(obj: PolyObjective):
     if fam is None:
         from sfc_verify.bounds.npinterval import CompiledFamily
 
-        fam = (CompiledFamily([obj.fv] + [obj.grads[v] for v in obj.variables], obj.variables),
-               CompiledFamily([obj.fv], obj.variables))
+        fam = (
+            CompiledFamily([obj.fv] + [obj.grads[v] for v in obj.variables], obj.variables),
+            CompiledFamily([obj.fv], obj.variables),
+        )
         obj._fam = fam  # type: ignore[attr-defined]
     return fam
 
@@ -229,9 +252,16 @@ def batch_upper(obj: PolyObjective, lo: np.ndarray, hi: np.ndarray):
     return np.minimum(natural, centred), split, ml[0], mid
 
 
-def maximize_batch(obj: PolyObjective, gap_ok: Callable[[float, float], bool], budget_s: float = 10.0,
-                   max_boxes: int = 5_000_000, lower: float = -math.inf, witness: dict[int, float] | None = None,
-                   batch: int = 4096, min_width: float = 1e-10) -> BnBResult:
+def maximize_batch(
+    obj: PolyObjective,
+    gap_ok: Callable[[float, float], bool],
+    budget_s: float = 10.0,
+    max_boxes: int = 5_000_000,
+    lower: float = -math.inf,
+    witness: dict[int, float] | None = None,
+    batch: int = 4096,
+    min_width: float = 1e-10,
+) -> BnBResult:
     """Branch and bound like :func:`maximize`, but splitting the ``batch`` most promising boxes at a
     time and bounding all children in one vectorised interval evaluation
     (:mod:`sfc_verify.bounds.npinterval`)."""
@@ -282,16 +312,29 @@ def maximize_batch(obj: PolyObjective, gap_ok: Callable[[float, float], bool], b
         keep = ub >= lower
         lo, hi, ub, split = lo[keep], hi[keep], ub[keep], split[keep]
     upper = float(ub.max()) if len(ub) else lower
-    return BnBResult(lower=lower, upper=max(upper, lower), witness=witness or {}, boxes=boxes, converged=converged)
+    return BnBResult(
+        lower=lower,
+        upper=max(upper, lower),
+        witness=witness or {},
+        boxes=boxes,
+        converged=converged,
+    )
 
 
-def maximize_abs_family(polys: list[TrigPoly], domain: dict[int, tuple[float, float]], rel_tol: float,
-                        budget_s: float, samples: int = 2048, seed: int = 0) -> BnBResult:
-    """Rigorous enclosure of max over the family of sup |p| on ``domain`` (the book formulas' maxima).
+def maximize_abs_family(
+    polys: list[TrigPoly],
+    domain: dict[int, tuple[float, float]],
+    rel_tol: float,
+    budget_s: float,
+    samples: int = 2048,
+    seed: int = 0,
+) -> BnBResult:
+    """Rigorous enclosure of max over the family of sup |p| on ``domain`` (the book formulas'
+    maxima).
 
-    Every entry is sampled first to get a shared attained lower bound; then each of p and -p is bounded
-    by :func:`maximize_batch` until its upper bound is within ``rel_tol`` of the shared lower bound
-    (most entries are discarded at the root box)."""
+    Every entry is sampled first to get a shared attained lower bound; then each of p and -p is
+    bounded by :func:`maximize_batch` until its upper bound is within ``rel_tol`` of the shared
+    lower bound (most entries are discarded at the root box)."""
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     objs = []
@@ -321,4 +364,6 @@ def maximize_abs_family(polys: list[TrigPoly], domain: dict[int, tuple[float, fl
         if res.lower > lower:
             lower, witness = res.lower, res.witness
         upper = max(upper, res.upper)
-    return BnBResult(lower=lower, upper=max(upper, lower), witness=witness, boxes=boxes, converged=converged)
+    return BnBResult(
+        lower=lower, upper=max(upper, lower), witness=witness, boxes=boxes, converged=converged
+    )

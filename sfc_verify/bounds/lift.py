@@ -1,13 +1,15 @@
 """The arm's dynamics as polynomials on the cos/sin lift of the joint torus.
 
-Every quantity the robot constants need, as :class:`~sfc_verify.bounds.trigpoly.TrigPoly` in the joint
-angles (variable i = joint i, rad), built by running the generic-scalar recursive Newton-Euler algorithm
-(:mod:`sfc_verify.robot.rnea`) with Arb-ball constants, so every coefficient is a rigorous enclosure:
+Every quantity the robot constants need, as :class:`~sfc_verify.bounds.trigpoly.TrigPoly` in the
+joint angles (variable i = joint i, rad), built by running the generic-scalar recursive Newton-Euler
+algorithm (:mod:`sfc_verify.robot.rnea`) with Arb-ball constants, so every coefficient is a rigorous
+enclosure:
 
 - ``M[i][j]`` (kg m^2): column j is tau(q, 0, e_j) without gravity;
 - ``g[i]`` (N m): tau(q, 0, 0) with gravity;
 - ``dM[k][i][j]`` = dM_ij/dq_k (kg m^2/rad);
-- ``c[i][j][k]`` = c_ijk = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) (kg m^2), C_kj = sum_i c_ijk dq_i;
+- ``c[i][j][k]`` = c_ijk = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) (kg m^2), C_kj = sum_i c_ijk
+  dq_i;
 - ``dc[l][i][j][k]`` = dc_ijk/dq_l (kg m^2/rad);
 - ``dg[i][j]`` = dg_i/dq_j (N m/rad).
 """
@@ -47,9 +49,19 @@ class RobotPolys:
         for j in range(n):
             e = [0.0] * n
             e[j] = 1.0
-            cols.append([_poly(t) for t in rnea(tree, q, zeros, e, TrigPoly.sin, TrigPoly.cos, arb, gravity=False)])
-        M = [[cols[max(i, j)][min(i, j)] for j in range(n)] for i in range(n)]  # mirror the lower triangle
-        g = [_poly(t) for t in rnea(tree, q, zeros, zeros, TrigPoly.sin, TrigPoly.cos, arb, gravity=True)]
+            cols.append(
+                [
+                    _poly(t)
+                    for t in rnea(tree, q, zeros, e, TrigPoly.sin, TrigPoly.cos, arb, gravity=False)
+                ]
+            )
+        M = [
+            [cols[max(i, j)][min(i, j)] for j in range(n)] for i in range(n)
+        ]  # mirror the lower triangle
+        g = [
+            _poly(t)
+            for t in rnea(tree, q, zeros, zeros, TrigPoly.sin, TrigPoly.cos, arb, gravity=True)
+        ]
         return cls(n=n, M=M, g=g)
 
     @cached_property
@@ -61,14 +73,18 @@ class RobotPolys:
     def c(self) -> list[Mat]:
         n, D = self.n, self.dM
         half = arb(0.5)
-        return [[[(D[i][k][j] + D[j][k][i] - D[k][i][j]) * half for k in range(n)] for j in range(n)]
-                for i in range(n)]
+        return [
+            [[(D[i][k][j] + D[j][k][i] - D[k][i][j]) * half for k in range(n)] for j in range(n)]
+            for i in range(n)
+        ]
 
     @cached_property
     def dc(self) -> list[list[Mat]]:
         n = self.n
-        return [[[[self.c[i][j][k].diff(l) for k in range(n)] for j in range(n)] for i in range(n)]
-                for l in range(n)]
+        return [
+            [[[self.c[i][j][k].diff(l) for k in range(n)] for j in range(n)] for i in range(n)]
+            for l in range(n)
+        ]
 
     @cached_property
     def dg(self) -> Mat:

@@ -1,18 +1,18 @@
 """Vectorised interval evaluation of TrigPolys over many boxes at once (NumPy, outward rounding).
 
-Why hand-written: the per-box Arb evaluation (:meth:`TrigPoly.eval_arb`) costs about a microsecond per
-ball operation plus Python overhead, and branch and bound in 3-5 dimensions needs 10^4-10^5 boxes
-(``benchmarks/bench_bounds.py`` measures both). Here every operation acts on arrays of boxes:
+Why hand-written: the per-box Arb evaluation (:meth:`TrigPoly.eval_arb`) costs about a microsecond
+per ball operation plus Python overhead, and branch and bound in 3-5 dimensions needs 10^4-10^5
+boxes (``benchmarks/bench_bounds.py`` measures both). Here every operation acts on arrays of boxes:
 
 - products of intervals take the min/max of the four endpoint products and round outward by one ulp
   (IEEE-754 products are correctly rounded, so one ``nextafter`` step encloses the exact product);
-- sums over a polynomial's terms use the a-priori error bound |fl(sum) - sum| <= (T eps) sum |x_i| of
-  recursive summation (any order), applied outward;
-- cos / sin of an angle interval [a, b] take the endpoint values widened by 1e-15 (the platform libm is
-  accurate to within an ulp on |x| <= 8) and 1 or -1 whenever an extremum k pi / 2 may lie in [a, b]
-  (tested with a 1e-12 slack, which can only widen the enclosure).
-Coefficients are the outward-rounded ends of the polynomial's Arb balls, so the enclosures are rigorous
-for the exact (URDF-number) polynomial.
+- sums over a polynomial's terms use the a-priori error bound |fl(sum) - sum| <= (T eps) sum |x_i|
+  of recursive summation (any order), applied outward;
+- cos / sin of an angle interval [a, b] take the endpoint values widened by 1e-15 (the platform libm
+  is accurate to within an ulp on |x| <= 8) and 1 or -1 whenever an extremum k pi / 2 may lie in [a,
+  b] (tested with a 1e-12 slack, which can only widen the enclosure).
+Coefficients are the outward-rounded ends of the polynomial's Arb balls, so the enclosures are
+rigorous for the exact (URDF-number) polynomial.
 """
 
 from __future__ import annotations
@@ -105,7 +105,12 @@ class CompiledFamily:
         self.owner = np.array(owner, dtype=int)
         self.npolys = len(polys)
         order = np.argsort(self.owner, kind="stable")
-        self.idx, self.clo, self.chi, self.owner = self.idx[order], self.clo[order], self.chi[order], self.owner[order]
+        self.idx, self.clo, self.chi, self.owner = (
+            self.idx[order],
+            self.clo[order],
+            self.chi[order],
+            self.owner[order],
+        )
         self.starts = np.searchsorted(self.owner, np.arange(self.npolys))
         self.counts = np.bincount(self.owner, minlength=self.npolys)
 

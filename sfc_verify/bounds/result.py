@@ -1,11 +1,12 @@
 """The one result type every bound method returns, and the method registry.
 
-A :class:`BoundResult` encloses one constant: ``lower <= true value <= upper``. Which end is rigorous
-depends on the constant's direction: for a supremum (every constant but lambda_min{M}) ``upper`` comes
-from a rigorous method and ``lower`` is a value attained at a witness point; for the infimum
-lambda_min{M} the roles swap. ``value`` is always the end a sufficient condition may safely use
-(``upper`` for a supremum, ``lower`` for lambda_min). A ``sampled`` result has no rigorous end: its
-safe end is ``None`` (JSON ``null``), ``value`` is the sampled estimate and ``certified`` is False.
+A :class:`BoundResult` encloses one constant: ``lower <= true value <= upper``. Which end is
+rigorous depends on the constant's direction: for a supremum (every constant but lambda_min{M})
+``upper`` comes from a rigorous method and ``lower`` is a value attained at a witness point; for the
+infimum lambda_min{M} the roles swap. ``value`` is always the end a sufficient condition may safely
+use (``upper`` for a supremum, ``lower`` for lambda_min). A ``sampled`` result has no rigorous end:
+its safe end is ``None`` (JSON ``null``), ``value`` is the sampled estimate and ``certified`` is
+False.
 """
 
 from __future__ import annotations
@@ -66,10 +67,18 @@ class BoundResult:
         return BoundResult(**{**asdict(self), **changes})
 
 
-def make_result(sense: str, lower: float | None, upper: float | None, unit: str, method: str,
-                certified: bool, seconds: float, note: str = "") -> BoundResult:
-    """Build a result; ``value`` is the safe end (upper for ``max``, lower for ``min``) when certified,
-    otherwise the best sampled estimate."""
+def make_result(
+    sense: str,
+    lower: float | None,
+    upper: float | None,
+    unit: str,
+    method: str,
+    certified: bool,
+    seconds: float,
+    note: str = "",
+) -> BoundResult:
+    """Build a result; ``value`` is the safe end (upper for ``max``, lower for ``min``) when
+    certified, otherwise the best sampled estimate."""
     if sense not in ("max", "min"):
         raise ValueError(f"sense must be 'max' or 'min', got {sense!r}")
     if certified:
@@ -82,16 +91,26 @@ def make_result(sense: str, lower: float | None, upper: float | None, unit: str,
             upper = None
         else:
             lower = None
-    return BoundResult(value=float(value), lower=None if lower is None else float(lower),
-                       upper=None if upper is None else float(upper), unit=unit, method=method,
-                       certified=bool(certified), seconds=float(seconds), note=note, sense=sense)
+    return BoundResult(
+        value=float(value),
+        lower=None if lower is None else float(lower),
+        upper=None if upper is None else float(upper),
+        unit=unit,
+        method=method,
+        certified=bool(certified),
+        seconds=float(seconds),
+        note=note,
+        sense=sense,
+    )
 
 
 #: name -> callable(problem, rel_tol, budget_s) -> BoundResult | None (None: method does not apply).
 _REGISTRY: dict[str, Callable[..., BoundResult | None]] = {}
 
 
-def register(name: str) -> Callable[[Callable[..., BoundResult | None]], Callable[..., BoundResult | None]]:
+def register(
+    name: str,
+) -> Callable[[Callable[..., BoundResult | None]], Callable[..., BoundResult | None]]:
     """Decorator registering a bound method under ``name`` (one of :data:`METHODS`)."""
     if name not in METHODS:
         raise ValueError(f"unknown method {name!r}")

@@ -27,27 +27,44 @@ def sampled_max(obj: PolyObjective, count: int = SAMPLES, seed: int = 0, refine:
 
 
 @register("sampled")
-def sampled(spec: ConstantSpec, rel_tol: float = 1e-3, budget_s: float = 10.0) -> BoundResult | None:
+def sampled(
+    spec: ConstantSpec, rel_tol: float = 1e-3, budget_s: float = 10.0
+) -> BoundResult | None:
     t0 = time.perf_counter()
     if spec.problem is not None:
         f = sampled_max(PolyObjective(spec.problem.f, spec.problem.domain))
         lo, hi = transform_enclosure(spec.problem.transform, f, f)
     elif spec.entries is not None:
-        f = max(max(sampled_max(PolyObjective(p, spec.domain), 4096), sampled_max(PolyObjective(-p, spec.domain), 4096))
-                for p in spec.entries)
+        f = max(
+            max(
+                sampled_max(PolyObjective(p, spec.domain), 4096),
+                sampled_max(PolyObjective(-p, spec.domain), 4096),
+            )
+            for p in spec.entries
+        )
         lo, hi = scale_enclosure(f, f, spec.multiplier)
     else:
         return None
     est = hi if spec.sense == "max" else lo
-    return make_result(spec.sense, est, est, spec.unit, "sampled", False, time.perf_counter() - t0,
-                       "sampled + local ascent: an estimate, not a bound")
+    return make_result(
+        spec.sense,
+        est,
+        est,
+        spec.unit,
+        "sampled",
+        False,
+        time.perf_counter() - t0,
+        "sampled + local ascent: an estimate, not a bound",
+    )
 
 
 def _unit(x: np.ndarray) -> np.ndarray:
     return x / np.linalg.norm(x)
 
 
-def _multilinear_max(T: np.ndarray, rng: np.random.Generator, starts: int = 8, iters: int = 50) -> float:
+def _multilinear_max(
+    T: np.ndarray, rng: np.random.Generator, starts: int = 8, iters: int = 50
+) -> float:
     """Local maximum of T(x1, ..., xk) over unit vectors (alternating maximisation, several starts)."""
     if T.ndim == 1:
         return float(np.linalg.norm(T))
@@ -76,8 +93,9 @@ def _multilinear_max(T: np.ndarray, rng: np.random.Generator, starts: int = 8, i
 
 
 def numeric_tight_sample(robot, name: str, count: int = 2000, seed: int = 0) -> float:
-    """Sampled estimate of a tight constant from the numeric (Pinocchio) model, for arms too large for
-    the polynomial problems: random q, then the exact matrix norm / a local multilinear maximum."""
+    """Sampled estimate of a tight constant from the numeric (Pinocchio) model, for arms too large
+    for the polynomial problems: random q, then the exact matrix norm / a local multilinear maximum.
+    """
     rng = np.random.default_rng(seed)
     n = robot.n
     best = -np.inf if name != "lambda_min_M" else np.inf
@@ -97,7 +115,12 @@ def numeric_tight_sample(robot, name: str, count: int = 2000, seed: int = 0) -> 
         elif name == "k_C1":
             best = max(best, _multilinear_max(robot.christoffel(q), rng, starts=2))
         elif name == "k_C2":
-            D = np.stack([(robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h) for e in np.eye(n)])
+            D = np.stack(
+                [
+                    (robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
+                    for e in np.eye(n)
+                ]
+            )
             best = max(best, _multilinear_max(D, rng, starts=2))
         else:
             raise KeyError(name)
@@ -109,15 +132,20 @@ def _unit_rows(X: np.ndarray) -> np.ndarray:
 
 
 def multilinear_sup_samples(T: np.ndarray, rng: np.random.Generator, iters: int = 25) -> float:
-    """Largest |T_q(x_1, ..., x_k)| found over sampled tensors T (shape (N, d_1, ..., d_k)) by alternating
-    ascent in the unit vectors from one random start per sample (vectorised); floating point."""
+    """Largest |T_q(x_1, ..., x_k)| found over sampled tensors T (shape (N, d_1, ..., d_k)) by
+    alternating ascent in the unit vectors from one random start per sample (vectorised); floating
+    point."""
     N, dims = T.shape[0], T.shape[1:]
     xs = [_unit_rows(rng.standard_normal((N, d))) for d in dims]
     letters = "abcdefgh"[: len(dims)]
     for _ in range(iters):
         for a in range(len(dims)):
             others = ",".join(f"n{letters[b]}" for b in range(len(dims)) if b != a)
-            R = np.einsum(f"n{letters}," + others + f"->n{letters[a]}", T, *[xs[b] for b in range(len(dims)) if b != a])
+            R = np.einsum(
+                f"n{letters}," + others + f"->n{letters[a]}",
+                T,
+                *[xs[b] for b in range(len(dims)) if b != a],
+            )
             xs[a] = _unit_rows(R + 1e-300)
     vals = np.einsum(f"n{letters}," + ",".join(f"n{x}" for x in letters) + "->n", T, *xs)
     return float(np.abs(vals).max())
@@ -134,8 +162,17 @@ def numeric_tensor_sample(robot, name: str, count: int, seed: int = 0) -> float:
     elif name == "k_C1":
         T = np.array([robot.christoffel(q) for q in Q])
     elif name == "k_C2":
-        T = np.array([np.stack([(robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
-                                for e in np.eye(n)]) for q in Q])
+        T = np.array(
+            [
+                np.stack(
+                    [
+                        (robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
+                        for e in np.eye(n)
+                    ]
+                )
+                for q in Q
+            ]
+        )
     elif name == "k_g":
         return float(max(np.linalg.norm(robot.dg_dq(q), 2) for q in Q))
     else:

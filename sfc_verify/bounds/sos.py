@@ -1,22 +1,23 @@
-"""``sos``: sum-of-squares certificates on the cos/sin lift, solved with cvxpy + Clarabel and verified.
+"""``sos``: sum-of-squares certificates on the cos/sin lift, solved with cvxpy + Clarabel and
+verified.
 
 For a symmetric polynomial matrix S(c, s) on the torus (c_i^2 + s_i^2 = 1) an upper bound gamma on
 sup lambda_max(S) is certified by a Gram matrix Q >= 0 with
 
     gamma I - S(c, s) = Z(c, s)' Q Z(c, s) + Res(c, s)   (identity of reduced polynomials),
 
-Z = I_n (x) m(c, s), m the monomials of degree <= d (reduced modulo s_i^2 = 1 - c_i^2, which makes the
-identity a coefficient match without multipliers). The SDP minimises gamma; then verification, since
-Clarabel's optimum can sit ~1e-9 on the wrong side:
+Z = I_n (x) m(c, s), m the monomials of degree <= d (reduced modulo s_i^2 = 1 - c_i^2, which makes
+the identity a coefficient match without multipliers). The SDP minimises gamma; then verification,
+since Clarabel's optimum can sit ~1e-9 on the wrong side:
 
 1. Q' = Q + tau I with tau just above max(0, -lambda_min(Q)): its positive definiteness is checked
    exactly (LDL' in rational arithmetic on the binary floats).
-2. Res = gamma I - S - Z'Q'Z is computed in ball arithmetic (S has Arb coefficients); on the torus every
-   |monomial| <= 1, so ||Res(c, s)||_2 <= ||[sum_mu |Res_ij,mu|]_ij||_F =: rho.
+2. Res = gamma I - S - Z'Q'Z is computed in ball arithmetic (S has Arb coefficients); on the torus
+   every |monomial| <= 1, so ||Res(c, s)||_2 <= ||[sum_mu |Res_ij,mu|]_ij||_F =: rho.
 3. Then S <= (gamma + rho) I everywhere: gamma + rho is the certified bound.
 
-Used for lambda_max{M} (S = M), lambda_min{M} (S = -M), g_max (S = ||g||^2, 1 x 1) and k_g
-(S = (dg/dq)'(dg/dq)). The witness lower bound comes from sampling + local ascent, evaluated in balls.
+Used for lambda_max{M} (S = M), lambda_min{M} (S = -M), g_max (S = ||g||^2, 1 x 1) and k_g (S =
+(dg/dq)'(dg/dq)). The witness lower bound comes from sampling + local ascent, evaluated in balls.
 """
 
 from __future__ import annotations
@@ -75,7 +76,9 @@ def _psd_exact(Q: np.ndarray) -> bool:
     return True
 
 
-def sos_lambda_max_bound(S: list[list[TrigPoly]], degree: int | None = None) -> tuple[float, dict] | None:
+def sos_lambda_max_bound(
+    S: list[list[TrigPoly]], degree: int | None = None
+) -> tuple[float, dict] | None:
     """Certified upper bound of sup_{torus} lambda_max(S); None when the SDP is too large or fails."""
     import cvxpy as cp
 
@@ -90,16 +93,20 @@ def sos_lambda_max_bound(S: list[list[TrigPoly]], degree: int | None = None) -> 
     if N > MAX_GRAM:
         return None
     prods = [[(basis[a] * basis[b]).terms for b in range(K)] for a in range(K)]
-    monos = sorted({m for row in prods for t in row for m in t} | {m for p in polys for m in p.terms})
+    monos = sorted(
+        {m for row in prods for t in row for m in t} | {m for p in polys for m in p.terms}
+    )
     Q = cp.Variable((N, N), PSD=True)
     gamma = cp.Variable()
     cons = []
     for i in range(n):
         for j in range(i, n):
-            block = Q[i * K:(i + 1) * K, j * K:(j + 1) * K]
+            block = Q[i * K : (i + 1) * K, j * K : (j + 1) * K]
             Sij = S[i][j].absorb_residues()
             for mu in monos:
-                C = np.array([[float(prods[a][b].get(mu, arb(0)).mid()) for b in range(K)] for a in range(K)])
+                C = np.array(
+                    [[float(prods[a][b].get(mu, arb(0)).mid()) for b in range(K)] for a in range(K)]
+                )
                 rhs = -float(Sij.terms.get(mu, arb(0)).mid())
                 lhs = cp.sum(cp.multiply(C, block)) if C.any() else 0
                 if i == j and mu == ():
@@ -151,7 +158,10 @@ def _matrix_for(spec: ConstantSpec) -> tuple[list[list[TrigPoly]], str] | None:
         return [[s]], "sqrt"
     if spec.name == "k_g":
         G = P.dg
-        return [[sum((G[k][i] * G[k][j] for k in range(n)), TrigPoly()) for j in range(n)] for i in range(n)], "sqrt"
+        return [
+            [sum((G[k][i] * G[k][j] for k in range(n)), TrigPoly()) for j in range(n)]
+            for i in range(n)
+        ], "sqrt"
     return None
 
 
@@ -173,6 +183,8 @@ def sos(spec: ConstantSpec, rel_tol: float = 1e-3, budget_s: float = 10.0) -> Bo
     lo, hi = transform_enclosure(transform, L, bound)
     if transform == "neg":
         lo, hi = -bound, -L
-    note = (f"verified SOS certificate: Gram {info['gram']}x{info['gram']}, degree {info['degree']}, "
-            f"residual bound {info['rho']:.2g}")
+    note = (
+        f"verified SOS certificate: Gram {info['gram']}x{info['gram']}, degree {info['degree']}, "
+        f"residual bound {info['rho']:.2g}"
+    )
     return make_result(spec.sense, lo, hi, spec.unit, "sos", True, time.perf_counter() - t0, note)

@@ -6,18 +6,20 @@ and dq_d/dt = (dq/ds) / kappa, d^2q_d/dt^2 = (d^2q/ds^2) / kappa^2. Two pieces:
 
 1. The transient window s in [0, S]: branch and bound in s with Arb-ball evaluation of the analytic
    derivatives (natural interval extension, bisection until the requested relative gap).
-2. The tail s >= S, with S chosen so that e_i(S) <= 1e-12 and S >= (4 / (3 d_i))^(1/3) for every joint
-   (beyond that point s e^{-d s^3}, s^2 e^{-d s^3}, s^4 e^{-d s^3} all decrease): there
-       dq_i/ds   = c_i w_i cos(w_i s)      + r_i,  |r_i| <= (|b_i| + |c_i|) 3 d_i s^2 e_i + |c_i| w_i e_i,
-       d2q_i/ds2 = -c_i w_i^2 sin(w_i s)   + r_i,  |r_i| <= (|b_i| + |c_i|)(6 d_i s + 9 d_i^2 s^4) e_i
-                                                          + 6 |c_i| w_i d_i s^2 e_i + |c_i| w_i^2 e_i,
+2. The tail s >= S, with S chosen so that e_i(S) <= 1e-12 and S >= (4 / (3 d_i))^(1/3) for every
+   joint (beyond that point s e^{-d s^3}, s^2 e^{-d s^3}, s^4 e^{-d s^3} all decrease): there
+       dq_i/ds   = c_i w_i cos(w_i s) + r_i,
+                   |r_i| <= (|b_i| + |c_i|) 3 d_i s^2 e_i + |c_i| w_i e_i,
+       d2q_i/ds2 = -c_i w_i^2 sin(w_i s) + r_i,
+                   |r_i| <= (|b_i| + |c_i|)(6 d_i s + 9 d_i^2 s^4) e_i
+                            + 6 |c_i| w_i d_i s^2 e_i + |c_i| w_i^2 e_i,
    and the remainders are bounded by their values at s = S. The periodic part's sup over s >= S is
-   - when all frequency ratios are rational with a common period P of moderate length: the sup over one
-     period [0, P] (branch and bound again), attained in the tail at s0 + m P;
-   - otherwise: the sup over the whole torus of phases, sqrt(sum_i (c_i w_i^k)^2), a valid upper bound
-     (approached, by Kronecker's theorem, when the frequencies are rationally independent).
-   The tail's upper bound adds the remainder norm (triangle inequality); its witness is the trajectory
-   evaluated at a tail point.
+   - when all frequency ratios are rational with a common period P of moderate length: the sup over
+     one period [0, P] (branch and bound again), attained in the tail at s0 + m P;
+   - otherwise: the sup over the whole torus of phases, sqrt(sum_i (c_i w_i^k)^2), a valid upper
+     bound (approached, by Kronecker's theorem, when the frequencies are rationally independent).
+   The tail's upper bound adds the remainder norm (triangle inequality); its witness is the
+   trajectory evaluated at a tail point.
 """
 
 from __future__ import annotations
@@ -54,7 +56,9 @@ def _joint_derivs(a: float, b: float, c: float, d: float, w: float, s: arb) -> t
 
 
 def _params(traj: PaperTrajectory) -> list[tuple[float, float, float, float, float]]:
-    return [tuple(float(v[i]) for v in (traj.a, traj.b, traj.c, traj.d, traj.w)) for i in range(traj.n)]
+    return [
+        tuple(float(v[i]) for v in (traj.a, traj.b, traj.c, traj.d, traj.w)) for i in range(traj.n)
+    ]
 
 
 def _sqnorm(xs: list[arb]) -> arb:
@@ -64,11 +68,18 @@ def _sqnorm(xs: list[arb]) -> arb:
     return total
 
 
-def _maximize_1d(fbox: Callable[[float, float], float], fpoint: Callable[[float], float], lo: float, hi: float,
-                 rel_tol: float, budget_s: float, pieces: int = 256) -> tuple[float, float, float, bool]:
+def _maximize_1d(
+    fbox: Callable[[float, float], float],
+    fpoint: Callable[[float], float],
+    lo: float,
+    hi: float,
+    rel_tol: float,
+    budget_s: float,
+    pieces: int = 256,
+) -> tuple[float, float, float, bool]:
     """Best-first bisection for max f over [lo, hi]; returns (lower, upper, witness s, converged).
-    ``fbox`` gives a rigorous upper bound over an interval, ``fpoint`` a rigorous lower bound at a point.
-    The tolerance applies to sqrt(f) (f is a squared norm)."""
+    ``fbox`` gives a rigorous upper bound over an interval, ``fpoint`` a rigorous lower bound at a
+    point. The tolerance applies to sqrt(f) (f is a squared norm)."""
     t0 = time.perf_counter()
     h = (hi - lo) / pieces
     heap, lower, wit = [], -math.inf, lo
@@ -86,7 +97,11 @@ def _maximize_1d(fbox: Callable[[float, float], float], fpoint: Callable[[float]
     converged = False
     while heap:
         upper = -heap[0][0]
-        if lower > 0 and math.sqrt(lower) >= (1 - rel_tol) * math.sqrt(max(upper, 0.0)) or upper <= 0:
+        if (
+            lower > 0
+            and math.sqrt(lower) >= (1 - rel_tol) * math.sqrt(max(upper, 0.0))
+            or upper <= 0
+        ):
             converged = True
             break
         if time.perf_counter() - t0 > budget_s:
@@ -106,8 +121,9 @@ def _maximize_1d(fbox: Callable[[float, float], float], fpoint: Callable[[float]
 
 
 def common_period(ws: list[float]) -> float | None:
-    """Smallest P > 0 with w_i P / (2 pi) an integer for all non-zero w_i (exact rational arithmetic on
-    the binary floats), or None when it exceeds _MAX_PERIODS slowest periods (or no w_i is non-zero)."""
+    """Smallest P > 0 with w_i P / (2 pi) an integer for all non-zero w_i (exact rational arithmetic
+    on the binary floats), or None when it exceeds _MAX_PERIODS slowest periods (or no w_i is
+    non-zero)."""
     fr = [Fraction(w) for w in ws if w != 0.0]
     if not fr:
         return None
@@ -136,14 +152,20 @@ class NormBound:
     note: str
 
 
-def trajectory_sup_norm(traj: PaperTrajectory, order: int, rel_tol: float = 1e-3, budget_s: float = 10.0) -> NormBound:
-    """Certified enclosure of sup_{t >= 0} ||q_d^{(order)}(t)||_2 for order 1 or 2 (see module docstring)."""
+def trajectory_sup_norm(
+    traj: PaperTrajectory, order: int, rel_tol: float = 1e-3, budget_s: float = 10.0
+) -> NormBound:
+    """Certified enclosure of sup_{t >= 0} ||q_d^{(order)}(t)||_2 for order 1 or 2 (see module
+    docstring)."""
     if order not in (1, 2):
         raise ValueError("order must be 1 or 2")
     prm = _params(traj)
     k = float(traj.slow_down)
     scale = k ** (-order)
-    S = max(max((math.log(1 / _EPS_TAIL) / d) ** (1 / 3), (4 / (3 * d)) ** (1 / 3)) for (_, _, _, d, _) in prm)
+    S = max(
+        max((math.log(1 / _EPS_TAIL) / d) ** (1 / 3), (4 / (3 * d)) ** (1 / 3))
+        for (_, _, _, d, _) in prm
+    )
 
     def vec(s: arb) -> list[arb]:
         return [_joint_derivs(*p, s)[order - 1] for p in prm]
@@ -159,29 +181,40 @@ def trajectory_sup_norm(traj: PaperTrajectory, order: int, rel_tol: float = 1e-3
     # tail remainder bounds at s = S (upper ends), and the periodic part
     Sa = arb(S)
     rem = []
-    for (_, b, c, d, w) in prm:
+    for _, b, c, d, w in prm:
         e = (-arb(d) * Sa * Sa * Sa).exp()
         B, C, D, W = abs(arb(b)), abs(arb(c)), arb(d), arb(w)
         if order == 1:
             r = (B + C) * 3 * D * Sa * Sa * e + C * W * e
         else:
-            r = (B + C) * (6 * D * Sa + 9 * D * D * Sa * Sa * Sa * Sa) * e + 6 * C * W * D * Sa * Sa * e + C * W * W * e
+            r = (
+                (B + C) * (6 * D * Sa + 9 * D * D * Sa * Sa * Sa * Sa) * e
+                + 6 * C * W * D * Sa * Sa * e
+                + C * W * W * e
+            )
         rem.append(up(r))
-    amp = [abs(c) * w ** order for (_, _, c, _, w) in prm]
+    amp = [abs(c) * w**order for (_, _, c, _, w) in prm]
     rem_norm = up(_sqnorm([arb(r) for r in rem]).sqrt())
     P = common_period([w for (*_, w) in prm])
 
     def periodic(s: arb) -> list[arb]:
         out = []
-        for (_, _, c, _, w) in prm:
+        for _, _, c, _, w in prm:
             ws = arb(w) * s
-            out.append(arb(c) * arb(w) * ws.cos() if order == 1 else -arb(c) * arb(w) * arb(w) * ws.sin())
+            out.append(
+                arb(c) * arb(w) * ws.cos() if order == 1 else -arb(c) * arb(w) * arb(w) * ws.sin()
+            )
         return out
 
     if P is not None:
-        lo2p, up2p, wit2, conv2 = _maximize_1d(lambda a, b: up(_sqnorm(periodic(arb(a).union(arb(b))))),
-                                               lambda s: down(_sqnorm(periodic(arb(s)))), 0.0, P, rel_tol,
-                                               budget_s / 2)
+        lo2p, up2p, wit2, conv2 = _maximize_1d(
+            lambda a, b: up(_sqnorm(periodic(arb(a).union(arb(b))))),
+            lambda s: down(_sqnorm(periodic(arb(s)))),
+            0.0,
+            P,
+            rel_tol,
+            budget_s / 2,
+        )
         tail_up = up(arb(up2p).sqrt() + arb(rem_norm))
         m = math.ceil(S / P)
         tail_point = wit2 + m * P
@@ -197,8 +230,13 @@ def trajectory_sup_norm(traj: PaperTrajectory, order: int, rel_tol: float = 1e-3
     wit_s = wit1 if math.sqrt(max(lo1, 0.0)) >= tail_lo else tail_point
     sc = arb(scale)
     note = f"sup over t >= 0: window [0, {S * k:.4g}] s by bisection; {how}"
-    return NormBound(lower=down(arb(lower_s) * sc), upper=up(arb(upper_s) * sc), witness_t=wit_s * k,
-                     converged=conv1 and conv2, note=note)
+    return NormBound(
+        lower=down(arb(lower_s) * sc),
+        upper=up(arb(upper_s) * sc),
+        witness_t=wit_s * k,
+        converged=conv1 and conv2,
+        note=note,
+    )
 
 
 def _joint_q_dq(traj: PaperTrajectory, t: arb) -> tuple[list[arb], list[arb]]:
@@ -206,7 +244,7 @@ def _joint_q_dq(traj: PaperTrajectory, t: arb) -> tuple[list[arb], list[arb]]:
     k = arb(float(traj.slow_down))
     s = t / k
     qs, dqs = [], []
-    for (a, b, c, d, w) in _params(traj):
+    for a, b, c, d, w in _params(traj):
         e = (-arb(d) * s * s * s).exp()
         u = 1 - e
         sn = (arb(w) * s).sin()

@@ -1,7 +1,7 @@
 """Polynomials on the cos/sin lift of a torus, with Arb-ball coefficients.
 
-A revolute arm's M(q), g(q), their partial derivatives and the Christoffel symbols are polynomials in
-c_i = cos(theta_i), s_i = sin(theta_i). A :class:`TrigPoly` stores such a polynomial as
+A revolute arm's M(q), g(q), their partial derivatives and the Christoffel symbols are polynomials
+in c_i = cos(theta_i), s_i = sin(theta_i). A :class:`TrigPoly` stores such a polynomial as
 {monomial: coefficient}, a monomial being a sorted tuple of (variable, power of c, power of s), and
 keeps it reduced modulo c_i^2 + s_i^2 = 1 (every power of s_i is 0 or 1), which makes the
 representation canonical and interval evaluation less pessimistic.
@@ -9,8 +9,8 @@ representation canonical and interval evaluation less pessimistic.
 Coefficients are python-flint ``arb`` balls: running the recursive Newton-Euler algorithm
 (:mod:`sfc_verify.robot.rnea`) on TrigPolys gives coefficients that rigorously enclose the exact
 coefficients of the URDF's (binary floating-point) numbers. Evaluating on balls (:meth:`TrigPoly.
-eval_arb`) is therefore a rigorous enclosure of the true function; :meth:`TrigPoly.eval_np` evaluates
-the midpoint polynomial in floating point (for sampling and local optimisation only).
+eval_arb`) is therefore a rigorous enclosure of the true function; :meth:`TrigPoly.eval_np`
+evaluates the midpoint polynomial in floating point (for sampling and local optimisation only).
 """
 
 from __future__ import annotations
@@ -68,7 +68,9 @@ class TrigPoly:
     __slots__ = ("terms",)
 
     def __init__(self, terms: dict[Mono, arb] | None = None) -> None:
-        self.terms: dict[Mono, arb] = {} if terms is None else {m: c for m, c in terms.items() if not c.is_zero()}
+        self.terms: dict[Mono, arb] = (
+            {} if terms is None else {m: c for m, c in terms.items() if not c.is_zero()}
+        )
 
     # -- constructors -----------------------------------------------------------------------------
     @classmethod
@@ -145,9 +147,10 @@ class TrigPoly:
         return TrigPoly(out)
 
     def absorb_residues(self, tol: float = 1e-12) -> TrigPoly:
-        """Move terms whose coefficient ball contains 0 with radius <= tol times the largest coefficient (round-off residues of exact
-        cancellations, such as c^2 + s^2 - 1) into the radius of the constant term. Valid for values on
-        the torus (|monomial| <= 1), NOT for derivatives: differentiate the original polynomial."""
+        """Move terms whose coefficient ball contains 0 with radius <= tol times the largest
+        coefficient (round-off residues of exact cancellations, such as c^2 + s^2 - 1) into the
+        radius of the constant term. Valid for values on the torus (|monomial| <= 1), NOT for
+        derivatives: differentiate the original polynomial."""
         out, extra = {}, arb(0)
         scale = max([1.0] + [abs(float(c.mid())) for c in self.terms.values()])
         for m, c in self.terms.items():
@@ -172,7 +175,8 @@ class TrigPoly:
         return {v for m in self.terms for v, _, _ in m}
 
     def sup_abs_coefs(self) -> float:
-        """Sum of |coefficient| upper ends: a bound on sup |p| over the torus (every |monomial| <= 1)."""
+        """Sum of |coefficient| upper ends: a bound on sup |p| over the torus (every |monomial| <=
+        1)."""
         return float(sum((abs(c) for c in self.terms.values()), arb(0)).upper())
 
     # -- evaluation --------------------------------------------------------------------------------
@@ -214,7 +218,9 @@ class TrigPoly:
         return out
 
 
-def cs_balls(box: Sequence[tuple[float, float]] | dict[int, tuple[float, float]]) -> dict[int, tuple[arb, arb]]:
+def cs_balls(
+    box: Sequence[tuple[float, float]] | dict[int, tuple[float, float]],
+) -> dict[int, tuple[arb, arb]]:
     """Ball enclosures of (cos, sin) over angle intervals [lo, hi] (rad), keyed by variable."""
     items = box.items() if isinstance(box, dict) else enumerate(box)
     out = {}
@@ -253,8 +259,8 @@ def _mulpow(x: arb, k: int) -> arb:
 
 
 def ipow(x: arb, k: int) -> arb:
-    """x**k for an integer k >= 0, tight on balls (arb's own ``**`` goes through exp/log: NaN or wide
-    when the ball contains negative numbers)."""
+    """x**k for an integer k >= 0, tight on balls (arb's own ``**`` goes through exp/log: NaN or
+    wide when the ball contains negative numbers)."""
     if k == 0:
         return arb(1)
     if k == 1:

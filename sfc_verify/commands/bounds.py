@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 
-import numpy as np
-
 from sfc_verify import jsonout
 from sfc_verify.analysis import AnalysisSpec, parse_analysis
 from sfc_verify.commands.common import add_scenario
@@ -14,15 +12,15 @@ from sfc_verify.errors import InputError
 from sfc_verify.inputs import load_checked
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.trajectory import PaperTrajectory
+from sfc_verify.trajectory import paper_trajectory
 
 HELP = "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, k_h2, ...)"
-DESCRIPTION = """Compute every robot constant the sufficient stability conditions use, in two variants
-(book: the element-wise formulas of Kelly et al.; tight: the supremum in the defining inequality),
-each with an enclosure [lower, upper], its unit, the method that produced it (closed_form, interval,
-sos, sampled, derived) and whether it is certified. Without --scenario or --urdf: the bundled paper
-scenario. With --urdf only, the trajectory is the paper's (section 6.5) with joint i using the paper's
-joint ((i - 1) mod 2) + 1 parameters, and the output says so."""
+DESCRIPTION = """Compute every robot constant the sufficient stability conditions use, in two
+variants (book: the element-wise formulas of Kelly et al.; tight: the supremum in the defining
+inequality), each with an enclosure [lower, upper], its unit, the method that produced it
+(closed_form, interval, sos, sampled, derived) and whether it is certified. Without --scenario or
+--urdf: the bundled paper scenario. With --urdf only, the trajectory is the paper's (section 6.5)
+with joint i using the paper's joint ((i - 1) mod 2) + 1 parameters, and the output says so."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -31,24 +29,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_scenario(src)
     src.add_argument("--urdf", help="URDF file or bundled name (cicese_2dof, ur5_3dof, ur5_6dof)")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/bounds/1)")
-    p.add_argument("--rel-tol", type=float, default=None,
-                   help="requested relative gap of each certified enclosure, in (0, 1), dimensionless (default: "
-                        "the scenario's [analysis].rel_tol, else 0.001)")
-    p.add_argument("--budget", type=float, default=None, metavar="SECONDS",
-                   help="time budget per constant and method, s (default: the scenario's [analysis].budget_s, "
-                        "else 10)")
-    p.add_argument("--methods", default=None,
-                   help="comma-separated subset of closed_form,interval,sos,sampled (default: all)")
+    p.add_argument(
+        "--rel-tol",
+        type=float,
+        default=None,
+        help="requested relative gap of each certified enclosure, in (0, 1), dimensionless (default: "
+        "the scenario's [analysis].rel_tol, else 0.001)",
+    )
+    p.add_argument(
+        "--budget",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="time budget per constant and method, s (default: the scenario's [analysis].budget_s, "
+        "else 10)",
+    )
+    p.add_argument(
+        "--methods",
+        default=None,
+        help="comma-separated subset of closed_form,interval,sos,sampled (default: all)",
+    )
     p.set_defaults(func=run)
-
-
-def paper_like_trajectory(n: int) -> PaperTrajectory:
-    """The paper's trajectory parameters (section 6.5) cycled over n joints (joint i uses paper joint
-    ((i - 1) mod 2) + 1)."""
-    a, b, c = [math.pi / 2, math.pi / 2], [math.pi / 4, math.pi / 3], [math.pi / 18, 25 * math.pi / 36]
-    d, w = [2.0, 1.8], [15.0, 3.5]
-    pick = [i % 2 for i in range(n)]
-    return PaperTrajectory(*(np.array([v[k] for k in pick]) for v in (a, b, c, d, w)))
 
 
 def _fmt(x: float | None) -> str:
@@ -56,7 +57,7 @@ def _fmt(x: float | None) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sfc_verify.bounds import METHODS, compute_constants
+    from sfc_verify.bounds import METHODS, robot_constants
 
     if args.rel_tol is not None and not (math.isfinite(args.rel_tol) and 0 < args.rel_tol < 1):
         raise InputError("--rel-tol", "", f"must be in (0, 1), got {args.rel_tol}")
@@ -67,12 +68,16 @@ def run(args: argparse.Namespace) -> int:
         methods = [m.strip() for m in args.methods.split(",") if m.strip()]
         bad = [m for m in methods if m not in METHODS]
         if bad or not methods:
-            raise InputError("--methods", "", (f"unknown method(s) {bad}" if bad else "no method given")
-                             + f" (choose from {', '.join(METHODS)})")
+            raise InputError(
+                "--methods",
+                "",
+                (f"unknown method(s) {bad}" if bad else "no method given")
+                + f" (choose from {', '.join(METHODS)})",
+            )
     if args.urdf is not None:
         robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
         analysis = AnalysisSpec()
-        traj = paper_like_trajectory(robot.n)
+        traj = paper_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
     else:
         sc, robot = load_checked(args.scenario)
@@ -81,19 +86,31 @@ def run(args: argparse.Namespace) -> int:
         label = f"scenario {sc.name} ({sc.path.name})"
     rel_tol = analysis.rel_tol if args.rel_tol is None else args.rel_tol
     budget = analysis.budget_s if args.budget is None else args.budget
-    rc = compute_constants(robot, traj, rel_tol=rel_tol, methods=methods, budget_s=budget,
-                           trajectory_label=label)
+    rc = robot_constants(
+        robot, traj, rel_tol=rel_tol, methods=methods, budget_s=budget, trajectory_label=label
+    )
     if args.json:
         print(jsonout.dumps(rc.to_dict(), indent=2))
         return 0
-    print(f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap {rc.rel_tol:g}")
-    print(f"  {'name':<15}{'variant':<8}{'value':>13}  {'enclosure':<29}{'unit':<12}{'method':<12}{'certified':<10}{'s':>7}")
+    print(
+        f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap {rc.rel_tol:g}"
+    )
+    print(
+        f"  {'name':<15}{'variant':<8}{'value':>13}  {'enclosure':<29}{'unit':<12}{'method':<12}{'certified':<10}{'s':>7}"
+    )
     for name, variants in rc.results.items():
         for v, r in variants.items():
             enc = f"[{_fmt(r.lower)}, {_fmt(r.upper)}]"
-            print(f"  {name:<15}{v:<8}{r.value:>13.6g}  {enc:<29}{r.unit:<12}{r.method:<12}"
-                  f"{'yes' if r.certified else 'NO':<10}{r.seconds:>7.2f}")
-    notes = [(n, v, r.note) for n, vs in rc.results.items() for v, r in vs.items() if r.note and v == "tight"]
+            print(
+                f"  {name:<15}{v:<8}{r.value:>13.6g}  {enc:<29}{r.unit:<12}{r.method:<12}"
+                f"{'yes' if r.certified else 'NO':<10}{r.seconds:>7.2f}"
+            )
+    notes = [
+        (n, v, r.note)
+        for n, vs in rc.results.items()
+        for v, r in vs.items()
+        if r.note and v == "tight"
+    ]
     print("notes (tight):")
     for n, v, note in notes:
         print(f"  {n}: {note}")

@@ -9,7 +9,8 @@ from sfc_verify.commands.common import add_scenario
 from sfc_verify.report.format import num
 
 HELP = "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven, 2 bad input"
-DESCRIPTION = """Compute every constant (robot: book and tight variants with certified enclosures; fuzzy
+DESCRIPTION = """Compute every constant (robot: book and tight variants with certified enclosures;
+fuzzy
 controller: exact) and evaluate the paper's sufficient stability conditions (63), (78a), (78b), (80)
 for the scenario's gains, with margins, the feasible set of gamma and the verdict:
   proven    all conditions hold on certified constants (exit 0)
@@ -20,13 +21,29 @@ Bad input (scenario, URDF, a fuzzy controller that breaks a design guideline) ex
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("check", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "check",
+        help=HELP,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     add_scenario(p)
-    p.add_argument("--json", action="store_true", help="print the whole record as JSON (schema sfc-verify/report/1)")
-    p.add_argument("--simulate", action="store_true", help="also run the closed-loop simulation for the empirical k_omega (N m) of the Delta condition "
-                   "(default: no simulation, whatever the scenario's [analysis].simulate says; that key is for the report)")
-    p.add_argument("--allow-non-sectorial", action="store_true",
-                   help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print the whole record as JSON (schema sfc-verify/report/1)",
+    )
+    p.add_argument(
+        "--simulate",
+        action="store_true",
+        help="also run the closed-loop simulation for the empirical k_omega (N m) of the Delta condition "
+        "(default: no simulation, whatever the scenario's [analysis].simulate says; that key is for the report)",
+    )
+    p.add_argument(
+        "--allow-non-sectorial",
+        action="store_true",
+        help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)",
+    )
     p.set_defaults(func=run)
 
 
@@ -42,14 +59,18 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(jsonout.dumps(rec, indent=1))
         return exit_code(rec["verdict"]["status"])
-    print(f"scenario {rec['scenario']['name']} ({rec['scenario']['path']}), arm {rec['arm']['robot']}")
+    print(
+        f"scenario {rec['scenario']['name']} ({rec['scenario']['path']}), arm {rec['arm']['robot']}"
+    )
     if not rec["sfc"]["sectorial"]:
         print("  WARNING: the fuzzy controller is NOT sectorial (a design guideline fails)")
     for var, conds in rec["conditions"].items():
         print(f"  {var} constants:")
         for c in conds:
-            print(f"    ({c['id']:>3}) {c['display_status']:<20} lhs {num(c['lhs']):>12} {c['relation']} rhs "
-                  f"{num(c['rhs']):>12}   margin {num(c['margin'], 4):>11}")
+            print(
+                f"    ({c['id']:>3}) {c['display_status']:<20} lhs {num(c['lhs']):>12} {c['relation']} rhs "
+                f"{num(c['rhs']):>12}   margin {num(c['margin'], 4):>11}"
+            )
         gs = rec["gamma_set"][var]
         print(f"    feasible gamma: {gs['intervals'] or 'none'} 1/s — {gs['explanation']}")
     print("  what would have to change (tight constants, one factor at a time):")
@@ -57,8 +78,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"    - {w['question']}: {w['explanation']}")
     if rec.get("delta_condition"):
         for r in rec["delta_condition"]["rows"]:
-            print(f"  Delta: lambda_min = {num(rec['delta_condition']['lambda_min_Delta'])} N m vs k_omega "
-                  f"({r['what']}) = {num(r['k_omega_empirical'])} N m: {r['status']}")
+            print(
+                f"  Delta: lambda_min = {num(rec['delta_condition']['lambda_min_Delta'])} N m vs k_omega "
+                f"({r['what']}) = {num(r['k_omega_empirical'])} N m: {r['status']}"
+            )
     v_ = rec["verdict"]
     print(f"verdict: {v_['status'].upper()} — {v_['reason']}")
     return exit_code(v_["status"])

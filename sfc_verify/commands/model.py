@@ -13,16 +13,24 @@ from sfc_verify.resources import DEFAULT_URDF, resolve_urdf
 from sfc_verify.robot.model import RobotModel
 
 HELP = "print the joints, masses, friction, limits and M(q), g(q) of a URDF arm"
-DESCRIPTION = """Load a URDF (a path, or the name of a bundled arm: cicese_2dof, ur5_3dof, ur5_6dof),
-validate it, and print what sfc-verify reads from it: joints, the mass each joint moves (kg),
-viscous (N m s/rad) and Coulomb (N m) friction, torque limits (N m), and M(q) (kg m^2) and g(q) (N m)
-at the configuration --q (rad unless --deg; default: all zeros)."""
+DESCRIPTION = """Load a URDF (a path, or the name of a bundled arm: cicese_2dof, ur5_3dof,
+ur5_6dof), validate it, and print what sfc-verify reads from it: joints, the mass each joint moves
+(kg), viscous (N m s/rad) and Coulomb (N m) friction, torque limits (N m), and M(q) (kg m^2) and
+g(q) (N m) at the configuration --q (rad unless --deg; default: all zeros)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("model", help=HELP, description=DESCRIPTION)
-    p.add_argument("--urdf", default=DEFAULT_URDF, help="URDF file or bundled name (default: %(default)s)")
-    p.add_argument("--q", type=float, nargs="+", metavar="Q", help="joint angles, one per joint (rad, or deg with --deg; default: all 0)")
+    p.add_argument(
+        "--urdf", default=DEFAULT_URDF, help="URDF file or bundled name (default: %(default)s)"
+    )
+    p.add_argument(
+        "--q",
+        type=float,
+        nargs="+",
+        metavar="Q",
+        help="joint angles, one per joint (rad, or deg with --deg; default: all 0)",
+    )
     p.add_argument("--deg", action="store_true", help="--q is in degrees")
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/model/1)")
     p.set_defaults(func=run)
@@ -46,12 +54,20 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"robot {info['robot']} ({info['dof']} DOF) from {info['urdf']}")
     print(f"  sha256 {info['urdf_sha256']}")
-    print(f"  {'joint':<12}{'type':<12}{'mass kg':>10}{'f_v Nms/rad':>13}{'f_c Nm':>9}{'effort Nm':>11}"
-          f"{'vel rad/s':>11}  position limits rad")
+    print(
+        f"  {'joint':<12}{'type':<12}{'mass kg':>10}{'f_v Nms/rad':>13}{'f_c Nm':>9}{'effort Nm':>11}"
+        f"{'vel rad/s':>11}  position limits rad"
+    )
     for j in info["joints"]:
-        lim = "none" if j["position_limits_rad"] is None else "[{:.4g}, {:.4g}]".format(*j["position_limits_rad"])
-        print(f"  {j['name']:<12}{j['type']:<12}{j['moved_mass_kg']:>10.4g}{j['viscous_N_m_s_per_rad']:>13.4g}"
-              f"{j['coulomb_N_m']:>9.4g}{_g(j['effort_limit_N_m']):>11}{_g(j['velocity_limit_rad_s']):>11}  {lim}")
+        lim = (
+            "none"
+            if j["position_limits_rad"] is None
+            else "[{:.4g}, {:.4g}]".format(*j["position_limits_rad"])
+        )
+        print(
+            f"  {j['name']:<12}{j['type']:<12}{j['moved_mass_kg']:>10.4g}{j['viscous_N_m_s_per_rad']:>13.4g}"
+            f"{j['coulomb_N_m']:>9.4g}{_g(j['effort_limit_N_m']):>11}{_g(j['velocity_limit_rad_s']):>11}  {lim}"
+        )
     np.set_printoptions(precision=6, suppress=True)
     print(f"at q = {np.array(info['q_rad'])} rad:")
     print("  M(q) [kg m^2] =\n    " + str(np.array(info["M_kg_m2"])).replace("\n", "\n    "))

@@ -10,24 +10,40 @@ from sfc_verify.commands.common import add_scenario
 from sfc_verify.outdir import check_output_dir
 
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
-DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE arm)
-and write into --out (default: ./reports):
+DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE
+arm) and write into --out (default: ./reports):
   sfc-verify-report.md / .tex / .json   one record rendered three ways (JSON schema sfc-verify/report/1)
   figures/*.png                          lambda(M(q)) with certified bounds, SFC surfaces, simulation
-With --pdf the LaTeX is compiled with pdflatex (which must be installed).
-Exit codes: 0 report written (whatever the verdict: `sfc-verify check` exits with the verdict), 2 bad
-input, 3 the PDF could not be made (pdflatex missing or failing); after 2 or 3 nothing is written."""
+With --pdf the LaTeX is compiled with pdflatex (which must be installed). Exit codes: 0 report
+written (whatever the verdict: `sfc-verify check` exits with the verdict), 2 bad input, 3 the PDF
+could not be made (pdflatex missing or failing); after 2 or 3 nothing is written."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("report", help=HELP, description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(
+        "report",
+        help=HELP,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     add_scenario(p)
-    p.add_argument("--out", default="reports", help="output folder, created if needed; existing report files in it are replaced (default: %(default)s)")
+    p.add_argument(
+        "--out",
+        default="reports",
+        help="output folder, created if needed; existing report files in it are replaced (default: %(default)s)",
+    )
     p.add_argument("--pdf", action="store_true", help="also compile the LaTeX to PDF with pdflatex")
-    p.add_argument("--no-simulate", action="store_true", help="skip the closed-loop simulation (default: simulate when the scenario's [analysis].simulate "
-                   "is true, as in the bundled scenario)")
-    p.add_argument("--allow-non-sectorial", action="store_true",
-                   help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)")
+    p.add_argument(
+        "--no-simulate",
+        action="store_true",
+        help="skip the closed-loop simulation (default: simulate when the scenario's [analysis].simulate "
+        "is true, as in the bundled scenario)",
+    )
+    p.add_argument(
+        "--allow-non-sectorial",
+        action="store_true",
+        help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)",
+    )
     p.set_defaults(func=run)
 
 
@@ -36,17 +52,22 @@ def run(args: argparse.Namespace) -> int:
     from sfc_verify.verification import verify
 
     check_output_dir(args.out, "--out")
-    v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial,
-               simulate=False if args.no_simulate else None,
-               progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr))
+    v = verify(
+        args.scenario,
+        allow_non_sectorial=args.allow_non_sectorial,
+        simulate=False if args.no_simulate else None,
+        progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr),
+    )
     try:
         written = write_report(v, args.out, pdf=args.pdf)
     except RuntimeError as exc:  # pdflatex missing or failing: nothing was written
         print(f"sfc-verify: error: {exc}", file=sys.stderr)
         return 3
     out = Path(args.out)
-    print(f"wrote {len(written)} files to {out}/: " + ", ".join(str(p.relative_to(out)) for p in written
-                                                               if p.parent == out))
+    print(
+        f"wrote {len(written)} files to {out}/: "
+        + ", ".join(str(p.relative_to(out)) for p in written if p.parent == out)
+    )
     vd = v.record["verdict"]
     print(f"verdict: {vd['status'].upper()} — {vd['reason']}")
     return 0

@@ -12,21 +12,35 @@ from sfc_verify.inputs import load_checked
 from sfc_verify.outdir import check_output_dir
 
 HELP = "simulate PD+FF, SFC+FF and SFC+ANN on the scenario's experiment and print RMS errors"
-DESCRIPTION = """Simulate the closed loop of the scenario (default: the paper's experiment, sim/paper_cicese.toml)
-with a fixed-step integrator (CasADi, JIT-compiled when a C compiler is found) and print, per controller
-and joint, the RMS position error over the whole run and the steady-state window (degrees), max |tau|
-(N m), time in saturation (s), the convergence verdicts and the empirical k_omega of eq. (52)."""
+DESCRIPTION = """Simulate the closed loop of the scenario (default: the paper's experiment,
+sim/paper_cicese.toml) with a fixed-step integrator (CasADi, JIT-compiled when a C compiler is
+found) and print, per controller and joint, the RMS position error over the whole run and the
+steady-state window (degrees), max |tau| (N m), time in saturation (s), the convergence verdicts and
+the empirical k_omega of eq. (52)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help=HELP, description=DESCRIPTION)
     add_scenario(p)
-    p.add_argument("--controller", default="all", choices=[*CONTROLLERS, "all"], help="controller (default: all)")
+    p.add_argument(
+        "--controller",
+        default="all",
+        choices=[*CONTROLLERS, "all"],
+        help="controller (default: all)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sim/1)")
-    p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots (errors, torques, weights) to DIR (created if needed)")
-    p.add_argument("--allow-non-sectorial", action="store_true",
-                   help="simulate SFC+FF / SFC+ANN with a fuzzy controller that breaks a design guideline "
-                        "(otherwise exit 2, as for check and report); the output is marked not sectorial")
+    p.add_argument(
+        "--plots",
+        metavar="DIR",
+        default=None,
+        help="write PNG plots (errors, torques, weights) to DIR (created if needed)",
+    )
+    p.add_argument(
+        "--allow-non-sectorial",
+        action="store_true",
+        help="simulate SFC+FF / SFC+ANN with a fuzzy controller that breaks a design guideline "
+        "(otherwise exit 2, as for check and report); the output is marked not sectorial",
+    )
     p.set_defaults(func=run)
 
 
@@ -47,39 +61,64 @@ def run(args: argparse.Namespace) -> int:
     d = res.to_dict()
     d["sectorial"] = sectorial
     if not sectorial:
-        print("sfc-verify: warning: the fuzzy controller is NOT sectorial (a design guideline fails)", file=sys.stderr)
+        print(
+            "sfc-verify: warning: the fuzzy controller is NOT sectorial (a design guideline fails)",
+            file=sys.stderr,
+        )
     if args.json:
         print(jsonout.dumps(d, indent=2))
         return 0
     integ = d["integration"]
-    print(f"scenario {d['scenario']}: {integ['method']} fixed step {integ['fixed_step_s'] * 1e3:g} ms, "
-          f"{integ['steps']} steps, controller {integ['controller']} ({integ['controller_arithmetic']}), "
-          f"{'JIT (' + str(integ['compiler']) + ')' if integ['jit'] else 'interpreted'}")
-    print(f"  {'controller':<10}{'joint':>6}{'RMS deg':>10}{'RMS ss deg':>12}{'max|e| ss':>11}{'max|tau| Nm':>13}"
-          f"{'sat s':>8}  convergence")
+    print(
+        f"scenario {d['scenario']}: {integ['method']} fixed step {integ['fixed_step_s'] * 1e3:g} ms, "
+        f"{integ['steps']} steps, controller {integ['controller']} ({integ['controller_arithmetic']}), "
+        f"{'JIT (' + str(integ['compiler']) + ')' if integ['jit'] else 'interpreted'}"
+    )
+    print(
+        f"  {'controller':<10}{'joint':>6}{'RMS deg':>10}{'RMS ss deg':>12}{'max|e| ss':>11}{'max|tau| Nm':>13}"
+        f"{'sat s':>8}  convergence"
+    )
     for name, m in d["controllers"].items():
         for i in range(len(m["rms_deg"]["total"])):
             cj = m["convergence"]["joints"][i]
-            print(f"  {name:<10}{i + 1:>6}{m['rms_deg']['total'][i]:>10.4f}{m['rms_deg']['steady'][i]:>12.4f}"
-                  f"{m['max_abs_error_steady_deg'][i]:>11.4f}{m['max_abs_tau_N_m'][i]:>13.3f}"
-                  f"{m['saturation_time_s'][i]:>8.3f}  {cj['verdict']}")
+            print(
+                f"  {name:<10}{i + 1:>6}{m['rms_deg']['total'][i]:>10.4f}{m['rms_deg']['steady'][i]:>12.4f}"
+                f"{m['max_abs_error_steady_deg'][i]:>11.4f}{m['max_abs_tau_N_m'][i]:>13.3f}"
+                f"{m['saturation_time_s'][i]:>8.3f}  {cj['verdict']}"
+            )
         if "rms_deg_spread" in m:
             sp = m["rms_deg_spread"]
-            rng = ", ".join(f"joint {i + 1} total {a:.3f}-{b:.3f}, steady {c:.3f}-{d:.3f}" for i, (a, b, c, d) in
-                            enumerate(zip(sp["total_min"], sp["total_max"], sp["steady_min"], sp["steady_max"])))
+            rng = ", ".join(
+                f"joint {i + 1} total {a:.3f}-{b:.3f}, steady {c:.3f}-{d:.3f}"
+                for i, (a, b, c, d) in enumerate(
+                    zip(
+                        sp["total_min"],
+                        sp["total_max"],
+                        sp["steady_min"],
+                        sp["steady_max"],
+                        strict=True,
+                    )
+                )
+            )
             print(f"  {'':<10}RMS under {sp['perturbation']}: {rng}")
         if "weights" in m["convergence"]:
             w = m["convergence"]["weights"]
-            print(f"  {'':<10}weights: finite {w['finite']}, settled {w['settled']} "
-                  f"(drift %/s V {100 * w['relative_drift_per_s_last_20pct']['V']:.3g}, "
-                  f"W {100 * w['relative_drift_per_s_last_20pct']['W']:.3g})")
+            print(
+                f"  {'':<10}weights: finite {w['finite']}, settled {w['settled']} "
+                f"(drift %/s V {100 * w['relative_drift_per_s_last_20pct']['V']:.3g}, "
+                f"W {100 * w['relative_drift_per_s_last_20pct']['W']:.3g})"
+            )
     k = d["k_omega_empirical"]
     if k:
-        print(f"  empirical k_omega (simulation, not a bound): NN residual {k['nn_only_N_m']:.4g} N m, with Coulomb "
-              f"friction {k['with_friction_N_m']:.4g} N m; lambda_min(Delta) = {k['lambda_min_delta_N_m']:g} N m")
+        print(
+            f"  empirical k_omega (simulation, not a bound): NN residual {k['nn_only_N_m']:.4g} N m, with Coulomb "
+            f"friction {k['with_friction_N_m']:.4g} N m; lambda_min(Delta) = {k['lambda_min_delta_N_m']:g} N m"
+        )
     p = d["pretrain"]
-    print(f"  NN pre-training: {p['method']}, seed {p['seed']}, fit RMS error "
-          f"{', '.join(f'{x:.3g}' for x in p['fit_rms_error_N_m'])} N m")
+    print(
+        f"  NN pre-training: {p['method']}, seed {p['seed']}, fit RMS error "
+        f"{', '.join(f'{x:.3g}' for x in p['fit_rms_error_N_m'])} N m"
+    )
     for f in d["plots"]:
         print(f"  wrote {f}")
     return 0

@@ -5,11 +5,24 @@ from __future__ import annotations
 import math
 from typing import Any
 
-#: Record keys whose values change from run to run (timestamps, wall times, the machine): kept out of
-#: the rendered Markdown/LaTeX (except the generation time in the subtitle), ignored when records are
-#: compared; the JSON keeps them.
-VOLATILE_KEYS = frozenset({"generated_at", "seconds", "wall_s", "compile_s", "run_s", "elapsed_s", "timings",
-                           "wall_time_s", "compile_time_s", "build_time_s", "platform"})
+#: Record keys whose values change from run to run (timestamps, wall times, the machine): kept out
+#: of the rendered Markdown/LaTeX (except the generation time in the subtitle), ignored when records
+#: are compared; the JSON keeps them.
+VOLATILE_KEYS = frozenset(
+    {
+        "generated_at",
+        "seconds",
+        "wall_s",
+        "compile_s",
+        "run_s",
+        "elapsed_s",
+        "timings",
+        "wall_time_s",
+        "compile_time_s",
+        "build_time_s",
+        "platform",
+    }
+)
 
 
 def num(x: Any, digits: int = 6) -> str:
@@ -19,7 +32,11 @@ def num(x: Any, digits: int = 6) -> str:
     if isinstance(x, bool):
         return "yes" if x else "no"
     if isinstance(x, str):
-        if x in ("nan", "inf", "-inf"):  # non-finite numbers are stored as strings in the JSON record
+        if x in (
+            "nan",
+            "inf",
+            "-inf",
+        ):  # non-finite numbers are stored as strings in the JSON record
             x = float(x)
         else:
             return x
@@ -35,16 +52,65 @@ def enclosure(lo: Any, hi: Any, digits: int = 6) -> str:
     return f"[{num(lo, digits)}, {num(hi, digits)}]"
 
 
-_TEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{",
-        "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}", "—": "---", "∞": r"$\infty$",
-        "−": "-", "≥": r"$\geq$", "≤": r"$\leq$", "γ": r"$\gamma$", "κ": r"$\kappa$", "λ": r"$\lambda$",
-        "°": r"$^\circ$", "Δ": r"$\Delta$", "ω": r"$\omega$", "α": r"$\alpha$", "ζ": r"$\zeta$",
-        "ρ": r"$\rho$", "φ": r"$\varphi$", "δ": r"$\delta$", "β": r"$\beta$", "·": r"$\cdot$", "×": r"$\times$",
-        "→": r"$\to$", "≈": r"$\approx$", "<": r"$<$", ">": r"$>$", "|": r"$|$", "∈": r"$\in$",
-        "∪": r"$\cup$", "…": r"\ldots{}", "³": r"$^3$", "²": r"$^2$", "′": "'", "’": "'", "“": "``", "”": "''",
-        "–": "--", "η": r"$\eta$", "σ": r"$\sigma$", "θ": r"$\theta$", "π": r"$\pi$", "≠": r"$\neq$",
-        "±": r"$\pm$", "µ": r"$\mu$", "μ": r"$\mu$", "ϕ": r"$\phi$", "Φ": r"$\Phi$", "ε": r"$\varepsilon$",
-        "̃": "~", "̇": "'"}
+_TEX = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "—": "---",
+    "∞": r"$\infty$",
+    "−": "-",
+    "≥": r"$\geq$",
+    "≤": r"$\leq$",
+    "γ": r"$\gamma$",
+    "κ": r"$\kappa$",
+    "λ": r"$\lambda$",
+    "°": r"$^\circ$",
+    "Δ": r"$\Delta$",
+    "ω": r"$\omega$",
+    "α": r"$\alpha$",
+    "ζ": r"$\zeta$",
+    "ρ": r"$\rho$",
+    "φ": r"$\varphi$",
+    "δ": r"$\delta$",
+    "β": r"$\beta$",
+    "·": r"$\cdot$",
+    "×": r"$\times$",
+    "→": r"$\to$",
+    "≈": r"$\approx$",
+    "<": r"$<$",
+    ">": r"$>$",
+    "|": r"$|$",
+    "∈": r"$\in$",
+    "∪": r"$\cup$",
+    "…": r"\ldots{}",
+    "³": r"$^3$",
+    "²": r"$^2$",
+    "′": "'",
+    "’": "'",
+    "“": "``",
+    "”": "''",
+    "–": "--",
+    "η": r"$\eta$",
+    "σ": r"$\sigma$",
+    "θ": r"$\theta$",
+    "π": r"$\pi$",
+    "≠": r"$\neq$",
+    "±": r"$\pm$",
+    "µ": r"$\mu$",
+    "μ": r"$\mu$",
+    "ϕ": r"$\phi$",
+    "Φ": r"$\Phi$",
+    "ε": r"$\varepsilon$",
+    "̃": "~",
+    "̇": "'",
+}
 
 
 def tex(s: Any) -> str:

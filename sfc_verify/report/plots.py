@@ -1,5 +1,5 @@
-"""Figures of the report (PNG): the lambda(M(q)) landscape with the certified bounds, the SFC control
-surfaces, and the simulation plots (errors, torques, weight norms)."""
+"""Figures of the report (PNG): the lambda(M(q)) landscape with the certified bounds, the SFC
+control surfaces, and the simulation plots (errors, torques, weight norms)."""
 
 from __future__ import annotations
 
@@ -21,8 +21,10 @@ def landscape(rec: dict[str, Any], path: Path) -> Path:
     plt = _mpl()
     ls = rec["landscape"]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-    for ax, key, bound, label in ((axes[0], "lambda_min", "bound_lambda_min", "λ_min"),
-                                  (axes[1], "lambda_max", "bound_lambda_max", "λ_max")):
+    for ax, key, bound, label in (
+        (axes[0], "lambda_min", "bound_lambda_min", "λ_min"),
+        (axes[1], "lambda_max", "bound_lambda_max", "λ_max"),
+    ):
         ax.plot(ls["axis"], ls[key], lw=1.2, label=f"{label}(M(q))")
         ax.axhline(ls[bound], color="C3", ls="--", lw=1, label=f"certified bound {ls[bound]:.5g}")
         ax.set_xlabel("q2 (rad)" if ls["kind"].startswith("sweep") else "configuration (sorted)")
@@ -44,7 +46,11 @@ def draw_all(verification: Any, folder: Path) -> dict[str, str]:
 
     figdir = folder / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
-    out = {"landscape": str(landscape(verification.record, figdir / "lambda_M.png").relative_to(folder))}
+    out = {
+        "landscape": str(
+            landscape(verification.record, figdir / "lambda_M.png").relative_to(folder)
+        )
+    }
     paths = []
     for i, joint in enumerate(verification.sfc.joints):
         paths.append(plot_control_surface(joint, figdir / f"sfc_surface_joint{i + 1}.png"))

@@ -12,14 +12,15 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from sfc_verify.report.document import Document, Figure, Math, Para, Table, build_document
 from sfc_verify import jsonout
+from sfc_verify.report.document import Document, Figure, Math, Para, Table, build_document
 from sfc_verify.report.format import tex
 
 REPORT_STEM = "sfc-verify-report"
 
 
-# -- Markdown ---------------------------------------------------------------------------------------
+# -- Markdown
+# ---------------------------------------------------------------------------------------
 def _md_cell(s: str) -> str:
     return str(s).replace("|", "\\|").replace("\n", " ")
 
@@ -45,7 +46,8 @@ def to_markdown(doc: Document) -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
-# -- LaTeX ------------------------------------------------------------------------------------------
+# -- LaTeX
+# ------------------------------------------------------------------------------------------
 _PREAMBLE = r"""\documentclass[10pt]{article}
 \usepackage[a4paper,margin=1.6cm]{geometry}
 \usepackage[utf8]{inputenc}
@@ -71,8 +73,14 @@ def _colspec(t: Table, width_cm: float = 17.5) -> str:
 
 
 def to_latex(doc: Document) -> str:
-    out = [_PREAMBLE, r"\title{" + tex(doc.title) + "}", r"\author{}", r"\date{" + tex(doc.subtitle) + "}",
-           r"\begin{document}", r"\maketitle"]
+    out = [
+        _PREAMBLE,
+        r"\title{" + tex(doc.title) + "}",
+        r"\author{}",
+        r"\date{" + tex(doc.subtitle) + "}",
+        r"\begin{document}",
+        r"\maketitle",
+    ]
     for sec in doc.sections:
         out.append(r"\section{" + tex(sec.title) + "}")
         for b in sec.blocks:
@@ -86,25 +94,40 @@ def to_latex(doc: Document) -> str:
                 if b.caption:
                     out.append(r"\caption*{" + tex(b.caption) + r"}\\")
                 out.append(r"\toprule")
-                out.append(" & ".join(r"\textbf{" + tex(h) + "}" for h in b.header) + r" \\ \midrule \endhead")
+                out.append(
+                    " & ".join(r"\textbf{" + tex(h) + "}" for h in b.header)
+                    + r" \\ \midrule \endhead"
+                )
                 for row in b.rows:
                     out.append(" & ".join(tex(c) for c in row) + r" \\")
                 out += [r"\bottomrule", r"\end{longtable}}", ""]
             elif isinstance(b, Figure):
-                out += [r"\begin{figure}[htbp]\centering", r"\includegraphics[width=0.9\textwidth]{" + b.path + "}",
-                        r"\caption{" + tex(b.caption) + "}", r"\end{figure}"]
+                out += [
+                    r"\begin{figure}[htbp]\centering",
+                    r"\includegraphics[width=0.9\textwidth]{" + b.path + "}",
+                    r"\caption{" + tex(b.caption) + "}",
+                    r"\end{figure}",
+                ]
     out.append(r"\end{document}")
     return "\n".join(out) + "\n"
 
 
 def compile_pdf(tex_path: Path) -> Path:
-    """Run pdflatex twice on ``tex_path`` (in its folder); returns the PDF path. Raises RuntimeError."""
+    """Run pdflatex twice on ``tex_path`` (in its folder); returns the PDF path. Raises
+    RuntimeError."""
     exe = shutil.which("pdflatex")
     if exe is None:
-        raise RuntimeError("pdflatex not found: install texlive-latex-base and texlive-latex-recommended")
+        raise RuntimeError(
+            "pdflatex not found: install texlive-latex-base and texlive-latex-recommended"
+        )
     for _ in range(2):
-        proc = subprocess.run([exe, "-interaction=nonstopmode", "-halt-on-error", tex_path.name],
-                              cwd=tex_path.parent, capture_output=True, text=True, timeout=300)
+        proc = subprocess.run(
+            [exe, "-interaction=nonstopmode", "-halt-on-error", tex_path.name],
+            cwd=tex_path.parent,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         if proc.returncode != 0:
             tail = "\n".join(proc.stdout.splitlines()[-30:])
             raise RuntimeError(f"pdflatex failed on {tex_path}:\n{tail}")
@@ -113,7 +136,8 @@ def compile_pdf(tex_path: Path) -> Path:
     return tex_path.with_suffix(".pdf")
 
 
-# -- the folder -------------------------------------------------------------------------------------
+# -- the folder
+# -------------------------------------------------------------------------------------
 def make_figures(verification: Any, folder: Path) -> dict[str, str]:
     """Draw the figures of a verification into ``folder/figures``; returns id -> relative path."""
     from sfc_verify.report.plots import draw_all
@@ -124,21 +148,24 @@ def make_figures(verification: Any, folder: Path) -> dict[str, str]:
 def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> list[Path]:
     """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) into ``out_dir``.
 
-    Everything is first written into a temporary folder in the nearest existing ancestor of ``out_dir``
-    and moved into place only when complete, so a failure leaves no half-written report and creates no
-    folder."""
+    Everything is first written into a temporary folder in the nearest existing ancestor of
+    ``out_dir`` and moved into place only when complete, so a failure leaves no half-written report
+    and creates no folder."""
     from sfc_verify.outdir import check_output_dir, nearest_existing
 
     out_dir = check_output_dir(out_dir, "--out")
-    with tempfile.TemporaryDirectory(dir=nearest_existing(out_dir.parent), prefix=".sfc-verify-") as tmp:
+    with tempfile.TemporaryDirectory(
+        dir=nearest_existing(out_dir.parent), prefix=".sfc-verify-"
+    ) as tmp:
         tmpd = Path(tmp)
         figures = make_figures(verification, tmpd)
         rec = verification.record
         doc = build_document(rec, figures)
         (tmpd / f"{REPORT_STEM}.md").write_text(to_markdown(doc), encoding="utf-8")
         (tmpd / f"{REPORT_STEM}.tex").write_text(to_latex(doc), encoding="utf-8")
-        (tmpd / f"{REPORT_STEM}.json").write_text(jsonout.dumps(rec, indent=1) + "\n",
-                                                  encoding="utf-8")
+        (tmpd / f"{REPORT_STEM}.json").write_text(
+            jsonout.dumps(rec, indent=1) + "\n", encoding="utf-8"
+        )
         if pdf:
             compile_pdf(tmpd / f"{REPORT_STEM}.tex")
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -1,10 +1,10 @@
 """CasADi SX dynamics of an arm, rebuilt from the Pinocchio model's own data.
 
 pip's ``pin`` has no ``pinocchio.casadi``, so the recursive Newton-Euler algorithm of
-:mod:`sfc_verify.robot.rnea` is evaluated on SX symbols. From it:
-M(q) = d tau / d ddq (exact, tau is linear in ddq), g(q) = tau(q, 0, 0), the Christoffel symbols
-c_ijk = 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k), C_kj = sum_i c_ijk dq_i, and the forward dynamics
-ddq = M^-1 (tau - C dq - g - F_v dq - F_c sgn(dq)). Units as in :mod:`sfc_verify.robot.model`.
+:mod:`sfc_verify.robot.rnea` is evaluated on SX symbols. From it: M(q) = d tau / d ddq (exact, tau
+is linear in ddq), g(q) = tau(q, 0, 0), the Christoffel symbols c_ijk = 1/2 (dM_kj/dq_i + dM_ki/dq_j
+- dM_ij/dq_k), C_kj = sum_i c_ijk dq_i, and the forward dynamics ddq = M^-1 (tau - C dq - g - F_v dq
+- F_c sgn(dq)). Units as in :mod:`sfc_verify.robot.model`.
 """
 
 from __future__ import annotations
@@ -21,11 +21,23 @@ def _col(xs: list) -> ca.SX:
     return ca.vertcat(*[ca.SX(x) if isinstance(x, float) else x for x in xs])
 
 
-def inverse_dynamics_expr(tree: KinematicTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, gravity: bool = True) -> ca.SX:
+def inverse_dynamics_expr(
+    tree: KinematicTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, gravity: bool = True
+) -> ca.SX:
     """tau = M(q) ddq + C(q, dq) dq + g(q) as an SX column, for SX columns q, dq, ddq of length n."""
     n = tree.n
-    return _col(rnea(tree, [q[i] for i in range(n)], [dq[i] for i in range(n)], [ddq[i] for i in range(n)],
-                     ca.sin, ca.cos, float, gravity))
+    return _col(
+        rnea(
+            tree,
+            [q[i] for i in range(n)],
+            [dq[i] for i in range(n)],
+            [ddq[i] for i in range(n)],
+            ca.sin,
+            ca.cos,
+            float,
+            gravity,
+        )
+    )
 
 
 def mass_matrix_expr(tree: KinematicTree, q: ca.SX) -> ca.SX:
@@ -40,7 +52,9 @@ def mass_matrix_expr(tree: KinematicTree, q: ca.SX) -> ca.SX:
 def christoffel_exprs(tree: KinematicTree, q: ca.SX, M: ca.SX) -> list[ca.SX]:
     """[c_i for i in 0..n-1], c_i an n x n SX with c_i[j, k] = c_ijk(q)."""
     n = tree.n
-    dM = [ca.jacobian(M[:, :].reshape((n * n, 1)), q)[:, k].reshape((n, n)) for k in range(n)]  # dM/dq_k
+    dM = [
+        ca.jacobian(M[:, :].reshape((n * n, 1)), q)[:, k].reshape((n, n)) for k in range(n)
+    ]  # dM/dq_k
     out = []
     for i in range(n):
         c = ca.SX.zeros(n, n)
@@ -57,9 +71,9 @@ class CasadiDynamics:
 
     Functions (all take and return DM/SX/MX columns and matrices):
         ``M(q)``, ``C(q, dq)``, ``g(q)``, ``christoffel(q)`` -> n x n^2 matrix [c_0 | c_1 | ...],
-        ``inverse_dynamics(q, dq, ddq)`` (no friction),
-        ``forward_dynamics(q, dq, tau, fv, fc)`` with viscous ``fv`` (N m s/rad) and symmetric Coulomb
-        ``fc`` (N m) vectors, sgn exact (sgn(0) = 0).
+        ``inverse_dynamics(q, dq, ddq)`` (no friction), ``forward_dynamics(q, dq, tau, fv, fc)``
+        with viscous ``fv`` (N m s/rad) and symmetric Coulomb ``fc`` (N m) vectors, sgn exact
+        (sgn(0) = 0).
     """
 
     n: int
@@ -90,8 +104,14 @@ def build_casadi_dynamics(tree: KinematicTree) -> CasadiDynamics:
         C=ca.Function("C", [q, dq], [C], ["q", "dq"], ["C"]),
         g=ca.Function("g", [q], [g], ["q"], ["g"]),
         christoffel=ca.Function("christoffel", [q], [ca.horzcat(*chris)], ["q"], ["c"]),
-        inverse_dynamics=ca.Function("inverse_dynamics", [q, dq, ddq],
-                                     [inverse_dynamics_expr(tree, q, dq, ddq)], ["q", "dq", "ddq"], ["tau"]),
-        forward_dynamics=ca.Function("forward_dynamics", [q, dq, tau, fv, fc], [fd],
-                                     ["q", "dq", "tau", "fv", "fc"], ["ddq"]),
+        inverse_dynamics=ca.Function(
+            "inverse_dynamics",
+            [q, dq, ddq],
+            [inverse_dynamics_expr(tree, q, dq, ddq)],
+            ["q", "dq", "ddq"],
+            ["tau"],
+        ),
+        forward_dynamics=ca.Function(
+            "forward_dynamics", [q, dq, tau, fv, fc], [fd], ["q", "dq", "tau", "fv", "fc"], ["ddq"]
+        ),
     )

@@ -152,7 +152,7 @@ class RobotModel:
                     "velocity_limit_rad_s": f(j.velocity),
                     "position_limits_rad": None if j.lower is None else [j.lower, j.upper],
                 }
-                for j, m in zip(self.joints, self.masses)
+                for j, m in zip(self.joints, self.masses, strict=True)
             ],
             "q_rad": q.tolist(),
             "M_kg_m2": self.M(q).tolist(),

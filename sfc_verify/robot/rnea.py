@@ -1,8 +1,8 @@
 """Recursive Newton-Euler inverse dynamics written once over generic scalars.
 
-The same code runs on floats, CasADi SX and SymPy expressions: only ``+``, ``*``, ``sin`` and ``cos``
-are used, and multiplications by the structural zeros and ones of the arm's numeric data are skipped,
-so the symbolic expressions stay as small as the arm's geometry allows.
+The same code runs on floats, CasADi SX and SymPy expressions: only ``+``, ``*``, ``sin`` and
+``cos`` are used, and multiplications by the structural zeros and ones of the arm's numeric data are
+skipped, so the symbolic expressions stay as small as the arm's geometry allows.
 
 tau = M(q) ddq + C(q, dq) dq + g(q)   (rigid body only; friction is added by the callers).
 """
@@ -20,10 +20,12 @@ Scalar = Any
 Vec = tuple[Scalar, Scalar, Scalar]
 
 
-def _lin(coefs: Sequence[float], terms: Sequence[Scalar], number: Callable[[float], Scalar]) -> Scalar:
+def _lin(
+    coefs: Sequence[float], terms: Sequence[Scalar], number: Callable[[float], Scalar]
+) -> Scalar:
     """sum(c * t) skipping c == 0 and writing t alone for c == 1."""
     out = None
-    for c, t in zip(coefs, terms):
+    for c, t in zip(coefs, terms, strict=True):
         if c == 0.0 or _is_zero(t):
             continue
         term = t if c == 1.0 else (-t if c == -1.0 else number(c) * t)
@@ -85,14 +87,23 @@ def _num_matvec(A: np.ndarray, v: Vec, number: Callable[[float], Scalar]) -> Vec
     return tuple(_lin(A[i], v, number) for i in range(3))  # type: ignore[return-value]
 
 
-def _rotation(R0: np.ndarray, axis: np.ndarray, s: Scalar, c: Scalar, number: Callable[[float], Scalar]):
+def _rotation(
+    R0: np.ndarray, axis: np.ndarray, s: Scalar, c: Scalar, number: Callable[[float], Scalar]
+):
     """R0 @ Rot(axis, q) with s = sin q, c = cos q (Rodrigues: I + s K + (1 - c) K^2)."""
     K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     K2 = K @ K
     one_minus_c = number(1.0) - c
-    Rj = [[_lin((float(i == j), K[i, j], K2[i, j]), (number(1.0), s, one_minus_c), number) for j in range(3)]
-          for i in range(3)]
-    return [[_lin(R0[i, :], [Rj[k][j] for k in range(3)], number) for j in range(3)] for i in range(3)]
+    Rj = [
+        [
+            _lin((float(i == j), K[i, j], K2[i, j]), (number(1.0), s, one_minus_c), number)
+            for j in range(3)
+        ]
+        for i in range(3)
+    ]
+    return [
+        [_lin(R0[i, :], [Rj[k][j] for k in range(3)], number) for j in range(3)] for i in range(3)
+    ]
 
 
 def rnea(
@@ -105,7 +116,8 @@ def rnea(
     number: Callable[[float], Scalar] = float,
     gravity: bool = True,
 ) -> list[Scalar]:
-    """Joint torques (N m) for joint positions q (rad), velocities dq (rad/s), accelerations ddq (rad/s^2).
+    """Joint torques (N m) for joint positions q (rad), velocities dq (rad/s), accelerations ddq
+    (rad/s^2).
 
     Args:
         tree: the arm.

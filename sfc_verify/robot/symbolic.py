@@ -2,7 +2,8 @@
 
 Built by the same recursive Newton-Euler code as the CasADi model (:mod:`sfc_verify.robot.rnea`),
 with every number of the arm turned into an exact rational (its shortest decimal form, as written in
-the URDF; values below 1e-14 in magnitude, such as cos(pi/2) in a rotation, become 0), then simplified.
+the URDF; values below 1e-14 in magnitude, such as cos(pi/2) in a rotation, become 0), then
+simplified.
 """
 
 from __future__ import annotations
@@ -39,12 +40,16 @@ def build_symbolic_dynamics(tree: KinematicTree, simplify: bool = True) -> Symbo
     """Closed-form dynamics of ``tree``; raises ValueError for n > 3 (expression swell)."""
     n = tree.n
     if n > MAX_DOF:
-        raise ValueError(f"closed forms are built for n <= {MAX_DOF} joints only (this arm has {n})")
+        raise ValueError(
+            f"closed forms are built for n <= {MAX_DOF} joints only (this arm has {n})"
+        )
     q = sp.symbols(f"q1:{n + 1}", real=True)
     dq = sp.symbols(f"dq1:{n + 1}", real=True)
     ddq = sp.symbols(f"ddq1:{n + 1}", real=True)
     zeros = [sp.Integer(0)] * n
-    tau = sp.Matrix([sp.expand(t) for t in rnea(tree, q, zeros, ddq, sp.sin, sp.cos, exact, gravity=False)])
+    tau = sp.Matrix(
+        [sp.expand(t) for t in rnea(tree, q, zeros, ddq, sp.sin, sp.cos, exact, gravity=False)]
+    )
     M = tau.jacobian(ddq)
     g = sp.Matrix([sp.expand(t) for t in rnea(tree, q, zeros, zeros, sp.sin, sp.cos, exact)])
     tidy = (lambda e: sp.trigsimp(sp.expand(e))) if simplify else sp.expand
@@ -55,8 +60,10 @@ def build_symbolic_dynamics(tree: KinematicTree, simplify: bool = True) -> Symbo
         c = sp.zeros(n, n)
         for j in range(n):
             for k in range(n):
-                c[j, k] = tidy(sp.Rational(1, 2) * (sp.diff(M[k, j], q[i]) + sp.diff(M[k, i], q[j])
-                                                    - sp.diff(M[i, j], q[k])))
+                c[j, k] = tidy(
+                    sp.Rational(1, 2)
+                    * (sp.diff(M[k, j], q[i]) + sp.diff(M[k, i], q[j]) - sp.diff(M[i, j], q[k]))
+                )
         chris.append(c)
     C = sp.zeros(n, n)
     for k in range(n):

@@ -34,7 +34,8 @@ _REJECTED = {
 
 
 #: Plausibility limits: far beyond any arm, but below the magnitudes at which M(q), g(q) and their
-#: interval enclosures under- or overflow double precision (products like m l^2 dq^2 must stay finite).
+#: interval enclosures under- or overflow double precision (products like m l^2 dq^2 must stay
+#: finite).
 MIN_MASS_KG = 1e-9
 MAX_MASS_KG = 1e9
 MAX_INERTIA_KG_M2 = 1e9
@@ -48,7 +49,9 @@ def _origin(source: Path, el: ET.Element | None, what: str, max_xyz: float) -> N
     xyz = _vec(source, el, "xyz", what, "0 0 0")
     _vec(source, el, "rpy", what, "0 0 0")
     if np.max(np.abs(xyz)) > max_xyz:
-        raise InputError(source, what, f"xyz offset {np.max(np.abs(xyz)):g} m exceeds {max_xyz:g} m")
+        raise InputError(
+            source, what, f"xyz offset {np.max(np.abs(xyz)):g} m exceeds {max_xyz:g} m"
+        )
 
 
 @dataclass(frozen=True)
@@ -117,34 +120,59 @@ def _check_inertial(source: Path, link: ET.Element) -> None:
     if mass <= 0.0:
         raise InputError(source, what, f"mass {mass:g} kg is not positive")
     if not MIN_MASS_KG <= mass <= MAX_MASS_KG:
-        raise InputError(source, what, f"mass {mass:g} kg is outside [{MIN_MASS_KG:g}, {MAX_MASS_KG:g}] kg "
-                                       "(the certified bounds would under- or overflow double precision)")
+        raise InputError(
+            source,
+            what,
+            f"mass {mass:g} kg is outside [{MIN_MASS_KG:g}, {MAX_MASS_KG:g}] kg "
+            "(the certified bounds would under- or overflow double precision)",
+        )
     _origin(source, inertial.find("origin"), what + " <origin>", MAX_LENGTH_M)
     inertia_el = inertial.find("inertia")
     if inertia_el is None:
         raise InputError(source, what, "has no <inertia>")
-    # All six are required by the URDF specification; urdfdom (Pinocchio's parser) silently drops the
-    # rotational inertia when an off-diagonal one is missing, so a default of 0 here would hide that.
+    # All six are required by the URDF specification; urdfdom (Pinocchio's parser) silently drops
+    # the rotational inertia when an off-diagonal one is missing, so a default of 0 here would hide
+    # that.
     names = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
     absent = [k for k in names if inertia_el.get(k) is None]
     if absent:
-        raise InputError(source, what + " <inertia>", f"attribute '{absent[0]}' is missing (the URDF "
-                                                      "specification requires all six: ixx ixy ixz iyy iyz izz)")
+        raise InputError(
+            source,
+            what + " <inertia>",
+            f"attribute '{absent[0]}' is missing (the URDF "
+            "specification requires all six: ixx ixy ixz iyy iyz izz)",
+        )
     vals = {k: _num(source, inertia_el, k, what + " <inertia>") for k in names}
-    I = np.array([[vals["ixx"], vals["ixy"], vals["ixz"]],
-                  [vals["ixy"], vals["iyy"], vals["iyz"]],
-                  [vals["ixz"], vals["iyz"], vals["izz"]]])
+    I = np.array(
+        [
+            [vals["ixx"], vals["ixy"], vals["ixz"]],
+            [vals["ixy"], vals["iyy"], vals["iyz"]],
+            [vals["ixz"], vals["iyz"], vals["izz"]],
+        ]
+    )
     eig = np.linalg.eigvalsh(I)
     if eig[-1] > MAX_INERTIA_KG_M2:
-        raise InputError(source, what, f"inertia {eig[-1]:g} kg m^2 exceeds {MAX_INERTIA_KG_M2:g} kg m^2 "
-                                       "(the certified bounds would overflow double precision)")
+        raise InputError(
+            source,
+            what,
+            f"inertia {eig[-1]:g} kg m^2 exceeds {MAX_INERTIA_KG_M2:g} kg m^2 "
+            "(the certified bounds would overflow double precision)",
+        )
     if eig[0] <= 0.0:
-        raise InputError(source, what, f"inertia tensor is not positive definite "
-                                       f"(eigenvalues {', '.join(f'{e:.6g}' for e in eig)} kg m^2)")
+        raise InputError(
+            source,
+            what,
+            f"inertia tensor is not positive definite "
+            f"(eigenvalues {', '.join(f'{e:.6g}' for e in eig)} kg m^2)",
+        )
     if eig[0] + eig[1] < eig[2] * (1 - 1e-12):
-        raise InputError(source, what, "inertia tensor violates the triangle inequality "
-                                       f"(principal moments {', '.join(f'{e:.6g}' for e in eig)} kg m^2): "
-                                       "no rigid body has it")
+        raise InputError(
+            source,
+            what,
+            "inertia tensor violates the triangle inequality "
+            f"(principal moments {', '.join(f'{e:.6g}' for e in eig)} kg m^2): "
+            "no rigid body has it",
+        )
 
 
 def load_urdf(path: str | Path) -> UrdfArm:
@@ -160,8 +188,9 @@ def load_urdf(path: str | Path) -> UrdfArm:
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:
-        raise InputError(source, f"line {exc.position[0]}, column {exc.position[1]}",
-                         f"malformed XML ({exc})") from None
+        raise InputError(
+            source, f"line {exc.position[0]}, column {exc.position[1]}", f"malformed XML ({exc})"
+        ) from None
     if root.tag != "robot":
         raise InputError(source, f"<{root.tag}>", "the root element must be <robot>")
     links = {}
@@ -189,15 +218,22 @@ def load_urdf(path: str | Path) -> UrdfArm:
             raise InputError(source, what, "defined twice")
         joint_names.add(jname)
         if j.find("mimic") is not None:
-            raise InputError(source, what + " <mimic>", "mimic joints are not supported (every joint is an "
-                                                         "independent degree of freedom in the analysis)")
+            raise InputError(
+                source,
+                what + " <mimic>",
+                "mimic joints are not supported (every joint is an "
+                "independent degree of freedom in the analysis)",
+            )
         _origin(source, j.find("origin"), what + " <origin>", MAX_LENGTH_M)
         jtype = j.get("type")
         if jtype in _REJECTED:
             raise InputError(source, what, f"type '{jtype}': {_REJECTED[jtype]}")
         if jtype not in (*_MOVABLE, "fixed"):
-            raise InputError(source, what, f"unknown joint type '{jtype}' "
-                                           "(expected revolute, continuous or fixed)")
+            raise InputError(
+                source,
+                what,
+                f"unknown joint type '{jtype}' (expected revolute, continuous or fixed)",
+            )
         p_el, c_el = j.find("parent"), j.find("child")
         if p_el is None or c_el is None:
             raise InputError(source, what, "needs both <parent link=...> and <child link=...>")
@@ -215,9 +251,12 @@ def load_urdf(path: str | Path) -> UrdfArm:
     for parent, js in children_of.items():
         if len(js) > 1:
             names = ", ".join(f"'{j.get('name')}'" for j in js)
-            raise InputError(source, f"link '{parent}'",
-                             f"is the parent of {len(js)} joints ({names}): branching trees are not "
-                             "supported, the arm must be a serial chain")
+            raise InputError(
+                source,
+                f"link '{parent}'",
+                f"is the parent of {len(js)} joints ({names}): branching trees are not "
+                "supported, the arm must be a serial chain",
+            )
 
     # Walk the chain from the root; collect the movable joints in order.
     specs: list[JointSpec] = []
@@ -236,18 +275,28 @@ def load_urdf(path: str | Path) -> UrdfArm:
         raise InputError(source, "<robot>", "has no revolute or continuous joint")
     for spec in specs:  # a joint that moves no mass makes M(q) singular
         if not _subtree_has_mass(links, children_of, spec.child):
-            raise InputError(source, f"joint '{spec.name}'", "moves no link with mass (M(q) would be singular)")
+            raise InputError(
+                source, f"joint '{spec.name}'", "moves no link with mass (M(q) would be singular)"
+            )
 
     model = _build_pinocchio(source, root)
     if model.nq != len(specs) or model.nv != len(specs):
-        raise InputError(source, "<robot>", f"Pinocchio built nq={model.nq}, nv={model.nv} for "
-                                            f"{len(specs)} revolute joints")
+        raise InputError(
+            source,
+            "<robot>",
+            f"Pinocchio built nq={model.nq}, nv={model.nv} for {len(specs)} revolute joints",
+        )
     names = list(model.names)[1:]
     if names != [s.name for s in specs]:
         raise InputError(source, "<robot>", f"Pinocchio joint order {names} differs from the chain")
     _check_dynamics(source, model)
-    return UrdfArm(path=source, name=root.get("name") or source.stem, joints=tuple(specs),
-                   model=model, sha256=hashlib.sha256(data).hexdigest())
+    return UrdfArm(
+        path=source,
+        name=root.get("name") or source.stem,
+        joints=tuple(specs),
+        model=model,
+        sha256=hashlib.sha256(data).hexdigest(),
+    )
 
 
 def _subtree_has_mass(links: dict, children_of: dict, link: str) -> bool:
@@ -278,22 +327,41 @@ def _joint_spec(source: Path, j: ET.Element) -> JointSpec:
         if effort <= 0.0:
             raise InputError(source, what + " <limit>", f"effort {effort:g} N m is not positive")
         if velocity <= 0.0:
-            raise InputError(source, what + " <limit>", f"velocity {velocity:g} rad/s is not positive")
+            raise InputError(
+                source, what + " <limit>", f"velocity {velocity:g} rad/s is not positive"
+            )
         if jtype == "revolute":
             lower = _num(source, lim, "lower", what + " <limit>", 0.0)
             upper = _num(source, lim, "upper", what + " <limit>", 0.0)
             if not lower < upper:
                 absent = [a for a in ("lower", "upper") if lim.get(a) is None]
-                raise InputError(source, what + " <limit>", f"lower {lower:g} rad is not below upper {upper:g} rad"
-                                 + (f" ({' and '.join(absent)} absent: 0 by the URDF specification)" if absent else ""))
+                raise InputError(
+                    source,
+                    what + " <limit>",
+                    f"lower {lower:g} rad is not below upper {upper:g} rad"
+                    + (
+                        f" ({' and '.join(absent)} absent: 0 by the URDF specification)"
+                        if absent
+                        else ""
+                    ),
+                )
     dyn = j.find("dynamics")
     damping = _num(source, dyn, "damping", what + " <dynamics>", 0.0) if dyn is not None else 0.0
     friction = _num(source, dyn, "friction", what + " <dynamics>", 0.0) if dyn is not None else 0.0
     if damping < 0.0 or friction < 0.0:
         raise InputError(source, what + " <dynamics>", "damping and friction must be >= 0")
-    return JointSpec(name=jname, type=jtype, parent=j.find("parent").get("link"),
-                     child=j.find("child").get("link"), lower=lower, upper=upper, effort=effort,
-                     velocity=velocity, damping=damping, friction=friction)
+    return JointSpec(
+        name=jname,
+        type=jtype,
+        parent=j.find("parent").get("link"),
+        child=j.find("child").get("link"),
+        lower=lower,
+        upper=upper,
+        effort=effort,
+        velocity=velocity,
+        damping=damping,
+        friction=friction,
+    )
 
 
 def _build_pinocchio(source: Path, root: ET.Element) -> pin.Model:
@@ -315,10 +383,18 @@ def _build_pinocchio(source: Path, root: ET.Element) -> pin.Model:
             model, failure = None, str(exc)
     # urdfdom reports elements it could not read on stderr and carries on without them (an inertial
     # dropped means wrong dynamics), so any message from it is an error.
-    messages = [ln.strip() for ln in log.text.splitlines() if ln.strip() and not ln.strip().startswith("at line")]
+    messages = [
+        ln.strip()
+        for ln in log.text.splitlines()
+        if ln.strip() and not ln.strip().startswith("at line")
+    ]
     if messages:
-        raise InputError(source, "<robot>", "urdfdom (Pinocchio's URDF parser) rejected it: " + "; ".join(
-            m.removeprefix("Error:").strip() for m in messages[:3]))
+        raise InputError(
+            source,
+            "<robot>",
+            "urdfdom (Pinocchio's URDF parser) rejected it: "
+            + "; ".join(m.removeprefix("Error:").strip() for m in messages[:3]),
+        )
     if model is None:
         raise InputError(source, "<robot>", f"Pinocchio could not build the model: {failure}")
     return model
@@ -346,16 +422,25 @@ def _captured_stderr():
 
 
 def _check_dynamics(source: Path, model: pin.Model) -> None:
-    """M(0) finite and positive definite, g(0) finite: a last guard against magnitudes that overflow."""
+    """M(0) finite and positive definite, g(0) finite: a last guard against magnitudes that
+    overflow."""
     data = model.createData()
     q = np.zeros(model.nq)
     M = pin.crba(model, data, q)
     M = np.triu(M) + np.triu(M, 1).T
     g = pin.computeGeneralizedGravity(model, data, q)
     if not (np.all(np.isfinite(M)) and np.all(np.isfinite(g))):
-        raise InputError(source, "<robot>", "M(q) or g(q) at q = 0 is not finite: masses, inertias or lengths "
-                                            "are too large for double precision")
+        raise InputError(
+            source,
+            "<robot>",
+            "M(q) or g(q) at q = 0 is not finite: masses, inertias or lengths "
+            "are too large for double precision",
+        )
     lam = np.linalg.eigvalsh(M)
     if not lam[0] > 1e-12 * lam[-1]:
-        raise InputError(source, "<robot>", f"M(q) at q = 0 is singular (eigenvalues {lam[0]:.3g} .. {lam[-1]:.3g} "
-                                            "kg m^2): a joint moves no inertia about its axis")
+        raise InputError(
+            source,
+            "<robot>",
+            f"M(q) at q = 0 is singular (eigenvalues {lam[0]:.3g} .. {lam[-1]:.3g} "
+            "kg m^2): a joint moves no inertia about its axis",
+        )

@@ -11,6 +11,7 @@ One definition serves NumPy (vectorised over t) and CasADi (symbolic t): the bac
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from types import SimpleNamespace
 from typing import Any
@@ -51,8 +52,8 @@ class PaperTrajectory:
             a, b, c, d, w = (float(v[i]) for v in (self.a, self.b, self.c, self.d, self.w))
             s = t / k
             e = backend.exp(-d * s**3)
-            u = 1 - e                         # rises 0 -> 1
-            du = 3 * d * s**2 * e             # du/ds
+            u = 1 - e  # rises 0 -> 1
+            du = 3 * d * s**2 * e  # du/ds
             ddu = (6 * d * s - 9 * d**2 * s**4) * e
             sn, cs = backend.sin(w * s), backend.cos(w * s)
             qi = a + b * u + c * u * sn
@@ -67,3 +68,16 @@ class PaperTrajectory:
         """NumPy evaluation: arrays of shape (n,) for scalar t, (n, len(t)) for an array."""
         q, dq, ddq = self.evaluate(np.asarray(t, dtype=float))
         return np.array(q), np.array(dq), np.array(ddq)
+
+
+def paper_trajectory(n: int = 2) -> PaperTrajectory:
+    """The paper's trajectory (section 6.5, rad, 1/s^3, rad/s); for n != 2 its parameters cycled
+    over the n joints (joint i uses paper joint ((i - 1) mod 2) + 1)."""
+    a, b, c = (
+        [math.pi / 2, math.pi / 2],
+        [math.pi / 4, math.pi / 3],
+        [math.pi / 18, 25 * math.pi / 36],
+    )
+    d, w = [2.0, 1.8], [15.0, 3.5]
+    pick = [i % 2 for i in range(n)]
+    return PaperTrajectory(*(np.array([v[k] for k in pick]) for v in (a, b, c, d, w)))

@@ -1,35 +1,36 @@
 """All robot constants of the paper's stability conditions, each in two variants with an enclosure.
 
-``compute_constants(robot, trajectory)`` returns :class:`RobotConstants`; ``.get(name, variant)`` is a
-:class:`~sfc_verify.bounds.result.BoundResult`, ``.to_dict()`` the JSON record (schema
+``robot_constants(robot, trajectory)`` returns :class:`RobotConstants`; ``.get(name, variant)`` is
+a :class:`~sfc_verify.bounds.result.BoundResult`, ``.to_dict()`` the JSON record (schema
 ``sfc-verify/bounds/1``). Names and units: :data:`~sfc_verify.bounds.spec.UNITS`.
 
 Definitions (paper notes section 5; Kelly, Santibanez & Loria, ch. 4):
 
-- lambda_min_M, lambda_max_M, g_max, qd_dot_max, qd_ddot_max, k_h1_necessary have one definition: the
-  ``book`` and ``tight`` entries are the same computation.
+- lambda_min_M, lambda_max_M, g_max, qd_dot_max, qd_ddot_max, k_h1_necessary have one definition:
+  the ``book`` and ``tight`` entries are the same computation.
 - k_M, k_C1, k_C2, k_g: ``book`` = the element-wise formulas (n^2 max|dM_ij/dq_k|, n^2 max|c_ijk|,
-  n^3 max|dc_ijk/dq_l|, n max|dg_i/dq_j|), each max certified; ``tight`` = the supremum in the defining
-  inequality (:mod:`sfc_verify.bounds.forms`). The book values are valid constants too, so a tight
-  upper bound is never reported above the book one.
+  n^3 max|dc_ijk/dq_l|, n max|dg_i/dq_j|), each max certified; ``tight`` = the supremum in the
+  defining inequality (:mod:`sfc_verify.bounds.forms`). The book values are valid constants too, so
+  a tight upper bound is never reported above the book one.
 - k_h1: residual dynamics (7) split as h = h0(t, q~) + C(q, dq~) dq_d (C is linear in its second
-  argument), so ||C(q, dq~) dq_d|| <= k_C1 ||dq_d||_M ||dq~||: k_h1 = k_C1 ||dq_d||_M, with the book or
-  the tight k_C1. This is the smallest value valid for every trajectory with the same ||dq_d||_M
+  argument), so ||C(q, dq~) dq_d|| <= k_C1 ||dq_d||_M ||dq~||: k_h1 = k_C1 ||dq_d||_M, with the book
+  or the tight k_C1. This is the smallest value valid for every trajectory with the same ||dq_d||_M
   (C(q, x) w attains k_C1 |x| |w| for some direction w, which such a trajectory may take); the
   smallest value for this trajectory lies between k_h1_necessary and the tight k_h1.
 - k_h1_necessary = sup_t ||d/dx [C(q_d(t), x) dq_d(t)]||_2 (q~ = 0 in inequality (10)): any valid
-  k_h1 is at least this. Its certified end is the lower one (an attained witness t, evaluated in ball
-  arithmetic); its upper end is the tight k_h1 (valid, loose).
+  k_h1 is at least this. Its certified end is the lower one (an attained witness t, evaluated in
+  ball arithmetic); its upper end is the tight k_h1 (valid, loose).
 - k_h2: h0 is Lipschitz in q~ with L = k_g + k_M ||ddq_d||_M + k_C2 ||dq_d||_M^2 (M, C, g Lipschitz;
-  C bilinear) and bounded by B, so ||h0|| <= min(L r, B) <= k_h2 tanh(r) <= k_h2 ||tanh q~|| (r = ||q~||,
-  ||tanh x|| >= tanh ||x||) with k_h2 = L s / tanh(s) = B / tanh(B / L), s = B / L (the ratio
-  min(L r, B) / tanh r peaks at r = s). k_h2 increases in both L and B, so enclosures of L and B give
-  one of k_h2. Bounds on B = sup_{t,q} ||h0||, by the triangle inequality:
-    book:  B = 2 g_max + 2 lambda_max{M} ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2 (||M(x) - M(y)|| <= 2 lambda_max),
+  C bilinear) and bounded by B, so ||h0|| <= min(L r, B) <= k_h2 tanh(r) <= k_h2 ||tanh q~|| (r =
+  ||q~||, ||tanh x|| >= tanh ||x||) with k_h2 = L s / tanh(s) = B / tanh(B / L), s = B / L (the
+  ratio min(L r, B) / tanh r peaks at r = s). k_h2 increases in both L and B, so enclosures of L and
+  B give one of k_h2. Bounds on B = sup_{t,q} ||h0||, by the triangle inequality:
+    book:  B = 2 g_max + 2 lambda_max{M} ||ddq_d||_M + 2 k_C1 ||dq_d||_M^2
+           (||M(x) - M(y)|| <= 2 lambda_max),
     tight: B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with the certified suprema
            D_M = sup_{x,y} ||M(x) - M(y)||_2 (<= lambda_max - lambda_min) and
-           k_Cd = sup_{q,|v|=1} ||C(q, v) v|| (<= k_C1), as the C-term of h0 is C(q_d, v)v - C(q, v)v
-           with v = dq_d; and the tight k_M, k_C2, k_g in L.
+           k_Cd = sup_{q,|v|=1} ||C(q, v) v|| (<= k_C1), as the C-term of h0 is
+           C(q_d, v)v - C(q, v)v with v = dq_d; and the tight k_M, k_C2, k_g in L.
 """
 
 from __future__ import annotations
@@ -56,8 +57,8 @@ from sfc_verify.bounds.trigpoly import down, up
 SCHEMA = "sfc-verify/bounds/1"
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
 MAX_TIGHT_POLY_DOF = 3
-#: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and bound;
-#: beyond, a certified Frobenius-norm relaxation (or the book value) bounds them.
+#: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and
+#: bound; beyond, a certified Frobenius-norm relaxation (or the book value) bounds them.
 MAX_SPHERE_DOF = 2
 #: Order in which methods are tried (cheapest exact first; sampled only when nothing certified).
 TRY_ORDER = ("closed_form", "interval", "sos", "sampled")
@@ -74,8 +75,8 @@ class RobotConstants:
     trajectory: str
     results: dict[str, dict[str, BoundResult]] = field(default_factory=dict)
     seconds: float = 0.0
-    #: variant -> the enclosures (lower, upper) k_h2 was computed from (see :func:`_kh2`), kept so that
-    #: k_h2 can be re-evaluated for a slowed-down trajectory (:meth:`residual_at`).
+    #: variant -> the enclosures (lower, upper) k_h2 was computed from (see :func:`_kh2`), kept so
+    #: that k_h2 can be re-evaluated for a slowed-down trajectory (:meth:`residual_at`).
     kh2_parts: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict, repr=False)
 
     def get(self, name: str, variant: str = "tight") -> BoundResult:
@@ -86,9 +87,9 @@ class RobotConstants:
         return self.results[name][variant]
 
     def residual_at(self, kappa: float, variant: str = "tight") -> dict[str, float | bool]:
-        """k_h1 and k_h2 (same formulas, same robot enclosures) for the trajectory traversed kappa >= 1
-        times slower, q_d(t / kappa): ||dq_d||_M / kappa, ||ddq_d||_M / kappa^2 exactly; kappa = inf is
-        the trajectory at rest. Returns {"k_h1", "k_h2", "certified"}."""
+        """k_h1 and k_h2 (same formulas, same robot enclosures) for the trajectory traversed kappa
+        >= 1 times slower, q_d(t / kappa): ||dq_d||_M / kappa, ||ddq_d||_M / kappa^2 exactly; kappa
+        = inf is the trajectory at rest. Returns {"k_h1", "k_h2", "certified"}."""
         if not kappa >= 1.0:
             raise ValueError("kappa must be >= 1")
         if variant not in self.kh2_parts:
@@ -101,7 +102,11 @@ class RobotConstants:
         k_h1 = self.results["k_h1"][variant]
         k_h2 = self.results["k_h2"][variant]
         r = _kh2(parts, variant, UNITS["k_h2"], k_h2.certified)
-        return {"k_h1": float(k_h1.value) * s1, "k_h2": float(r.value), "certified": bool(k_h2.certified)}
+        return {
+            "k_h1": float(k_h1.value) * s1,
+            "k_h2": float(r.value),
+            "certified": bool(k_h2.certified),
+        }
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -111,7 +116,10 @@ class RobotConstants:
             "rel_tol": self.rel_tol,
             "trajectory": self.trajectory,
             "seconds": self.seconds,
-            "constants": {name: {v: r.to_dict() for v, r in variants.items()} for name, variants in self.results.items()},
+            "constants": {
+                name: {v: r.to_dict() for v, r in variants.items()}
+                for name, variants in self.results.items()
+            },
         }
 
 
@@ -156,11 +164,15 @@ def _mul(a: BoundResult, b: BoundResult, unit: str, what: str) -> BoundResult:
     hi = up(arb(a.value) * arb(b.value)) if cert else None
     est = up(arb(a.value) * arb(b.value))
     if not cert:
-        return make_result("max", est, None, unit, "derived", False, 0.0, what + " (from uncertified inputs)")
+        return make_result(
+            "max", est, None, unit, "derived", False, 0.0, what + " (from uncertified inputs)"
+        )
     return make_result("max", lo, hi, unit, "derived", True, 0.0, what)
 
 
-def _kh2(parts: dict[str, tuple[float, float]], variant: str, unit: str, certified: bool) -> BoundResult:
+def _kh2(
+    parts: dict[str, tuple[float, float]], variant: str, unit: str, certified: bool
+) -> BoundResult:
     """k_h2 = B / tanh(B / L) from enclosures (lower, upper) of the inputs (see module docstring)."""
 
     def ev(end: int) -> tuple[arb, arb, arb]:
@@ -176,22 +188,31 @@ def _kh2(parts: dict[str, tuple[float, float]], variant: str, unit: str, certifi
 
     Ll, Bl, kl = ev(0)
     Lu, Bu, ku = ev(1)
-    note = (f"L = {float(Lu.mid()):.6g} N m/rad, B = {float(Bu.mid()):.6g} N m, s = B/L = "
-            f"{float((Bu / Lu).mid()):.4g} ({'book' if variant == 'book' else 'tight'} inputs)")
+    note = (
+        f"L = {float(Lu.mid()):.6g} N m/rad, B = {float(Bu.mid()):.6g} N m, s = B/L = "
+        f"{float((Bu / Lu).mid()):.4g} ({'book' if variant == 'book' else 'tight'} inputs)"
+    )
     if not certified:
-        return make_result("max", up(ku), None, unit, "derived", False, 0.0, note + "; uncertified inputs")
+        return make_result(
+            "max", up(ku), None, unit, "derived", False, 0.0, note + "; uncertified inputs"
+        )
     return make_result("max", down(kl), up(ku), unit, "derived", True, 0.0, note)
 
 
-def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 20000) -> BoundResult:
-    """k_h1_necessary: attained lower bound (ball arithmetic at the best sampled t); upper = tight k_h1."""
+def _necessary_kh1(
+    polys: RobotPolys, traj, upper: BoundResult, samples: int = 20000
+) -> BoundResult:
+    """k_h1_necessary: attained lower bound (ball arithmetic at the best sampled t); upper = tight
+    k_h1."""
     t0 = time.perf_counter()
     n = polys.n
     k = float(traj.slow_down)
     S = max(max((math.log(1e12) / float(d)) ** (1 / 3), 1.0) for d in traj.d) * k
     ts = np.linspace(0.0, 3.0 * S + 4.0 * math.pi * k, samples)
     q, dq, _ = traj(ts)
-    c = np.array([[[polys.c[i][j][kk].eval_np(q.T) for kk in range(n)] for j in range(n)] for i in range(n)])
+    c = np.array(
+        [[[polys.c[i][j][kk].eval_np(q.T) for kk in range(n)] for j in range(n)] for i in range(n)]
+    )
     N = np.einsum("ijkt,jt->tki", c, dq)  # N[t, k, i] = sum_j c_ijk dq_j
     norms = np.linalg.norm(N, 2, axis=(1, 2))
     t_best = float(ts[int(np.argmax(norms))])
@@ -200,55 +221,98 @@ def _necessary_kh1(polys: RobotPolys, traj, upper: BoundResult, samples: int = 2
 
     qa, dqa = _joint_q_dq(traj, arb(t_best))
     cs = {v: (qa[v].cos(), qa[v].sin()) for v in range(n)}
-    Na = [[sum((polys.c[i][j][kk].eval_arb(cs) * dqa[j] for j in range(n)), arb(0)) for i in range(n)] for kk in range(n)]
+    Na = [
+        [sum((polys.c[i][j][kk].eval_arb(cs) * dqa[j] for j in range(n)), arb(0)) for i in range(n)]
+        for kk in range(n)
+    ]
     Nf = np.array([[float(x.mid()) for x in row] for row in Na])
     U, s, Vt = np.linalg.svd(Nf)
     y, x = U[:, 0], Vt[0]
-    val = sum((arb(float(y[kk])) * Na[kk][i] * arb(float(x[i])) for kk in range(n) for i in range(n)), arb(0))
-    norms = sum((arb(float(v)) * arb(float(v)) for v in x), arb(0)).sqrt() * sum(
-        (arb(float(v)) * arb(float(v)) for v in y), arb(0)).sqrt()  # ||x|| ||y||, = 1 up to rounding
+    val = sum(
+        (arb(float(y[kk])) * Na[kk][i] * arb(float(x[i])) for kk in range(n) for i in range(n)),
+        arb(0),
+    )
+    norms = (
+        sum((arb(float(v)) * arb(float(v)) for v in x), arb(0)).sqrt()
+        * sum((arb(float(v)) * arb(float(v)) for v in y), arb(0)).sqrt()
+    )  # ||x|| ||y||, = 1 up to rounding
     lo = max(0.0, down(abs(val) / norms) if not val.contains(0) else 0.0)
     note = f"attained at t = {t_best:.6g} s; upper end = the tight k_h1 (valid, not tight)"
     if upper.certified:
-        return make_result("min", lo, max(upper.value, lo), UNITS["k_h1_necessary"], "interval", True,
-                           time.perf_counter() - t0, note)
-    return make_result("min", lo, upper.value, UNITS["k_h1_necessary"], "interval", True, time.perf_counter() - t0,
-                       note + " (upper uncertified)")
+        return make_result(
+            "min",
+            lo,
+            max(upper.value, lo),
+            UNITS["k_h1_necessary"],
+            "interval",
+            True,
+            time.perf_counter() - t0,
+            note,
+        )
+    return make_result(
+        "min",
+        lo,
+        upper.value,
+        UNITS["k_h1_necessary"],
+        "interval",
+        True,
+        time.perf_counter() - t0,
+        note + " (upper uncertified)",
+    )
 
 
-def _tight_B_parts(polys: RobotPolys, res, rel_tol: float, budget_s: float, search: bool = True) -> tuple[dict, str]:
-    """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v|| for the
-    tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and k_C1)."""
+def _tight_B_parts(
+    polys: RobotPolys, res, rel_tol: float, budget_s: float, search: bool = True
+) -> tuple[dict, str]:
+    """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v||
+    for the tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and
+    k_C1)."""
     from sfc_verify.bounds.eig_interval import mass_matrix_diameter
     from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
     from sfc_verify.bounds.spec import gap_ok_for
 
-    lmax, lmin, kc1 = res["lambda_max_M"]["tight"], res["lambda_min_M"]["tight"], res["k_C1"]["tight"]
+    lmax, lmin, kc1 = (
+        res["lambda_max_M"]["tight"],
+        res["lambda_min_M"]["tight"],
+        res["k_C1"]["tight"],
+    )
     if not (lmax.certified and lmin.certified and kc1.certified):
         dmv = lmax.value - lmin.value
-        return ({"D_M": (dmv, dmv), "k_C_diag": (kc1.value, kc1.value)},
-                "B from uncertified lambda_max - lambda_min and k_C1")
+        return (
+            {"D_M": (dmv, dmv), "k_C_diag": (kc1.value, kc1.value)},
+            "B from uncertified lambda_max - lambda_min and k_C1",
+        )
     cap_dm = up(arb(lmax.upper) - arb(lmin.lower))
     if not search:  # the interval method is not allowed: the valid caps only
-        return ({"D_M": (0.0, cap_dm), "k_C_diag": (0.0, kc1.upper)},
-                "B with D_M <= lambda_max - lambda_min and k_Cd <= k_C1 (interval search not requested)")
+        return (
+            {"D_M": (0.0, cap_dm), "k_C_diag": (0.0, kc1.upper)},
+            "B with D_M <= lambda_max - lambda_min and k_Cd <= k_C1 "
+            "(interval search not requested)",
+        )
     r = mass_matrix_diameter(polys.M, rel_tol, budget_s / 2)
     dm = (min(r.lower, cap_dm), min(r.upper, cap_dm))
     if polys.n <= MAX_TIGHT_POLY_DOF:
         pr = tight_problem(polys, "k_C_diag")
         obj = PolyObjective(pr.f, pr.domain)
         L, w = sample_witness(obj, 4096)
-        rr = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s / 2, lower=L, witness=w)
+        rr = maximize_batch(
+            obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s / 2, lower=L, witness=w
+        )
         kd = (down(arb(max(rr.lower, 0.0)).sqrt()), min(up(arb(rr.upper).sqrt()), kc1.upper))
     else:
         kd = (0.0, kc1.upper)
     kd = (min(kd), kd[1])
-    note = (f"B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with D_M = sup||M(x) - M(y)|| in "
-            f"[{dm[0]:.5g}, {dm[1]:.5g}] kg m^2, k_Cd = sup||C(q,v)v||/|v|^2 in [{kd[0]:.5g}, {kd[1]:.5g}] kg m^2")
+    note = (
+        f"B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with D_M = sup||M(x) - M(y)|| in "
+        f"[{dm[0]:.5g}, {dm[1]:.5g}] kg m^2, k_Cd = sup||C(q,v)v||/|v|^2 in "
+        f"[{kd[0]:.5g}, {kd[1]:.5g}] kg m^2"
+    )
     return {"D_M": dm, "k_C_diag": kd}, note
 
 
-def k_h2_necessary_sampled(robot, traj, count_t: int = 60, count_q: int = 40, seed: int = 0) -> tuple[float, float, np.ndarray]:
+def k_h2_necessary_sampled(
+    robot, traj, count_t: int = 60, count_q: int = 40, seed: int = 0
+) -> tuple[float, float, np.ndarray]:
     """Largest ||h0(t, q~)|| / ||tanh q~|| found by sampling (t, q~) and refining with Nelder-Mead:
     q~' = 0 in inequality (10) shows that ANY valid k_h2 is at least this (floating point, sampled).
     Returns (ratio, t, q~)."""
@@ -256,13 +320,20 @@ def k_h2_necessary_sampled(robot, traj, count_t: int = 60, count_q: int = 40, se
 
     rng = np.random.default_rng(seed)
     n = robot.n
-    T = 3.0 * float(traj.slow_down) * max((math.log(1e12) / float(d)) ** (1 / 3) for d in traj.d) + 4 * math.pi
+    T = (
+        3.0 * float(traj.slow_down) * max((math.log(1e12) / float(d)) ** (1 / 3) for d in traj.d)
+        + 4 * math.pi
+    )
 
     def ratio(t: float, qt: np.ndarray) -> float:
         qd, dqd, ddqd = traj(t)
         q = qd - qt
-        h0 = ((robot.M(qd) - robot.M(q)) @ ddqd + (robot.C(qd, dqd) - robot.C(q, dqd)) @ dqd
-              + robot.g(qd) - robot.g(q))
+        h0 = (
+            (robot.M(qd) - robot.M(q)) @ ddqd
+            + (robot.C(qd, dqd) - robot.C(q, dqd)) @ dqd
+            + robot.g(qd)
+            - robot.g(q)
+        )
         den = np.linalg.norm(np.tanh(qt))
         return float(np.linalg.norm(h0) / den) if den > 0 else 0.0
 
@@ -273,16 +344,23 @@ def k_h2_necessary_sampled(robot, traj, count_t: int = 60, count_q: int = 40, se
     cands.sort(key=lambda c: -c[0])
     best = cands[0]
     for _, t, qt in cands[:4]:
-        res = minimize(lambda z: -ratio(z[0], z[1:]), np.concatenate([[t], qt]), method="Nelder-Mead",
-                       options={"maxiter": 300, "xatol": 1e-8, "fatol": 1e-10})
+        res = minimize(
+            lambda z: -ratio(z[0], z[1:]),
+            np.concatenate([[t], qt]),
+            method="Nelder-Mead",
+            options={"maxiter": 300, "xatol": 1e-8, "fatol": 1e-10},
+        )
         if -res.fun > best[0] and res.x[0] >= 0:
             best = (-res.fun, res.x[0], res.x[1:])
     return best
 
 
-def _frobenius_upper(polys: RobotPolys, name: str, n: int, rel_tol: float, budget_s: float) -> tuple[float, str]:
-    """Certified upper bound of sup_q ||T(q)||_F for the tensor behind ``name`` (a valid bound of the
-    tight constant): branch and bound on sum_e T_e^2 for n <= 3, otherwise sqrt(sum_e (sum |coef_e|)^2)."""
+def _frobenius_upper(
+    polys: RobotPolys, name: str, n: int, rel_tol: float, budget_s: float
+) -> tuple[float, str]:
+    """Certified upper bound of sup_q ||T(q)||_F for the tensor behind ``name`` (a valid bound of
+    the tight constant): branch and bound on sum_e T_e^2 for n <= 3, otherwise sqrt(sum_e (sum
+    |coef_e|)^2)."""
     from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
     from sfc_verify.bounds.spec import gap_ok_for
 
@@ -303,7 +381,9 @@ def _frobenius_upper(polys: RobotPolys, name: str, n: int, rel_tol: float, budge
             f = f + p * p
         obj = PolyObjective(f, joint_domain(n))
         L, w = sample_witness(obj, 2048)
-        res = maximize_batch(obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s, lower=L, witness=w)
+        res = maximize_batch(
+            obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s, lower=L, witness=w
+        )
         return up(arb(res.upper).sqrt()), "(branch and bound on its square)"
     total = arb(0)
     for p in entries:
@@ -312,14 +392,25 @@ def _frobenius_upper(polys: RobotPolys, name: str, n: int, rel_tol: float, budge
     return up(total.sqrt()), "(entries bounded by their coefficient sums)"
 
 
-def _g_max_componentwise(robot, polys: RobotPolys, methods: list[str], rel_tol: float, budget_s: float) -> BoundResult:
-    """g_max for large arms, where ||g||^2 is too big a polynomial: sup ||g|| <= sqrt(sum_i sup g_i^2),
-    each sup |g_i| certified by branch and bound; the lower end is sampled (floating point)."""
+def _g_max_componentwise(
+    robot, polys: RobotPolys, methods: list[str], rel_tol: float, budget_s: float
+) -> BoundResult:
+    """g_max for large arms, where ||g||^2 is too big a polynomial: sup ||g|| <= sqrt(sum_i sup
+    g_i^2), each sup |g_i| certified by branch and bound; the lower end is sampled (floating point).
+    """
     t0 = time.perf_counter()
     est = _sampled.numeric_tight_sample(robot, "g_max", count=20000)
     if "interval" not in methods:
-        return make_result("max", est, None, UNITS["g_max"], "sampled", False, time.perf_counter() - t0,
-                           "sampled estimate")
+        return make_result(
+            "max",
+            est,
+            None,
+            UNITS["g_max"],
+            "sampled",
+            False,
+            time.perf_counter() - t0,
+            "sampled estimate",
+        )
     from sfc_verify.bounds.interval import maximize_abs_family
 
     total = arb(0)
@@ -329,20 +420,35 @@ def _g_max_componentwise(robot, polys: RobotPolys, methods: list[str], rel_tol: 
         r = maximize_abs_family([gi], joint_domain(polys.n), rel_tol, budget_s / polys.n)
         total += arb(r.upper) * arb(r.upper)
     hi = max(up(total.sqrt()), est)
-    return make_result("max", est, hi, UNITS["g_max"], "interval", True, time.perf_counter() - t0,
-                       "upper = sqrt(sum_i (sup |g_i|)^2), each sup certified (valid, not tight); lower sampled")
+    return make_result(
+        "max",
+        est,
+        hi,
+        UNITS["g_max"],
+        "interval",
+        True,
+        time.perf_counter() - t0,
+        "upper = sqrt(sum_i (sup |g_i|)^2), each sup certified (valid, not tight); lower sampled",
+    )
 
 
-def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tuple[str, ...] | list[str] | None = None,
-                      budget_s: float = 10.0, trajectory_label: str = "") -> RobotConstants:
-    """Bound every constant for ``robot`` (a RobotModel) and ``trajectory`` (PaperTrajectory or None:
-    then the trajectory-dependent constants are left out).
+def robot_constants(
+    robot,
+    trajectory=None,
+    rel_tol: float = 1e-3,
+    methods: tuple[str, ...] | list[str] | None = None,
+    budget_s: float = 10.0,
+    trajectory_label: str = "",
+) -> RobotConstants:
+    """Bound every constant for ``robot`` (a RobotModel) and ``trajectory`` (PaperTrajectory or
+    None: then the trajectory-dependent constants are left out).
 
     Args:
         rel_tol: requested relative gap (upper - lower) / upper of each certified enclosure.
-        methods: subset of :data:`~sfc_verify.bounds.result.METHODS` to try, in order (default: all).
-        budget_s: time budget per constant and method (s); a certified bound is still returned when it
-            runs out, with its wider gap and a note.
+        methods: subset of :data:`~sfc_verify.bounds.result.METHODS` to try, in order (default:
+            all).
+        budget_s: time budget per constant and method (s); a certified bound is still returned when
+            it runs out, with its wider gap and a note.
     """
     t_all = time.perf_counter()
     unknown = set(methods or []) - set(METHODS)
@@ -351,8 +457,12 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
     methods = [m for m in TRY_ORDER if m in (methods or METHODS) and m in registered()]
     n = robot.n
     polys = RobotPolys.from_tree(robot.tree)
-    out = RobotConstants(robot=robot.name, dof=n, rel_tol=rel_tol,
-                         trajectory=trajectory_label or ("none" if trajectory is None else "paper family"))
+    out = RobotConstants(
+        robot=robot.name,
+        dof=n,
+        rel_tol=rel_tol,
+        trajectory=trajectory_label or ("none" if trajectory is None else "paper family"),
+    )
     res = out.results
     dom = joint_domain(n)
     for name in _ROBOT:
@@ -368,25 +478,50 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
             tight = None
         if name in BOOK:
             entries, mult = book_entries(polys, name)
-            book = _run(ConstantSpec(name, "book", polys, entries=entries, multiplier=mult, domain=dom),
-                        methods, rel_tol, budget_s)
+            book = _run(
+                ConstantSpec(name, "book", polys, entries=entries, multiplier=mult, domain=dom),
+                methods,
+                rel_tol,
+                budget_s,
+            )
             if tight is None:
                 est = _sampled.numeric_tensor_sample(robot, name, count=4000 if n <= 3 else 1500)
                 if book.certified:
                     fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s)
                     hi = min(book.value, fro)
-                    src = "the Frobenius norm " + how if fro < book.value else "the certified book value"
-                    tight = make_result("max", est, max(hi, est), UNITS[name], "interval", True,
-                                        time.perf_counter() - t0,
-                                        f"n = {n}: upper = {src} (valid, not tight: the operator norm is "
-                                        "<= the Frobenius norm); lower = best local maximum of sampled "
-                                        "multilinear forms (floating point)")
+                    src = (
+                        "the Frobenius norm " + how
+                        if fro < book.value
+                        else "the certified book value"
+                    )
+                    tight = make_result(
+                        "max",
+                        est,
+                        max(hi, est),
+                        UNITS[name],
+                        "interval",
+                        True,
+                        time.perf_counter() - t0,
+                        f"n = {n}: upper = {src} (valid, not tight: the operator norm is "
+                        "<= the Frobenius norm); lower = best local maximum of sampled "
+                        "multilinear forms (floating point)",
+                    )
                 else:
-                    tight = make_result("max", est, None, UNITS[name], "sampled", False, time.perf_counter() - t0,
-                                        "sampled estimate")
+                    tight = make_result(
+                        "max",
+                        est,
+                        None,
+                        UNITS[name],
+                        "sampled",
+                        False,
+                        time.perf_counter() - t0,
+                        "sampled estimate",
+                    )
             elif tight.certified and book.certified and tight.value > book.value:
-                tight = _copy(tight.with_(value=book.value, upper=book.value),
-                              "upper capped by the certified book value")
+                tight = _copy(
+                    tight.with_(value=book.value, upper=book.value),
+                    "upper capped by the certified book value",
+                )
             res[name] = {"book": book, "tight": tight}
         else:
             res[name] = {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
@@ -395,36 +530,60 @@ def compute_constants(robot, trajectory=None, rel_tol: float = 1e-3, methods: tu
             t0 = time.perf_counter()
             if "interval" in methods:
                 nb = trajectory_sup_norm(trajectory, order, rel_tol, budget_s)
-                r = make_result("max", nb.lower, nb.upper, UNITS[name], "interval", True, time.perf_counter() - t0,
-                                nb.note + ("" if nb.converged else "; budget exhausted"))
+                r = make_result(
+                    "max",
+                    nb.lower,
+                    nb.upper,
+                    UNITS[name],
+                    "interval",
+                    True,
+                    time.perf_counter() - t0,
+                    nb.note + ("" if nb.converged else "; budget exhausted"),
+                )
             else:
                 ts = np.linspace(0, 200 * trajectory.slow_down, 400001)
                 vals = np.linalg.norm(trajectory(ts)[order], axis=0)
-                r = make_result("max", float(vals.max()), None, UNITS[name], "sampled", False, time.perf_counter() - t0,
-                                "sampled on t in [0, 200 kappa] s")
+                r = make_result(
+                    "max",
+                    float(vals.max()),
+                    None,
+                    UNITS[name],
+                    "sampled",
+                    False,
+                    time.perf_counter() - t0,
+                    "sampled on t in [0, 200 kappa] s",
+                )
             res[name] = {"book": _copy(r, "book = tight (one definition)"), "tight": r}
         for variant in VARIANTS:
             g = {k: res[k][variant] for k in _ROBOT + ("qd_dot_max", "qd_ddot_max")}
-            res.setdefault("k_h1", {})[variant] = _mul(g["k_C1"], g["qd_dot_max"], UNITS["k_h1"],
-                                                        f"k_C1 ({variant}) * ||dq_d||_M")
+            res.setdefault("k_h1", {})[variant] = _mul(
+                g["k_C1"], g["qd_dot_max"], UNITS["k_h1"], f"k_C1 ({variant}) * ||dq_d||_M"
+            )
             cert = all(r.certified for r in g.values())
             parts = {}
             for k, r in g.items():
                 lo = r.lower if r.lower is not None else r.value
                 hi = r.upper if r.upper is not None else r.value
-                parts[k] = (lo, hi) if k != "lambda_min_M" else (hi, lo)  # lambda_min enters B negatively
+                parts[k] = (
+                    (lo, hi) if k != "lambda_min_M" else (hi, lo)
+                )  # lambda_min enters B negatively
             t_b = time.perf_counter()
             if variant == "tight":
-                extra, extra_note = _tight_B_parts(polys, res, rel_tol, budget_s, "interval" in methods)
+                extra, extra_note = _tight_B_parts(
+                    polys, res, rel_tol, budget_s, "interval" in methods
+                )
                 parts.update(extra)
             res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
             out.kh2_parts[variant] = dict(parts)
             if variant == "tight":
                 nec, t_n, q_n = k_h2_necessary_sampled(robot, trajectory)
-                extra_note += (f"; any valid k_h2 >= {nec:.5g} N m (||h0||/||tanh q~|| at t = {t_n:.4g} s, "
-                               f"q~ = {np.array2string(q_n, precision=3)} rad; sampled, floating point)")
+                extra_note += (
+                    f"; any valid k_h2 >= {nec:.5g} N m (||h0||/||tanh q~|| at t = {t_n:.4g} s, "
+                    f"q~ = {np.array2string(q_n, precision=3)} rad; sampled, floating point)"
+                )
                 res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
-                    seconds=time.perf_counter() - t_b)
+                    seconds=time.perf_counter() - t_b
+                )
         nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
         res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
         out.results = {name: res[name] for name in NAMES if name in res}
