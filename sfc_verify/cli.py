@@ -14,15 +14,19 @@ Sub-commands (``sfc-verify COMMAND --help`` explains each):
 
 Exit codes: 0 success (for ``check``: proven); 1 ``check``: the verdict is fails or unproven,
 ``sfc``: analysed with --allow-non-sectorial although a guideline fails; 2 bad input (named with its
-file and key, nothing written); 3 ``report --pdf``: the PDF could not be made.
+file and key, nothing written); 3 ``report --pdf``: the PDF could not be made; 130 interrupted
+(Ctrl-C), 143 terminated (SIGTERM): nothing is left half-written.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
+import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from sfc_verify import __version__
 from sfc_verify.errors import InputError
@@ -62,21 +66,78 @@ def parse_args(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Nam
     return args
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (tests call this directly)."""
-    parser = build_parser()
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["--report"]:
-        argv[0] = "report"
-    args = parse_args(parser, argv)
-    if not getattr(args, "func", None):
-        parser.print_help(sys.stderr)
-        return 2
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C's KeyboardInterrupt so that every ``finally`` (temporary
+    folders, the report's build folder, Dask clusters) runs before the process ends."""
+
+
+def _terminate(signum: int, _frame: object) -> None:
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _signals() -> Iterator[None]:
+    """SIGINT raises KeyboardInterrupt (Python's default, re-installed in case a library changed
+    it) and SIGTERM raises :class:`Terminated`, for the duration of one command; only in the main
+    thread (signal handlers cannot be installed elsewhere)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {
+        sig: signal.signal(sig, handler)
+        for sig, handler in (
+            (signal.SIGINT, signal.default_int_handler),
+            (signal.SIGTERM, _terminate),
+        )
+    }
     try:
-        return int(args.func(args))
-    except InputError as exc:
-        print(f"sfc-verify: error: {exc}", file=sys.stderr)
-        return 2
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _stdout_closed() -> int:
+    """The reader of stdout went away (``sfc-verify ... | head``): stop quietly, 128 + SIGPIPE."""
+    with contextlib.suppress(OSError):  # no second BrokenPipeError when Python flushes at exit
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    return 128 + 13
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (tests call this directly).
+
+    Bad input (:class:`InputError`, including :class:`LimitError`) is one line
+    ``sfc-verify: error: FILE: KEY: problem`` and exit 2; Ctrl-C is ``sfc-verify: interrupted`` and
+    exit 130, SIGTERM ``sfc-verify: terminated`` and 143, after the clean-up of whatever the
+    command had started (no half-written output is left: see :mod:`sfc_verify.outdir`).
+    """
+    try:
+        with _signals():
+            parser = build_parser()
+            argv = list(sys.argv[1:] if argv is None else argv)
+            if argv[:1] == ["--report"]:
+                argv[0] = "report"
+            args = parse_args(parser, argv)
+            if not getattr(args, "func", None):
+                parser.print_help(sys.stderr)
+                return 2
+            try:
+                return int(args.func(args))
+            except InputError as exc:
+                print(f"sfc-verify: error: {exc}", file=sys.stderr)
+                return 2
+    except Terminated:
+        print("sfc-verify: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    except KeyboardInterrupt:
+        print("sfc-verify: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
+    except BrokenPipeError:
+        return _stdout_closed()
 
 
 if __name__ == "__main__":  # pragma: no cover

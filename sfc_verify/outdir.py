@@ -1,19 +1,52 @@
 """Output folders given on the command line (``report --out``, ``sfc --plot``, ``simulate
---plots``).
+--plots``): checked before any work, written without ever leaving a half-written result.
 
-They are checked before any work is done, so that a bad folder is an InputError (exit 2) in a
-second, not a traceback after minutes of analysis, and nothing is created when the check fails.
+:func:`check_output_dir` runs before any computation, so that a bad folder is an InputError
+(exit 2) in a second, not a traceback after minutes of analysis, and it creates nothing. It refuses
+a path through a file, a dangling symlink, a symlink loop and a place that cannot be written.
+
+:func:`replacing_dir` replaces a whole folder atomically (the report): the new content is built in
+a hidden folder beside the target (``.sfc-verify-NAME.new.XXXX``) and swapped in with one
+``renameat2(RENAME_EXCHANGE)`` (Linux; ``renamex_np(RENAME_SWAP)`` on macOS), so that after a kill
+at any moment the target holds either the previous complete content or the new one, never a mix,
+and nothing of the previous content survives. Where the file system cannot exchange, two renames
+are used (target -> ``.sfc-verify-NAME.old.XXXX``, new -> target); a kill between them is repaired
+by the next run, which puts the previous content back. Each run holds an advisory lock
+(``flock``) on its own hidden folder, so the next run removes the leftovers of killed runs (and
+only those) before it starts.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
+import errno
 import os
+import shutil
+import stat
+import sys
 import tempfile
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from sfc_verify.errors import InputError
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover  (not POSIX: leftovers are removed by age only)
+    fcntl = None  # type: ignore[assignment]
 
+#: Prefix of every hidden folder sfc-verify creates beside an output (build folders, previous
+#: content being removed, write probes).
+HIDDEN_PREFIX = ".sfc-verify-"
+#: Without advisory locks, a leftover is only removed when it is older than this (s).
+UNLOCKED_LEFTOVER_AGE_S = 3600.0
+
+
+# -- checks before any work
+# ---------------------------------------------------------------------------------
 def nearest_existing(path: Path) -> Path:
     """The path itself or its nearest existing ancestor."""
     p = path.absolute()
@@ -22,26 +55,339 @@ def nearest_existing(path: Path) -> Path:
     return p
 
 
+def _broken_link(p: Path) -> str | None:
+    """Why the symlink ``p`` does not lead to an existing place (None when it does)."""
+    try:
+        os.stat(p)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            return "is a symlink loop"
+        if exc.errno == errno.ENOENT:
+            return f"is a dangling symlink (to {os.readlink(p)!r}, which does not exist)"
+        return f"is a symlink that cannot be followed ({exc.strerror})"
+    return None
+
+
+def _probe(folder: Path) -> None:
+    """Create and remove a folder in ``folder`` (os.access is not enough: root, read-only or
+    virtual file systems); raises OSError when ``folder`` cannot be written."""
+    probe = tempfile.mkdtemp(dir=folder, prefix=HIDDEN_PREFIX + "probe-")
+    with contextlib.suppress(FileNotFoundError):  # a concurrent run may have tidied it away
+        os.rmdir(probe)
+
+
 def check_output_dir(path: str | Path, option: str) -> Path:
     """``path`` if it is a writable directory or can be created as one; creates nothing.
 
+    Every component of the path is looked at: a dangling symlink or a symlink loop anywhere in it
+    would make the folder impossible to create after the work is done.
+
     Raises:
-        InputError: ``path`` (or an ancestor) is a file, or the folder that would hold it is not
-            writable.
+        InputError: ``path`` (or an ancestor) is a file, a dangling symlink or a symlink loop, or
+            the folder that would hold it is not writable.
     """
     out = Path(path)
     if str(path).strip() == "":
         raise InputError(option, "", "the output folder is empty")
+    full = Path(os.path.abspath(out))
+    prefix = Path(full.anchor)
+    for part in full.parts[1:]:
+        prefix = prefix / part
+        try:
+            st = os.lstat(prefix)
+        except FileNotFoundError:
+            break  # this and everything below it is created when the result is written
+        except OSError as exc:
+            raise InputError(out, option, f"cannot be used: {prefix}: {exc.strerror}") from None
+        if stat.S_ISLNK(st.st_mode):
+            broken = _broken_link(prefix)
+            if broken:
+                where = "" if prefix == full else f"cannot be created: {prefix} "
+                raise InputError(out, option, (where + broken) if where else broken)
+        if not prefix.is_dir():
+            what = (
+                "is a file, not a folder"
+                if prefix == full
+                else f"cannot be created: {prefix} is a file"
+            )
+            raise InputError(out, option, what)
     anchor = nearest_existing(out)
-    if not anchor.is_dir():
-        what = (
-            "is a file, not a folder"
-            if anchor == out.absolute()
-            else f"cannot be created: {anchor} is a file"
-        )
-        raise InputError(out, option, what)
-    try:  # os.access is not enough (root, read-only or virtual file systems): try it
-        os.rmdir(tempfile.mkdtemp(dir=anchor, prefix=".sfc-verify-probe-"))
+    try:
+        _probe(anchor)
     except OSError as exc:
         raise InputError(out, option, f"cannot be written: {anchor}: {exc.strerror}") from None
     return out
+
+
+def check_replaceable_dir(
+    path: str | Path, option: str, foreign: Callable[[Path], str | None]
+) -> Path:
+    """:func:`check_output_dir` for a folder that :func:`replacing_dir` replaces as a whole.
+
+    An existing folder must hold only what the writer owns (``foreign(folder)`` returns why not,
+    or None), and it must not be a mount point, the current folder or one of its ancestors (it is
+    swapped for a new folder); the folder beside it, where the new content is built, must be
+    writable.
+    """
+    out = check_output_dir(path, option)
+    real = Path(os.path.realpath(out))
+    if len(os.fsencode(real.name)) > 200:
+        raise InputError(out, option, "the folder name is longer than 200 bytes")
+    if not real.exists():
+        return out
+    cwd = Path.cwd().resolve()
+    why = (
+        "is a mount point"
+        if os.path.ismount(real)
+        else "is the current folder or contains it"
+        if real == cwd or real in cwd.parents
+        else None
+    )
+    if why:
+        raise InputError(
+            out, option, f"{why}; the output replaces the whole folder: use a folder inside it"
+        )
+    problem = foreign(real)
+    if problem:
+        raise InputError(out, option, problem)
+    try:
+        _probe(real.parent)
+    except OSError as exc:
+        raise InputError(
+            out,
+            option,
+            f"cannot be replaced: the folder that holds it ({real.parent}) cannot be written: "
+            f"{exc.strerror}",
+        ) from None
+    return out
+
+
+# -- atomic replacement of a folder
+# -------------------------------------------------------------------------
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap the paths ``a`` and ``b`` atomically; False when the system or file system cannot."""
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        func = getattr(libc, "renameat2", None)
+        if func is None:
+            return False
+        at_fdcwd, rename_exchange = -100, 2
+        rc = func(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+    elif sys.platform == "darwin":  # pragma: no cover  (not testable here)
+        libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+        func = getattr(libc, "renamex_np", None)
+        if func is None:
+            return False
+        rc = func(os.fsencode(a), os.fsencode(b), 0x2)  # RENAME_SWAP
+    else:  # pragma: no cover
+        return False
+    if rc == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
+def _lock(fd: int, blocking: bool) -> bool:
+    """An exclusive advisory lock on ``fd``; False when another process holds it (non-blocking)
+    or when the file system has no locks."""
+    if fcntl is None:  # pragma: no cover
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | (0 if blocking else fcntl.LOCK_NB))
+    except BlockingIOError:
+        return False
+    except OSError:  # no locks on this file system
+        return False
+    return True
+
+
+def _open_dir(path: Path) -> int | None:
+    try:
+        return os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | os.O_NOFOLLOW)
+    except OSError:
+        return None
+
+
+def _hidden_siblings(parent: Path) -> list[tuple[Path, str, str]]:
+    """``(path, target name, kind)`` of the hidden folders sfc-verify left in ``parent``; kind is
+    ``new`` (a build folder), ``old`` (previous content set aside), or ``other`` (a write probe,
+    or a temporary folder of an older version)."""
+    out = []
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return out
+    for e in entries:
+        if not e.name.startswith(HIDDEN_PREFIX) or not e.is_dir(follow_symlinks=False):
+            continue
+        stem, _, rest = e.name[len(HIDDEN_PREFIX) :].rpartition(".")
+        name, _, kind = stem.rpartition(".")
+        if rest and name and kind in ("new", "old"):
+            out.append((Path(e.path), name, kind))
+        else:
+            out.append((Path(e.path), "", "other"))
+    return out
+
+
+def _remove_tree(path: Path) -> None:
+    def retry_writable(func, p, _exc):  # a read-only folder inside: make it writable, retry
+        with contextlib.suppress(OSError):
+            os.chmod(os.path.dirname(p), stat.S_IRWXU)
+            func(p)
+
+    if os.path.isdir(path) and not os.path.islink(path):
+        if sys.version_info >= (3, 12):
+            shutil.rmtree(path, onexc=retry_writable)
+        else:
+            shutil.rmtree(path, onerror=retry_writable)
+    else:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)
+
+
+def remove_leftovers(parent: Path) -> list[Path]:
+    """Remove what killed runs left in ``parent`` (hidden folders nobody holds a lock on); put a
+    set-aside previous content back when its target is missing (a kill between the two renames of
+    the fallback). Returns the paths removed or restored."""
+    done = []
+    aside: dict[str, list[Path]] = {}
+    for path, name, kind in _hidden_siblings(parent):
+        fd = _open_dir(path)
+        if fd is None:
+            continue
+        try:
+            if fcntl is not None:
+                if not _lock(fd, blocking=False):
+                    continue  # a run in progress
+            elif time.time() - os.fstat(fd).st_mtime < UNLOCKED_LEFTOVER_AGE_S:  # pragma: no cover
+                continue
+            if kind == "old":
+                aside.setdefault(name, []).append(path)
+                continue
+            _remove_tree(path)
+            done.append(path)
+        finally:
+            os.close(fd)
+    for name, paths in aside.items():
+        paths.sort(key=lambda p: p.stat().st_mtime)
+        target = parent / name
+        if not os.path.lexists(target):
+            os.rename(paths.pop(), target)
+            done.append(target)
+        for p in paths:
+            _remove_tree(p)
+            done.append(p)
+    return done
+
+
+def _make_parents(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing ancestors; returns those created, outermost first."""
+    missing = []
+    p = folder
+    while not os.path.lexists(p):
+        missing.append(p)
+        p = p.parent
+    for p in reversed(missing):
+        with contextlib.suppress(FileExistsError):
+            os.mkdir(p)
+    return list(reversed(missing))
+
+
+def _fsync_tree(root: Path) -> None:
+    """Flush every file and folder of ``root`` to disk (so a crash after the swap cannot show an
+    empty file)."""
+    for dirpath, _dirs, files in os.walk(root):
+        for f in files:
+            fd = os.open(os.path.join(dirpath, f), os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        fd = os.open(dirpath, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def _default_dir_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o777 & ~umask
+
+
+@contextlib.contextmanager
+def replacing_dir(target: str | Path) -> Iterator[Path]:
+    """Build the new content of the folder ``target`` and swap it in atomically.
+
+    Yields an empty folder beside ``target`` (resolved: when ``target`` is a symlink to a folder,
+    that folder is replaced). When the block ends normally the folder takes the place of
+    ``target`` with one atomic exchange and the previous content is removed; when it raises
+    (including KeyboardInterrupt), the new content is removed, any folder created for it too, and
+    ``target`` is untouched. Leftovers of killed runs beside ``target`` are removed first.
+    """
+    real = Path(os.path.realpath(target))
+    parent = real.parent
+    created = _make_parents(parent)
+    build: Path | None = None
+    fd: int | None = None
+    to_remove: list[Path] = []
+    committed = False
+    try:
+        pfd = _open_dir(parent)
+        try:
+            if pfd is not None:
+                _lock(pfd, blocking=True)  # short: tidy up and create our own locked folder
+            remove_leftovers(parent)
+            build = Path(tempfile.mkdtemp(dir=parent, prefix=f"{HIDDEN_PREFIX}{real.name}.new."))
+            fd = _open_dir(build)
+            if fd is not None:
+                _lock(fd, blocking=False)
+        finally:
+            if pfd is not None:
+                os.close(pfd)  # releases the lock on the parent
+        yield build
+        _fsync_tree(build)
+        old_mode = None
+        with contextlib.suppress(OSError):
+            old_mode = stat.S_IMODE(os.stat(real).st_mode)
+        os.chmod(build, old_mode if old_mode is not None else _default_dir_mode())
+        to_remove = _commit(build, real)
+        committed = True
+        with contextlib.suppress(OSError):
+            pfd = os.open(parent, os.O_RDONLY)
+            os.fsync(pfd)
+            os.close(pfd)
+    finally:
+        for p in ([build] if build is not None else []) + to_remove:
+            with contextlib.suppress(OSError):
+                _remove_tree(p)  # after the swap: the previous content; else: the new one
+        if fd is not None:
+            os.close(fd)
+        if not committed:
+            for p in reversed(created):
+                with contextlib.suppress(OSError):
+                    os.rmdir(p)
+
+
+def _commit(build: Path, target: Path) -> list[Path]:
+    """Put ``build`` in the place of ``target``; returns what is left to remove."""
+    if not os.path.lexists(target):
+        try:
+            os.rename(build, target)  # atomic; also over an empty folder made meanwhile
+            return []
+        except OSError as exc:
+            if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY):
+                raise
+    if _exchange(build, target):
+        return [build]  # now holds the previous content
+    aside = Path(tempfile.mkdtemp(dir=target.parent, prefix=f"{HIDDEN_PREFIX}{target.name}.old."))
+    os.rename(target, aside)  # replaces the empty folder just made
+    try:
+        os.rename(build, target)
+    except BaseException:
+        os.rename(aside, target)  # the previous content back in place
+        raise
+    return [aside]

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from sfc_verify.commands.common import add_scenario
-from sfc_verify.outdir import check_output_dir
 
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
 DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE
@@ -30,7 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out",
         default="reports",
-        help="output folder, created if needed; existing report files in it are replaced (default: %(default)s)",
+        help="output folder, created if needed; a previous report there is replaced as a whole and "
+        "atomically (a folder holding anything else is refused) (default: %(default)s)",
     )
     p.add_argument("--pdf", action="store_true", help="also compile the LaTeX to PDF with pdflatex")
     p.add_argument(
@@ -48,10 +48,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sfc_verify.report.render import write_report
+    from sfc_verify.report.render import check_report_dir, write_report
     from sfc_verify.verification import verify
 
-    check_output_dir(args.out, "--out")
+    check_report_dir(args.out, "--out")
     v = verify(
         args.scenario,
         allow_non_sectorial=args.allow_non_sectorial,

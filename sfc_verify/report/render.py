@@ -6,13 +6,14 @@ same :class:`~sfc_verify.report.document.Document`).
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from sfc_verify import jsonout
+from sfc_verify.errors import InputError
 from sfc_verify.report.document import Document, Figure, Math, Para, Table, build_document
 from sfc_verify.report.format import tex
 
@@ -145,19 +146,75 @@ def make_figures(verification: Any, folder: Path) -> dict[str, str]:
     return draw_all(verification, folder)
 
 
+#: The entries a report folder holds (what :func:`write_report` writes; nothing else).
+REPORT_FILES = tuple(f"{REPORT_STEM}{ext}" for ext in (".md", ".tex", ".json", ".pdf"))
+FIGURES_DIR = "figures"
+_REPLACE_NOTE = (
+    "the report replaces the whole folder, so --out must be a new or empty folder or one that "
+    "holds only a previous report"
+)
+
+
+def foreign_entry(folder: Path) -> str | None:
+    """Why the existing ``folder`` may not be replaced by a report (None when it may): it holds
+    something a report does not write (another file, a ``figures`` file, a folder named like a
+    report file, a symlink, a non-PNG in ``figures/``)."""
+    for entry in sorted(os.scandir(folder), key=lambda e: e.name):
+        name = entry.name
+        if name in REPORT_FILES:
+            if entry.is_symlink() or not entry.is_file():
+                kind = "a folder" if entry.is_dir() else "not a regular file"
+                return (
+                    f"{name!r} in it is {kind} (a report writes a file of that name); "
+                    + _REPLACE_NOTE
+                )
+        elif name == FIGURES_DIR:
+            if entry.is_symlink() or not entry.is_dir():
+                return (
+                    f"{name!r} in it is not a folder (a report writes its figures into a folder "
+                    f"{name!r}); {_REPLACE_NOTE}"
+                )
+            for fig in sorted(os.scandir(entry.path), key=lambda e: e.name):
+                if fig.is_symlink() or not fig.is_file() or not fig.name.endswith(".png"):
+                    return (
+                        f"'{name}/{fig.name}' is not a figure a report writes (PNG files only); "
+                        f"{_REPLACE_NOTE}"
+                    )
+        else:
+            return f"it holds {name!r}, which is not part of a report; {_REPLACE_NOTE}"
+    return None
+
+
+def check_report_dir(out_dir: str | Path, option: str = "--out") -> Path:
+    """``out_dir`` if a report can be written there (see :func:`foreign_entry` and
+    :func:`sfc_verify.outdir.check_replaceable_dir`); creates nothing. Raises InputError."""
+    from sfc_verify.outdir import check_replaceable_dir
+
+    return check_replaceable_dir(out_dir, option, foreign_entry)
+
+
 def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> list[Path]:
-    """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) into ``out_dir``.
+    """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) as the folder ``out_dir``.
 
-    Everything is first written into a temporary folder in the nearest existing ancestor of
-    ``out_dir`` and moved into place only when complete, so a failure leaves no half-written report
-    and creates no folder."""
-    from sfc_verify.outdir import check_output_dir, nearest_existing
+    The complete report is built in a hidden folder beside ``out_dir`` and swapped in atomically
+    (:func:`sfc_verify.outdir.replacing_dir`): after a failure or a kill at any moment,
+    ``out_dir`` holds the previous complete report or the new one, never a mix, and no file of a
+    previous report survives a new one. Returns the files written (under ``out_dir`` as given)."""
+    from sfc_verify.outdir import replacing_dir
 
-    out_dir = check_output_dir(out_dir, "--out")
-    with tempfile.TemporaryDirectory(
-        dir=nearest_existing(out_dir.parent), prefix=".sfc-verify-"
-    ) as tmp:
-        tmpd = Path(tmp)
+    out_dir = check_report_dir(out_dir, "--out")
+    try:
+        return _write(verification, out_dir, pdf, replacing_dir)
+    except OSError as exc:  # a full disk, a quota, an I/O error: the previous report is intact
+        raise InputError(
+            out_dir,
+            "--out",
+            f"writing the report failed: {exc.strerror or exc}; the folder was left as it was",
+        ) from None
+
+
+def _write(verification: Any, out_dir: Path, pdf: bool, replacing_dir: Any) -> list[Path]:
+    with replacing_dir(out_dir) as tmpd:
         figures = make_figures(verification, tmpd)
         rec = verification.record
         doc = build_document(rec, figures)
@@ -168,13 +225,5 @@ def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> l
         )
         if pdf:
             compile_pdf(tmpd / f"{REPORT_STEM}.tex")
-        out_dir.mkdir(parents=True, exist_ok=True)
-        written = []
-        for p in sorted(tmpd.rglob("*")):
-            if p.is_dir():
-                continue
-            dest = out_dir / p.relative_to(tmpd)
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            shutil.move(str(p), dest)
-            written.append(dest)
-    return written
+        written = sorted(p.relative_to(tmpd) for p in tmpd.rglob("*") if not p.is_dir())
+    return [out_dir / p for p in written]
