@@ -14,6 +14,9 @@ are used (target -> ``.sfc-verify-NAME.old.XXXX``, new -> target); a kill betwee
 by the next run, which puts the previous content back. Each run holds an advisory lock
 (``flock``) on its own hidden folder, so the next run removes the leftovers of killed runs (and
 only those) before it starts.
+
+:func:`atomic_file` writes one file the same way (built beside it, one ``rename`` into place), for
+the PNG folders of ``sfc --plot`` and ``simulate --plots``.
 """
 
 from __future__ import annotations
@@ -319,6 +322,49 @@ def _default_dir_mode() -> int:
 
 
 @contextlib.contextmanager
+def _parent_lock(parent: Path) -> Iterator[None]:
+    """Hold the advisory lock on ``parent`` (short sections only: tidying up, creating a build
+    folder, swapping), so that runs writing beside each other never interleave these steps."""
+    fd = _open_dir(parent)
+    try:
+        if fd is not None:
+            _lock(fd, blocking=True)
+        yield
+    finally:
+        if fd is not None:
+            os.close(fd)  # releases the lock
+
+
+@contextlib.contextmanager
+def _build_folder(parent: Path, name: str) -> Iterator[Path]:
+    """A new hidden folder ``parent/.sfc-verify-NAME.new.XXXX``, locked by this run while the
+    block runs and removed afterwards (whatever it then holds); leftovers of killed runs in
+    ``parent`` are removed first."""
+    with _parent_lock(parent):
+        remove_leftovers(parent)
+        build = Path(tempfile.mkdtemp(dir=parent, prefix=f"{HIDDEN_PREFIX}{name}.new."))
+        fd = _open_dir(build)
+        if fd is not None:
+            _lock(fd, blocking=False)
+    try:
+        yield build
+    finally:
+        with contextlib.suppress(OSError):
+            _remove_tree(build)
+        if fd is not None:
+            os.close(fd)
+
+
+def _fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
 def replacing_dir(target: str | Path) -> Iterator[Path]:
     """Build the new content of the folder ``target`` and swap it in atomically.
 
@@ -331,58 +377,78 @@ def replacing_dir(target: str | Path) -> Iterator[Path]:
     real = Path(os.path.realpath(target))
     parent = real.parent
     created = _make_parents(parent)
-    build: Path | None = None
-    fd: int | None = None
-    to_remove: list[Path] = []
     committed = False
     try:
-        pfd = _open_dir(parent)
-        try:
-            if pfd is not None:
-                _lock(pfd, blocking=True)  # short: tidy up and create our own locked folder
-            remove_leftovers(parent)
-            build = Path(tempfile.mkdtemp(dir=parent, prefix=f"{HIDDEN_PREFIX}{real.name}.new."))
-            fd = _open_dir(build)
-            if fd is not None:
-                _lock(fd, blocking=False)
-        finally:
-            if pfd is not None:
-                os.close(pfd)  # releases the lock on the parent
-        yield build
-        _fsync_tree(build)
-        old_mode = None
-        with contextlib.suppress(OSError):
-            old_mode = stat.S_IMODE(os.stat(real).st_mode)
-        os.chmod(build, old_mode if old_mode is not None else _default_dir_mode())
-        to_remove = _commit(build, real)
-        committed = True
-        with contextlib.suppress(OSError):
-            pfd = os.open(parent, os.O_RDONLY)
-            os.fsync(pfd)
-            os.close(pfd)
-    finally:
-        for p in ([build] if build is not None else []) + to_remove:
+        with _build_folder(parent, real.name) as build:
+            yield build
+            _fsync_tree(build)
+            old_mode = None
             with contextlib.suppress(OSError):
-                _remove_tree(p)  # after the swap: the previous content; else: the new one
-        if fd is not None:
-            os.close(fd)
+                old_mode = stat.S_IMODE(os.stat(real).st_mode)
+            os.chmod(build, old_mode if old_mode is not None else _default_dir_mode())
+            with _parent_lock(parent):
+                previous = _commit(build, real)
+            committed = True
+            _fsync_dir(parent)
+            if previous is not None and previous != build:
+                with contextlib.suppress(OSError):
+                    _remove_tree(previous)
+            # (after an exchange, ``build`` holds the previous content: removed on leaving)
+    finally:
         if not committed:
             for p in reversed(created):
                 with contextlib.suppress(OSError):
                     os.rmdir(p)
 
 
-def _commit(build: Path, target: Path) -> list[Path]:
-    """Put ``build`` in the place of ``target``; returns what is left to remove."""
+@contextlib.contextmanager
+def atomic_file(path: str | Path) -> Iterator[Path]:
+    """Write a file so that ``path`` holds its previous content or the complete new one, never a
+    part: yields a path inside a hidden folder beside ``path`` (same name, so the suffix still
+    tells a writer the format); when the block ends normally the file replaces ``path`` with one
+    atomic rename (a symlink to a file: the file it points to). When it raises, nothing changes and
+    any folder created for it is removed.
+
+    Raises:
+        InputError: ``path`` is a folder.
+    """
+    real = Path(os.path.realpath(path))
+    if real.is_dir():
+        raise InputError(path, "", "is a folder, but a file of that name is to be written")
+    parent = real.parent
+    created = _make_parents(parent)
+    committed = False
+    try:
+        with _build_folder(parent, real.name) as build:
+            tmp = build / real.name
+            yield tmp
+            fd = os.open(tmp, os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+            os.replace(tmp, real)
+            committed = True
+            _fsync_dir(parent)
+    finally:
+        if not committed:
+            for p in reversed(created):
+                with contextlib.suppress(OSError):
+                    os.rmdir(p)
+
+
+def _commit(build: Path, target: Path) -> Path | None:
+    """Put ``build`` in the place of ``target``; returns where the previous content now is (None
+    when there was none)."""
     if not os.path.lexists(target):
         try:
             os.rename(build, target)  # atomic; also over an empty folder made meanwhile
-            return []
+            return None
         except OSError as exc:
             if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY):
                 raise
     if _exchange(build, target):
-        return [build]  # now holds the previous content
+        return build  # now holds the previous content
     aside = Path(tempfile.mkdtemp(dir=target.parent, prefix=f"{HIDDEN_PREFIX}{target.name}.old."))
     os.rename(target, aside)  # replaces the empty folder just made
     try:
@@ -390,4 +456,4 @@ def _commit(build: Path, target: Path) -> list[Path]:
     except BaseException:
         os.rename(aside, target)  # the previous content back in place
         raise
-    return [aside]
+    return aside

@@ -3,14 +3,15 @@ file-system operation, and record what a user would find.
 
     python kill_driver.py WRITER TARGET KS [exchange|fallback] [TEMPLATE]
 
-WRITER is ``synthetic`` (``sfc_verify.outdir.replacing_dir`` filled with the files of ``NEW``) or
-``report`` (the real ``write_report`` of the bundled scenario's verification, computed once
-without simulation, so every write produces the same bytes). KS is ``all`` (one run without a kill,
+WRITER is ``synthetic`` (``sfc_verify.outdir.replacing_dir`` filled with the files of ``NEW``),
+``file`` (one file written through ``sfc_verify.outdir.atomic_file``) or ``report`` (the real
+``write_report`` of the bundled scenario's verification, computed once without simulation, so
+every write produces the same bytes). KS is ``all`` (one run without a kill,
 then a kill before every operation), ``sample`` (the same for every 8th operation and each of the
 last 12: the swap and the removal of the previous content) or comma-separated numbers.
 ``fallback`` disables the atomic exchange so that the two-rename path is exercised. TEMPLATE is
-a folder copied to TARGET before each run (a previous report); without it TARGET does not exist
-before each run.
+a folder (or file) copied to TARGET before each run (a previous report); without it TARGET does
+not exist before each run.
 
 For each k a forked child runs the writer with the file-system operations counted (creating,
 opening for writing, writing, renaming, exchanging, removing, flushing, changing modes) and kills
@@ -106,6 +107,8 @@ def snapshot(target: Path) -> dict[str, str]:
     """Relative path -> sha256 of every file under ``target``."""
     if not target.exists():
         return {}
+    if target.is_file():
+        return {".": hashlib.sha256(target.read_bytes()).hexdigest()}
     return {
         str(p.relative_to(target)): hashlib.sha256(p.read_bytes()).hexdigest()
         for p in sorted(target.rglob("*"))
@@ -125,6 +128,17 @@ def _synthetic_writer():
                 with open(p, "w", encoding="utf-8") as f:
                     for i in range(0, len(text), 256):  # several writes per file
                         f.write(text[i : i + 256])
+
+    return write
+
+
+def _file_writer():
+    from sfc_verify.outdir import atomic_file
+
+    def write(target: Path) -> None:
+        with atomic_file(target) as tmp, open(tmp, "w", encoding="utf-8") as f:
+            for i in range(0, len(NEW["figures/a.png"]), 100):
+                f.write(NEW["figures/a.png"][i : i + 100])
 
     return write
 
@@ -155,10 +169,14 @@ def crash_loop(
 
     def one(k: int) -> dict:
         global _kill_at
-        if target.exists():
+        if target.is_dir():
             shutil.rmtree(target)
-        if template is not None:
+        elif target.exists():
+            target.unlink()
+        if template is not None and template.is_dir():
             shutil.copytree(template, target)
+        elif template is not None:
+            shutil.copy(template, target)
         r, w = os.pipe()
         sys.stdout.flush()
         pid = os.fork()
@@ -210,5 +228,5 @@ if __name__ == "__main__":
         if ks_arg == "sample"
         else [int(x) for x in ks_arg.split(",")]
     )
-    fn = _synthetic_writer() if writer == "synthetic" else _report_writer()
+    fn = {"synthetic": _synthetic_writer, "file": _file_writer, "report": _report_writer}[writer]()
     print("RESULTS " + json.dumps(crash_loop(fn, Path(target_arg), tpl, ks_list, fb)))

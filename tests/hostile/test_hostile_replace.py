@@ -29,7 +29,8 @@ from hostile_support import (
 )
 
 from sfc_verify import outdir
-from sfc_verify.outdir import remove_leftovers, replacing_dir
+from sfc_verify.errors import InputError
+from sfc_verify.outdir import atomic_file, remove_leftovers, replacing_dir
 from sfc_verify.report import render
 from sfc_verify.report.render import REPORT_FILES, REPORT_STEM
 
@@ -302,6 +303,53 @@ def test_a_kill_before_any_operation_leaves_old_or_new(tmp_path, mode, previous)
     ops = rows[0]["ops"]
     assert len(rows) == ops + 1 and ops >= 20  # every operation was a kill point
     _check_crash_results(rows, old, mode)
+
+
+@pytest.mark.parametrize("previous", [True, False])
+def test_a_kill_before_any_operation_of_a_single_file_write(tmp_path, previous):
+    """``atomic_file`` (the PNGs of ``sfc --plot`` and ``simulate --plots``)."""
+    template = tmp_path / "old.png"
+    template.write_bytes(b"old picture")
+    old = {".": hashlib.sha256(b"old picture").hexdigest()} if previous else {}
+    work = tmp_path / "work"
+    work.mkdir()
+    rows = _driver("file", work / "plot.png", "all", "exchange", template if previous else None)
+    assert rows[0]["ops"] >= 5
+    _check_crash_results(rows, old, "exchange")
+
+
+# -- single files
+# ---------------------------------------------------------------------------------
+def test_atomic_file_replaces_or_leaves_the_file(tmp_path):
+    target = tmp_path / "plots" / "p.png"
+    with atomic_file(target) as tmp:
+        assert tmp.name == "p.png" and tmp.parent != target.parent
+        tmp.write_bytes(b"one")
+    assert target.read_bytes() == b"one"
+    for exc in (RuntimeError("boom"), KeyboardInterrupt()):
+        with pytest.raises(type(exc)), atomic_file(target) as tmp:
+            tmp.write_bytes(b"half")
+            raise exc
+        assert target.read_bytes() == b"one"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["p.png"]
+    link = tmp_path / "link.png"
+    link.symlink_to(target)
+    with atomic_file(link) as tmp:
+        tmp.write_bytes(b"two")
+    assert link.is_symlink() and target.read_bytes() == b"two"
+
+
+def test_atomic_file_creates_no_folder_when_it_fails(tmp_path):
+    with pytest.raises(RuntimeError), atomic_file(tmp_path / "a" / "b" / "p.png") as tmp:
+        tmp.write_bytes(b"x")
+        raise RuntimeError
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_file_refuses_a_folder_in_the_way(tmp_path):
+    (tmp_path / "p.png").mkdir()
+    with pytest.raises(InputError, match="is a folder"), atomic_file(tmp_path / "p.png"):
+        pass
 
 
 @pytest.mark.slow
