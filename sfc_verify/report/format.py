@@ -121,6 +121,10 @@ def tex(s: Any) -> str:
     for ch in s:
         if ch in _TEX:
             out.append(_TEX[ch])
+        elif ch in "\n\r\t":  # a line break inside \title{} or \textbf{} is a LaTeX error
+            out.append(" ")
+        elif ord(ch) < 32 or ord(ch) == 127:  # control characters: visible, never raw
+            out.append(f"[U+{ord(ch):04X}]")
         elif ord(ch) < 128:
             out.append(ch)
         else:  # not silently dropped: visible in the PDF as its code point

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sfc_verify import jsonout
-from sfc_verify.errors import InputError
+from sfc_verify.errors import InputError, one_line
 from sfc_verify.report.document import Document, Figure, Math, Para, Table, build_document
 from sfc_verify.report.format import tex
 
@@ -22,28 +22,36 @@ REPORT_STEM = "sfc-verify-report"
 
 # -- Markdown
 # ---------------------------------------------------------------------------------------
+def _md_line(s: str) -> str:
+    """Text that must stay on one Markdown line (a heading, a caption, a cell): line breaks
+    become spaces, other control characters are escaped (:func:`~sfc_verify.errors.one_line`)."""
+    return one_line(" ".join(str(s).splitlines()))
+
+
 def _md_cell(s: str) -> str:
-    return str(s).replace("|", "\\|").replace("\n", " ")
+    return _md_line(s).replace("|", "\\|")
 
 
 def to_markdown(doc: Document) -> str:
-    out = [f"# {doc.title}", "", f"_{doc.subtitle}_", ""]
+    out = [f"# {_md_line(doc.title)}", "", f"_{_md_line(doc.subtitle)}_", ""]
     for sec in doc.sections:
-        out += [f"## {sec.title}", ""]
+        out += [f"## {_md_line(sec.title)}", ""]
         for b in sec.blocks:
             if isinstance(b, Para):
-                out += [f"**{b.text}**" if b.strong else b.text, ""]
+                text = "\n".join(one_line(x) for x in b.text.splitlines())
+                out += [f"**{_md_line(b.text)}**" if b.strong else text, ""]
             elif isinstance(b, Math):
                 out += ["$$", b.latex, "$$", ""]
             elif isinstance(b, Table):
                 if b.caption:
-                    out += [f"*{b.caption}*", ""]
+                    out += [f"*{_md_line(b.caption)}*", ""]
                 out.append("| " + " | ".join(_md_cell(h) for h in b.header) + " |")
                 out.append("|" + "|".join("---" for _ in b.header) + "|")
                 out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in b.rows]
                 out.append("")
             elif isinstance(b, Figure):
-                out += [f"![{b.caption}]({b.path})", "", f"*{b.caption}*", ""]
+                cap = _md_line(b.caption)
+                out += [f"![{cap}]({b.path})", "", f"*{cap}*", ""]
     return "\n".join(out).rstrip() + "\n"
 
 
@@ -113,25 +121,50 @@ def to_latex(doc: Document) -> str:
     return "\n".join(out) + "\n"
 
 
+#: Longest a pdflatex pass may take (s).
+PDFLATEX_TIMEOUT_S = 300
+
+
+def _latex_error(log: str) -> str:
+    """The first error of a pdflatex transcript (``! ...`` and its ``l.N`` context) on one line."""
+    lines = log.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("!"):
+            where = next((x.strip() for x in lines[i + 1 : i + 12] if x.startswith("l.")), "")
+            return one_line(line[1:].strip() + (f" (at {where})" if where else ""))
+    rest = [x.strip() for x in lines if x.strip()]
+    return one_line(rest[-1] if rest else "no output")
+
+
 def compile_pdf(tex_path: Path) -> Path:
-    """Run pdflatex twice on ``tex_path`` (in its folder); returns the PDF path. Raises
-    RuntimeError."""
+    """Run pdflatex twice on ``tex_path`` (in its folder); returns the PDF path.
+
+    Raises:
+        RuntimeError: pdflatex is missing, fails (the message holds its first error, on one line)
+            or takes longer than :data:`PDFLATEX_TIMEOUT_S`.
+    """
     exe = shutil.which("pdflatex")
     if exe is None:
         raise RuntimeError(
             "pdflatex not found: install texlive-latex-base and texlive-latex-recommended"
         )
     for _ in range(2):
-        proc = subprocess.run(
-            [exe, "-interaction=nonstopmode", "-halt-on-error", tex_path.name],
-            cwd=tex_path.parent,
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
+        try:
+            proc = subprocess.run(
+                [exe, "-interaction=nonstopmode", "-halt-on-error", tex_path.name],
+                cwd=tex_path.parent,
+                stdin=subprocess.DEVNULL,
+                capture_output=True,
+                text=True,
+                errors="replace",
+                timeout=PDFLATEX_TIMEOUT_S,
+            )
+        except subprocess.TimeoutExpired:
+            raise RuntimeError(
+                f"pdflatex did not finish {tex_path.name} within {PDFLATEX_TIMEOUT_S} s"
+            ) from None
         if proc.returncode != 0:
-            tail = "\n".join(proc.stdout.splitlines()[-30:])
-            raise RuntimeError(f"pdflatex failed on {tex_path}:\n{tail}")
+            raise RuntimeError(f"pdflatex failed on {tex_path.name}: {_latex_error(proc.stdout)}")
     for ext in (".aux", ".log", ".out"):
         tex_path.with_suffix(ext).unlink(missing_ok=True)
     return tex_path.with_suffix(".pdf")

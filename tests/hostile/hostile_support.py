@@ -56,14 +56,17 @@ def run_cli(argv: list[str]) -> Run:
 
 
 def assert_one_line_error(run: Run, *fragments: str) -> str:
-    """Exit 2, no traceback, stderr exactly one line ``sfc-verify: error: ...`` holding every
-    fragment; returns that line."""
+    """Exit 2, no traceback, and every problem on one line of its own: each stderr line is an
+    ``sfc-verify: ...`` line (an error, or a warning printed before it), at least one is
+    ``sfc-verify: error: ...``, and the first error line holds every fragment; returns it."""
     assert run.rc == 2, f"rc={run.rc!r}, stderr={run.err!r}"
     assert "Traceback" not in run.err, run.err
     lines = run.err.splitlines()
-    assert len(lines) == 1, f"expected one line, got {len(lines)}: {run.err!r}"
-    line = lines[0]
-    assert line.startswith("sfc-verify: error: "), line
+    stray = [x for x in lines if not x.startswith("sfc-verify: ")]
+    assert not stray, f"lines that are not sfc-verify messages: {stray!r} in {run.err!r}"
+    errors = [x for x in lines if x.startswith("sfc-verify: error: ")]
+    assert errors, f"no error line in {run.err!r}"
+    line = errors[0]
     for f in fragments:
         assert f in line, f"{f!r} not in {line!r}"
     return line

@@ -4,6 +4,7 @@ newline spread the error over several lines)."""
 from __future__ import annotations
 
 import re
+import shutil
 import unicodedata
 
 import pytest
@@ -103,3 +104,26 @@ def test_hostile_characters_in_file_names(tmp_path, monkeypatch, name):
     link = tmp_path / f"out{raw}link"
     link.symlink_to(tmp_path / "nowhere")
     assert_one_line_error(run_cli(["report", "--out", link]), "dangling symlink")
+
+
+@pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex not installed")
+def test_control_characters_in_the_scenario_name_reach_no_report_raw(tmp_path):
+    """A name with line breaks, an ANSI escape and LaTeX commands: the PDF is made (it failed
+    with a 30-line pdflatex log), the Markdown title stays one line, nothing raw is left."""
+    text = bundled_scenario_text()
+    text = re.sub(
+        r"(?m)^name = .*$",
+        lambda _m: r'name = "evil\n\nname\u001b[31m \\input{/etc/passwd} %x"',
+        text,
+        count=1,
+    )
+    scenario = write_scenario(tmp_path, text)
+    out = tmp_path / "rep"
+    run = run_cli(["report", "--no-simulate", "--pdf", "--scenario", scenario, "--out", out])
+    assert run.rc == 0, run.err
+    md = (out / "sfc-verify-report.md").read_text()
+    assert md.splitlines()[0].startswith("# ") and "evil" in md.splitlines()[0]
+    assert "\x1b" not in md
+    tex = (out / "sfc-verify-report.tex").read_text()
+    assert "\x1b" not in tex and "\\input{/etc" not in tex
+    assert (out / "sfc-verify-report.pdf").stat().st_size > 1000

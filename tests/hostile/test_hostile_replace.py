@@ -364,3 +364,38 @@ def test_kills_during_the_real_report_writer(tmp_path):
     rows = _driver("report", work / "rep", "sample", mode, template)
     assert rows[0]["ops"] > 30 and len(rows) > 15
     _check_crash_results(rows, old, mode)
+
+
+_FAKE_PDFLATEX = {
+    "error": "printf 'This is pdfTeX\\n! Undefined control sequence.\\nl.16 \\\\maketitle\\n'; "
+    "printf '\\377\\376 not UTF-8\\n'; exit 1",
+    "silent": "exit 1",
+    "hang": "sleep 30",
+}
+
+
+@pytest.mark.parametrize("kind", sorted(_FAKE_PDFLATEX))
+def test_a_failing_pdflatex_is_one_line_exit_3_and_changes_nothing(
+    tmp_path, monkeypatch, verification, kind
+):
+    serve_verification(monkeypatch, verification)
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    fake = bin_dir / "pdflatex"
+    fake.write_text("#!/bin/sh\n" + _FAKE_PDFLATEX[kind] + "\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bin_dir}{os.pathsep}{os.environ['PATH']}")
+    monkeypatch.setattr(render, "PDFLATEX_TIMEOUT_S", 1)
+    out = tmp_path / "rep"
+    old = _previous_full_report(out)
+    run = run_cli(["report", "--pdf", "--out", out])
+    assert run.rc == 3
+    lines = run.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sfc-verify: error: pdflatex ")
+    expected = {
+        "error": "Undefined control sequence. (at l.16 \\maketitle)",
+        "silent": "no output",
+        "hang": "did not finish sfc-verify-report.tex within 1 s",
+    }[kind]
+    assert expected in lines[0]
+    assert tree(out) == old and hidden_leftovers(tmp_path) == []
