@@ -45,7 +45,8 @@ def per_box() -> None:
     np_box = (time.perf_counter() - t) / len(lo)
     print(
         f"per-box bound (CICESE tight k_C1, {len(obj.variables)} dims, {len(pr.f.terms)} terms): "
-        f"Arb {arb_box * 1e6:.0f} us, NumPy intervals {np_box * 1e6:.1f} us, ratio {arb_box / np_box:.0f}x"
+        f"Arb {arb_box * 1e6:.0f} us, NumPy intervals {np_box * 1e6:.1f} us, ratio "
+        f"{arb_box / np_box:.0f}x"
     )
 
 
@@ -54,7 +55,8 @@ def table(rc) -> None:
         for v, r in variants.items():
             gap = "-" if r.lower is None or r.upper is None else f"{r.rel_gap:.1e}"
             print(
-                f"  {name:<15}{v:<7}{r.method:<12}{'cert' if r.certified else 'NOT':<6}gap {gap:<9}{r.seconds:7.2f} s"
+                f"  {name:<15}{v:<7}{r.method:<12}{'cert' if r.certified else 'NOT':<6}gap "
+                f"{gap:<9}{r.seconds:7.2f} s"
             )
     print(f"  total {rc.seconds:.2f} s")
 
@@ -70,7 +72,8 @@ def main() -> None:
     rc2 = robot_constants(robot, sc.trajectory)
     cert = all(r.certified for vs in rc2.results.values() for r in vs.values())
     print(
-        f"CICESE 2-DOF: all constants {'certified' if cert else 'NOT all certified'} in {rc2.seconds:.2f} s "
+        f"CICESE 2-DOF: all constants {'certified' if cert else 'NOT all certified'} in "
+        f"{rc2.seconds:.2f} s "
         f"(target < 5 s: {'met' if rc2.seconds < 5 else 'MISSED'})"
     )
     table(rc2)
@@ -79,7 +82,8 @@ def main() -> None:
         r = RobotModel.from_urdf(resolve_urdf(arm))
         rc = robot_constants(r, paper_trajectory(r.n), budget_s=args.budget)
         print(
-            f"{arm} ({r.n} DOF): {rc.seconds:.1f} s = {rc.seconds / rc2.seconds:.0f}x the 2-DOF time"
+            f"{arm} ({r.n} DOF): {rc.seconds:.1f} s = {rc.seconds / rc2.seconds:.0f}x the 2-DOF "
+            f"time"
         )
         table(rc)
 

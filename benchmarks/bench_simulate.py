@@ -24,7 +24,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 import reference_integrator as ref  # noqa: E402
 
-from sfc_verify.simulate import compile_simulation, initial_state, load_setup, parameter_vector  # noqa: E402
+from sfc_verify.simulation.compile import compile_simulation  # noqa: E402
+from sfc_verify.simulation.run import initial_state, parameter_vector  # noqa: E402
+from sfc_verify.simulation.setup import load_setup  # noqa: E402
 
 
 def best(f, k=5):
@@ -39,7 +41,8 @@ def best(f, k=5):
 
 def main(quick: bool = False) -> None:
     print(
-        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (other processes share them)"
+        f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (other processes "
+        f"share them)"
     )
     t0 = time.perf_counter()
     setup = load_setup(None)
@@ -56,10 +59,11 @@ def main(quick: bool = False) -> None:
         )
     runs = {}
     for method, c in comp.items():
-        wall, cpu = best(lambda: c.run(x0, P))
+        wall, cpu = best(lambda c=c: c.run(x0, P))
         runs[method] = wall
         print(
-            f"one 10 s SFC+ANN run, {method}, 0.25 ms, {c.sim.steps} steps: wall {wall * 1e3:.1f} ms, "
+            f"one 10 s SFC+ANN run, {method}, 0.25 ms, {c.sim.steps} steps: wall {wall * 1e3:.1f} "
+            f"ms, "
             f"CPU {cpu * 1e3:.1f} ms (best of 5); target < 250 ms wall"
         )
     horizon = 1.0 if quick else 10.0
@@ -99,7 +103,8 @@ def main(quick: bool = False) -> None:
     mapped(np.repeat(x0[:, None], 100, axis=1), np.tile(c.tgrid[None, :], (1, 100)), Pm)
     par = time.perf_counter() - w
     print(
-        f"batch of 100 perturbed runs (RK4), casadi map over 2 threads: {par:.2f} s, {100 / par:.1f} runs/s"
+        f"batch of 100 perturbed runs (RK4), casadi map over 2 threads: {par:.2f} s, "
+        f"{100 / par:.1f} runs/s"
     )
 
 

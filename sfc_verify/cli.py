@@ -1,8 +1,8 @@
 """sfc-verify: do the sufficient stability conditions of the sectorial-fuzzy + adaptive-NN tracking
 controller (Pizarro-Lerma et al., Mathematics 2025, 13, 977) hold for my arm, gains and trajectory?
 
-Main job:  sfc-verify --report   (the same as ``sfc-verify report``: the gain-condition report of the
-           bundled default scenario, the paper's experiment, into ./reports)
+Main job:  sfc-verify --report   (the same as ``sfc-verify report``: the gain-condition report
+           of the bundled default scenario, the paper's experiment, into ./reports)
 
 Sub-commands (``sfc-verify COMMAND --help`` explains each):
   check      verdict on conditions (63), (78a), (78b), (80): margins, feasible gamma, what-if

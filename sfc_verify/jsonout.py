@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import field, fields
 from typing import Any
 
 import numpy as np
@@ -33,3 +34,38 @@ def encode(obj: Any) -> Any:
 def dumps(obj: Any, indent: int | None = 1) -> str:
     """Standard JSON text of ``obj`` (see the module docstring)."""
     return json.dumps(encode(obj), indent=indent, allow_nan=False)
+
+
+def omit_if_none(**kw: Any) -> Any:
+    """A dataclass field left out of :meth:`JsonRecord.to_dict` while it is None."""
+    return field(metadata={"omit_if_none": True}, **kw)
+
+
+def as_json(value: Any) -> Any:
+    """JSON-able form of a typed record: objects with ``to_dict()`` through it, containers
+    element-wise, numpy values as Python ones."""
+    if hasattr(value, "to_dict") and not isinstance(value, type):
+        return value.to_dict()
+    if isinstance(value, dict):
+        return {k: as_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [as_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+class JsonRecord:
+    """Mixin of the typed record's dataclasses: ``to_dict()`` maps each field, in declaration order,
+    to its JSON form (fields made with :func:`omit_if_none` are left out while None)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for f in fields(self):  # type: ignore[arg-type]
+            v = getattr(self, f.name)
+            if v is None and f.metadata.get("omit_if_none"):
+                continue
+            out[f.name] = as_json(v)
+        return out

@@ -70,3 +70,15 @@ def resolve_scenario(name: str | Path | None) -> Path:
     stem = p.name if p.suffix == ".toml" else p.name + ".toml"
     bundled = sim_dir() / stem
     return bundled if bundled.exists() else p
+
+
+def display_path(path: str | Path) -> str:
+    """``bundled:NAME`` for a bundled file (so records do not depend on the install location), else
+    the absolute path."""
+    path = Path(path).resolve()
+    for folder in (urdf_dir(), sim_dir()):
+        try:
+            return f"bundled:{path.relative_to(folder.resolve())}"
+        except ValueError:
+            continue
+    return str(path)

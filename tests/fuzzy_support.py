@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.fuzzy import phi
+from sfc_verify.fuzzy.evaluate import phi
 
 SUPREMA = ("rho", "zeta_sector", "zeta_origin", "delta")
 INFIMA = ("alpha", "beta")
@@ -34,7 +34,8 @@ def ratio(joint, name: str, q: float, dq: float) -> float:
 
 
 def assert_tight(joint, consts) -> None:
-    """Every constant's witness gives a ratio within 1e-9 relative of the bound, on the valid side."""
+    """Every constant's witness gives a ratio within 1e-9 relative of the bound, on the valid
+    side."""
     for name in SUPREMA + INFIMA:
         c = getattr(consts, name)
         r = ratio(joint, name, *c.witness)

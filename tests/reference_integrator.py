@@ -3,8 +3,8 @@
 Nothing here calls sfc_verify's control laws, fuzzy controller, dynamics or integrators: the 2-DOF
 model is the closed form of paper section 6.1 (with lc2 = 0.048 m), the trajectory is differentiated
 by hand, the SFC is the five-set centre average of Tables 2-4, the NN law is (33)-(37), the
-integrator a hand-written fixed-step classic RK4. Used by tests/test_simulate.py (validation) and
-benchmarks/bench_simulate.py (the "straightforward NumPy loop" baseline).
+integrator a hand-written fixed-step classic RK4. Used by tests/simulation/test_simulate.py
+(validation) and benchmarks/bench_simulate.py (the "straightforward NumPy loop" baseline).
 """
 
 from __future__ import annotations
@@ -60,7 +60,8 @@ def gravity(q):
 
 
 def desired(t):
-    """q_d, dq_d, ddq_d at time t (hand derivatives of a + b u + c u sin(w t), u = 1 - exp(-d t^3))."""
+    """q_d, dq_d, ddq_d at time t (hand derivatives of a + b u + c u sin(w t), u = 1 - exp(-d
+    t^3))."""
     ex = np.exp(-D * t**3)
     u = 1 - ex
     du = 3 * D * t**2 * ex

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from sfc_verify.cli import COMMANDS, main
+from sfc_verify.cli import COMMANDS, build_parser, main
 
 
 def test_help_lists_every_sub_command(capsys):
@@ -26,12 +26,24 @@ def test_no_command_prints_help_and_exits_2(capsys):
     assert "usage" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("name", ["model"])
+@pytest.mark.parametrize("name", COMMANDS)
 def test_each_sub_command_has_help(capsys, name):
     with pytest.raises(SystemExit) as info:
         main([name, "--help"])
     assert info.value.code == 0
-    assert "usage" in capsys.readouterr().out
+    assert f"usage: sfc-verify {name}" in capsys.readouterr().out
+    sub = build_parser()._subparsers._group_actions[0].choices[name]  # type: ignore[union-attr]
+    assert sub.description, f"{name}: no description"
+    for action in sub._actions:
+        assert action.help, f"{name}: option {action.option_strings} has no help text"
+
+
+def test_sub_commands_are_the_documented_list():
+    """cli.COMMANDS is what the top-level help and the README table describe."""
+    from sfc_verify import cli
+
+    for name in COMMANDS:
+        assert f"  {name} " in cli.__doc__
 
 
 def test_model_json(capsys, cicese):

@@ -32,7 +32,8 @@ def _is_table_array(v: Any) -> bool:
 
 
 def dumps(doc: dict, prefix: str = "") -> str:
-    """TOML text of ``doc``: scalars and lists inline, sub-tables and arrays of tables as sections."""
+    """TOML text of ``doc``: scalars and lists inline, sub-tables and arrays of tables as
+    sections."""
     lines = [
         f"{json.dumps(str(k))} = {_value(v)}"
         for k, v in doc.items()

@@ -20,7 +20,7 @@ from sfc_verify.bounds.trigpoly import down, up
 
 
 def _affine_single_cos(M) -> int | None:
-    vars_ = set()
+    vars_: set[int] = set()
     for row in M:
         for p in row:
             for mono in p.terms:

@@ -88,7 +88,8 @@ class EigObjective:
         return A
 
     def batch(self, lo: np.ndarray, hi: np.ndarray):
-        """(upper bound of the objective, split column, rigorous value at the midpoint, midpoints)."""
+        """(upper bound of the objective, split column, rigorous value at the midpoint,
+        midpoints)."""
         mid = 0.5 * (lo + hi)
         r = np.nextafter(np.maximum(hi - mid, mid - lo), np.inf)
         ml, mh = self.fam_vals.eval(mid, mid)
@@ -99,6 +100,7 @@ class EigObjective:
         d = len(self.variables)
         E = len(self.pairs)
         if d:
+            assert self.fam_grads is not None  # built whenever there are variables
             gl, gh = self.fam_grads.eval(lo, hi)
             G = np.maximum(np.abs(gl), np.abs(gh)).reshape(E, d, -1)  # (E, d, N)
             contrib = G * r.T[None, :, :]

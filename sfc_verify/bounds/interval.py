@@ -23,6 +23,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from flint import arb
@@ -75,7 +76,7 @@ class PolyObjective:
             contrib[v] = up(term)
             total = total + term
         centred = up(total)
-        split = max(contrib, key=contrib.get)
+        split = max(contrib, key=lambda v: contrib[v])
         if contrib[split] == 0.0:
             split = max(box, key=lambda v: box[v][1] - box[v][0])
         return min(natural, centred), split
@@ -228,10 +229,21 @@ def _compiled(obj: PolyObjective):
     return fam
 
 
-def batch_upper(obj: PolyObjective, lo: np.ndarray, hi: np.ndarray):
+class BoxObjective(Protocol):
+    """An objective that bounds itself on boxes (for example eig_interval.EigObjective)."""
+
+    variables: list[int]
+    domain: dict[int, tuple[float, float]]
+
+    def batch(
+        self, lo: np.ndarray, hi: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+def batch_upper(obj: PolyObjective | BoxObjective, lo: np.ndarray, hi: np.ndarray):
     """Vectorised rigorous bounds over boxes [lo, hi] (shape (N, d)): (upper, split column, rigorous
     lower value at the midpoint, midpoints)."""
-    if hasattr(obj, "batch"):
+    if not isinstance(obj, PolyObjective):
         return obj.batch(lo, hi)
     full, fonly = _compiled(obj)
     mid = 0.5 * (lo + hi)
@@ -253,7 +265,7 @@ def batch_upper(obj: PolyObjective, lo: np.ndarray, hi: np.ndarray):
 
 
 def maximize_batch(
-    obj: PolyObjective,
+    obj: PolyObjective | BoxObjective,
     gap_ok: Callable[[float, float], bool],
     budget_s: float = 10.0,
     max_boxes: int = 5_000_000,

@@ -42,13 +42,13 @@ def interval(
         )
     if spec.problem is not None:
         pr = spec.problem
-        obj = PolyObjective(pr.f, pr.domain)
-        L, w = sample_witness(obj, 4096)
+        pobj = PolyObjective(pr.f, pr.domain)
+        L, w = sample_witness(pobj, 4096)
         res = maximize_batch(
-            obj, gap_ok_for(pr.transform, rel_tol), budget_s=budget_s, lower=L, witness=w
+            pobj, gap_ok_for(pr.transform, rel_tol), budget_s=budget_s, lower=L, witness=w
         )
         lo, hi = transform_enclosure(pr.transform, res.lower, res.upper)
-        dims = len(obj.variables)
+        dims = len(pobj.variables)
     elif spec.entries is not None:
         res = maximize_abs_family(spec.entries, spec.domain, rel_tol, budget_s)
         lo, hi = scale_enclosure(res.lower, res.upper, spec.multiplier)

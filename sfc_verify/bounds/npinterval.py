@@ -99,7 +99,7 @@ class CompiledFamily:
                 clo.append(down(coef))
                 chi.append(up(coef))
                 owner.append(pi)
-        self.keys = sorted(keys, key=keys.get)
+        self.keys = sorted(keys, key=lambda k: keys[k])
         self.idx = np.array(rows, dtype=int).reshape(len(rows), width)
         self.clo, self.chi = np.array(clo), np.array(chi)
         self.owner = np.array(owner, dtype=int)
@@ -131,10 +131,10 @@ class CompiledFamily:
                 fl, fh = imul(fl, fh, sl, sh) if cp else (sl, sh)
             Flo.append(fl)
             Fhi.append(fh)
-        Flo, Fhi = np.array(Flo), np.array(Fhi)
-        tl, th = Flo[self.idx[:, 0]], Fhi[self.idx[:, 0]]
+        F_lo, F_hi = np.array(Flo), np.array(Fhi)
+        tl, th = F_lo[self.idx[:, 0]], F_hi[self.idx[:, 0]]
         for j in range(1, self.idx.shape[1]):
-            tl, th = imul(tl, th, Flo[self.idx[:, j]], Fhi[self.idx[:, j]])
+            tl, th = imul(tl, th, F_lo[self.idx[:, j]], F_hi[self.idx[:, j]])
         tl, th = imul(tl, th, self.clo[:, None], self.chi[:, None])
         out_lo = np.zeros((self.npolys, N))
         out_hi = np.zeros((self.npolys, N))

@@ -55,7 +55,8 @@ class BoundResult:
         return 0.0 if scale == 0 else (self.upper - self.lower) / scale
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able dict: value, lower, upper, unit, method, certified, seconds (+ note when set)."""
+        """JSON-able dict: value, lower, upper, unit, method, certified, seconds (+ note when
+        set)."""
         d = asdict(self)
         d.pop("sense")
         if not d["note"]:
@@ -91,6 +92,8 @@ def make_result(
             upper = None
         else:
             lower = None
+    if value is None:
+        raise ValueError("a result needs a value (its estimate)")
     return BoundResult(
         value=float(value),
         lower=None if lower is None else float(lower),

@@ -97,8 +97,9 @@ class RobotConstants:
         s1 = 0.0 if math.isinf(kappa) else 1.0 / kappa
         s2 = s1 * s1
         parts = dict(self.kh2_parts[variant])
-        parts["qd_dot_max"] = tuple(x * s1 for x in parts["qd_dot_max"])
-        parts["qd_ddot_max"] = tuple(x * s2 for x in parts["qd_ddot_max"])
+        (v_lo, v_hi), (a_lo, a_hi) = parts["qd_dot_max"], parts["qd_ddot_max"]
+        parts["qd_dot_max"] = (v_lo * s1, v_hi * s1)
+        parts["qd_ddot_max"] = (a_lo * s2, a_hi * s2)
         k_h1 = self.results["k_h1"][variant]
         k_h2 = self.results["k_h2"][variant]
         r = _kh2(parts, variant, UNITS["k_h2"], k_h2.certified)
@@ -146,6 +147,7 @@ def _run(spec: ConstantSpec, methods: list[str], rel_tol: float, budget_s: float
         spent += res.seconds
         if _better(best, res):
             best = res
+        assert best is not None  # _better(None, res) is True
         if best.certified and best.rel_gap <= rel_tol:
             break
     if best is None:
@@ -173,7 +175,8 @@ def _mul(a: BoundResult, b: BoundResult, unit: str, what: str) -> BoundResult:
 def _kh2(
     parts: dict[str, tuple[float, float]], variant: str, unit: str, certified: bool
 ) -> BoundResult:
-    """k_h2 = B / tanh(B / L) from enclosures (lower, upper) of the inputs (see module docstring)."""
+    """k_h2 = B / tanh(B / L) from enclosures (lower, upper) of the inputs (see module
+    docstring)."""
 
     def ev(end: int) -> tuple[arb, arb, arb]:
         x = {k: arb(v[end]) for k, v in parts.items()}
@@ -217,9 +220,9 @@ def _necessary_kh1(
     norms = np.linalg.norm(N, 2, axis=(1, 2))
     t_best = float(ts[int(np.argmax(norms))])
     # rigorous value at t_best: q_d, dq_d in balls, then y' N x for the top singular pair
-    from sfc_verify.bounds.trajectory_norms import _joint_q_dq
+    from sfc_verify.bounds.trajectory_norms import joint_q_dq
 
-    qa, dqa = _joint_q_dq(traj, arb(t_best))
+    qa, dqa = joint_q_dq(traj, arb(t_best))
     cs = {v: (qa[v].cos(), qa[v].sin()) for v in range(n)}
     Na = [
         [sum((polys.c[i][j][kk].eval_arb(cs) * dqa[j] for j in range(n)), arb(0)) for i in range(n)]
@@ -524,6 +527,7 @@ def robot_constants(
                 )
             res[name] = {"book": book, "tight": tight}
         else:
+            assert tight is not None  # constants without a book formula are always solved
             res[name] = {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
     if trajectory is not None:
         for name, order in (("qd_dot_max", 1), ("qd_ddot_max", 2)):
@@ -584,8 +588,11 @@ def robot_constants(
                 res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
                     seconds=time.perf_counter() - t_b
                 )
-        nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
-        res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
+        nec_kh1 = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
+        res["k_h1_necessary"] = {
+            "book": _copy(nec_kh1, "book = tight (one definition)"),
+            "tight": nec_kh1,
+        }
         out.results = {name: res[name] for name in NAMES if name in res}
     out.seconds = time.perf_counter() - t_all
     return out

@@ -15,7 +15,8 @@ SAMPLES = 20_000
 
 
 def sampled_max(obj: PolyObjective, count: int = SAMPLES, seed: int = 0, refine: int = 64) -> float:
-    """Largest floating-point value of obj found by ``count`` samples + local ascent from the best."""
+    """Largest floating-point value of obj found by ``count`` samples + local ascent from the
+    best."""
     if not obj.variables:
         return float(obj.value_np(np.zeros((1, 0)))[0])
     rng = np.random.default_rng(seed)
@@ -65,14 +66,15 @@ def _unit(x: np.ndarray) -> np.ndarray:
 def _multilinear_max(
     T: np.ndarray, rng: np.random.Generator, starts: int = 8, iters: int = 50
 ) -> float:
-    """Local maximum of T(x1, ..., xk) over unit vectors (alternating maximisation, several starts)."""
+    """Local maximum of T(x1, ..., xk) over unit vectors (alternating maximisation, several
+    starts)."""
     if T.ndim == 1:
         return float(np.linalg.norm(T))
     if T.ndim == 2:
         return float(np.linalg.norm(T, 2))
     best = 0.0
     for _ in range(starts):
-        xs = [_unit(rng.standard_normal(d)) for d in T.shape]
+        xs = [_unit(rng.standard_normal(size=(d,))) for d in T.shape]
         for _ in range(iters):
             for a in range(T.ndim):
                 R = T

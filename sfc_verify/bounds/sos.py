@@ -79,7 +79,8 @@ def _psd_exact(Q: np.ndarray) -> bool:
 def sos_lambda_max_bound(
     S: list[list[TrigPoly]], degree: int | None = None
 ) -> tuple[float, dict] | None:
-    """Certified upper bound of sup_{torus} lambda_max(S); None when the SDP is too large or fails."""
+    """Certified upper bound of sup_{torus} lambda_max(S); None when the SDP is too large or
+    fails."""
     import cvxpy as cp
 
     n = len(S)

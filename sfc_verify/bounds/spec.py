@@ -67,7 +67,8 @@ def transform_enclosure(transform: str, lo: float, hi: float) -> tuple[float, fl
 
 
 def gap_ok_for(transform: str, rel_tol: float):
-    """Stopping rule on (lower, upper) of max f so that the constant's relative gap is <= rel_tol."""
+    """Stopping rule on (lower, upper) of max f so that the constant's relative gap is <=
+    rel_tol."""
     if transform == "sqrt":
         return lambda l, u: u <= l or (l > 0 and math.sqrt(l) >= (1 - rel_tol) * math.sqrt(u))
     return lambda l, u: u - l <= rel_tol * max(abs(l), abs(u))

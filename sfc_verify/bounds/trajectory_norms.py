@@ -57,7 +57,8 @@ def _joint_derivs(a: float, b: float, c: float, d: float, w: float, s: arb) -> t
 
 def _params(traj: PaperTrajectory) -> list[tuple[float, float, float, float, float]]:
     return [
-        tuple(float(v[i]) for v in (traj.a, traj.b, traj.c, traj.d, traj.w)) for i in range(traj.n)
+        (float(traj.a[i]), float(traj.b[i]), float(traj.c[i]), float(traj.d[i]), float(traj.w[i]))
+        for i in range(traj.n)
     ]
 
 
@@ -82,7 +83,8 @@ def _maximize_1d(
     point. The tolerance applies to sqrt(f) (f is a squared norm)."""
     t0 = time.perf_counter()
     h = (hi - lo) / pieces
-    heap, lower, wit = [], -math.inf, lo
+    heap: list[tuple[float, float, float]] = []
+    lower, wit = -math.inf, lo
     for x in (lo, hi):
         v = fpoint(x)
         if v > lower:
@@ -239,7 +241,7 @@ def trajectory_sup_norm(
     )
 
 
-def _joint_q_dq(traj: PaperTrajectory, t: arb) -> tuple[list[arb], list[arb]]:
+def joint_q_dq(traj: PaperTrajectory, t: arb) -> tuple[list[arb], list[arb]]:
     """(q_d(t), dq_d/dt(t)) as balls, t in s (ball)."""
     k = arb(float(traj.slow_down))
     s = t / k

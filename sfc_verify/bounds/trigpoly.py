@@ -40,7 +40,8 @@ def _mono_mul(a: Mono, b: Mono) -> list[tuple[Mono, int]]:
 
 
 def _reduce(d: dict[int, list[int]]) -> list[tuple[Mono, int]]:
-    """Reduce s^k with s^2 = 1 - c^2 for each variable; returns (monomial, int coefficient) pairs."""
+    """Reduce s^k with s^2 = 1 - c^2 for each variable; returns (monomial, int coefficient)
+    pairs."""
     out: list[tuple[dict[int, tuple[int, int]], int]] = [({}, 1)]
     for v in sorted(d):
         cp, sp = d[v]
@@ -111,7 +112,7 @@ class TrigPoly:
     def __rsub__(self, other: TrigPoly | float) -> TrigPoly:
         return self._lift(other) + (-self)
 
-    def __mul__(self, other: TrigPoly | float) -> TrigPoly:
+    def __mul__(self, other: TrigPoly | arb | float) -> TrigPoly:
         if not isinstance(other, TrigPoly):
             a = arb(other)
             return TrigPoly({m: c * a for m, c in self.terms.items()})
@@ -203,7 +204,8 @@ class TrigPoly:
         return coefs, [list(m) for m in self.terms]
 
     def eval_np(self, theta: np.ndarray) -> np.ndarray:
-        """Midpoint polynomial at angles theta (shape (..., nvars)); floating point, not rigorous."""
+        """Midpoint polynomial at angles theta (shape (..., nvars)); floating point, not
+        rigorous."""
         theta = np.asarray(theta, dtype=float)
         c, s = np.cos(theta), np.sin(theta)
         out = np.zeros(theta.shape[:-1])

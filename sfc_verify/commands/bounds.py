@@ -1,4 +1,5 @@
-"""``sfc-verify bounds``: the robot constants of the stability conditions, certified where possible."""
+"""``sfc-verify bounds``: the robot constants of the stability conditions, certified where
+possible."""
 
 from __future__ import annotations
 
@@ -6,15 +7,18 @@ import argparse
 import math
 
 from sfc_verify import jsonout
-from sfc_verify.analysis import AnalysisSpec, parse_analysis
 from sfc_verify.commands.common import add_scenario
 from sfc_verify.errors import InputError
-from sfc_verify.inputs import load_checked
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
+from sfc_verify.scenario.analysis import AnalysisSpec
+from sfc_verify.scenario.load import load_scenario
 from sfc_verify.trajectory import paper_trajectory
 
-HELP = "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, k_h2, ...)"
+HELP = (
+    "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, "
+    "k_h2, ...)"
+)
 DESCRIPTION = """Compute every robot constant the sufficient stability conditions use, in two
 variants (book: the element-wise formulas of Kelly et al.; tight: the supremum in the defining
 inequality), each with an enclosure [lower, upper], its unit, the method that produced it
@@ -33,7 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--rel-tol",
         type=float,
         default=None,
-        help="requested relative gap of each certified enclosure, in (0, 1), dimensionless (default: "
+        help="requested relative gap of each certified enclosure, in (0, 1), dimensionless "
+        "(default: "
         "the scenario's [analysis].rel_tol, else 0.001)",
     )
     p.add_argument(
@@ -80,8 +85,8 @@ def run(args: argparse.Namespace) -> int:
         traj = paper_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
     else:
-        sc, robot = load_checked(args.scenario)
-        analysis = parse_analysis(sc.section("analysis"), sc.path)
+        sc = load_scenario(args.scenario)
+        robot, analysis = sc.robot, sc.analysis
         traj = sc.trajectory
         label = f"scenario {sc.name} ({sc.path.name})"
     rel_tol = analysis.rel_tol if args.rel_tol is None else args.rel_tol
@@ -93,10 +98,12 @@ def run(args: argparse.Namespace) -> int:
         print(jsonout.dumps(rc.to_dict(), indent=2))
         return 0
     print(
-        f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap {rc.rel_tol:g}"
+        f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap "
+        f"{rc.rel_tol:g}"
     )
     print(
-        f"  {'name':<15}{'variant':<8}{'value':>13}  {'enclosure':<29}{'unit':<12}{'method':<12}{'certified':<10}{'s':>7}"
+        f"  {'name':<15}{'variant':<8}{'value':>13}  "
+        f"{'enclosure':<29}{'unit':<12}{'method':<12}{'certified':<10}{'s':>7}"
     )
     for name, variants in rc.results.items():
         for v, r in variants.items():
@@ -112,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
         if r.note and v == "tight"
     ]
     print("notes (tight):")
-    for n, v, note in notes:
+    for n, _variant, note in notes:
         print(f"  {n}: {note}")
     print(f"total {rc.seconds:.2f} s")
     return 0

@@ -8,7 +8,10 @@ from sfc_verify import jsonout
 from sfc_verify.commands.common import add_scenario
 from sfc_verify.report.format import num
 
-HELP = "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven, 2 bad input"
+HELP = (
+    "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven, "
+    "2 bad input"
+)
 DESCRIPTION = """Compute every constant (robot: book and tight variants with certified enclosures;
 fuzzy
 controller: exact) and evaluate the paper's sufficient stability conditions (63), (78a), (78b), (80)
@@ -36,8 +39,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--simulate",
         action="store_true",
-        help="also run the closed-loop simulation for the empirical k_omega (N m) of the Delta condition "
-        "(default: no simulation, whatever the scenario's [analysis].simulate says; that key is for the report)",
+        help="also run the closed-loop simulation for the empirical k_omega (N m) of the Delta "
+        "condition "
+        "(default: no simulation, whatever the scenario's [analysis].simulate says; that key is "
+        "for the report)",
     )
     p.add_argument(
         "--allow-non-sectorial",
@@ -52,36 +57,35 @@ def exit_code(status: str) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sfc_verify.verification import verify
+    from sfc_verify.pipeline import verify
 
     v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial, simulate=args.simulate)
     rec = v.record
     if args.json:
-        print(jsonout.dumps(rec, indent=1))
-        return exit_code(rec["verdict"]["status"])
-    print(
-        f"scenario {rec['scenario']['name']} ({rec['scenario']['path']}), arm {rec['arm']['robot']}"
-    )
-    if not rec["sfc"]["sectorial"]:
+        print(jsonout.dumps(rec.to_dict(), indent=1))
+        return exit_code(rec.verdict.status)
+    print(f"scenario {rec.scenario.name} ({rec.scenario.path}), arm {rec.arm.robot}")
+    if not rec.sfc.sectorial:
         print("  WARNING: the fuzzy controller is NOT sectorial (a design guideline fails)")
-    for var, conds in rec["conditions"].items():
+    for var, conds in rec.conditions.items():
         print(f"  {var} constants:")
         for c in conds:
             print(
-                f"    ({c['id']:>3}) {c['display_status']:<20} lhs {num(c['lhs']):>12} {c['relation']} rhs "
-                f"{num(c['rhs']):>12}   margin {num(c['margin'], 4):>11}"
+                f"    ({c.id:>3}) {c.display_status:<20} lhs {num(c.lhs):>12} {c.relation} rhs "
+                f"{num(c.rhs):>12}   margin {num(c.margin, 4):>11}"
             )
-        gs = rec["gamma_set"][var]
-        print(f"    feasible gamma: {gs['intervals'] or 'none'} 1/s — {gs['explanation']}")
+        gs = rec.gamma_set[var]
+        intervals = [list(iv) for iv in gs.intervals]
+        print(f"    feasible gamma: {intervals or 'none'} 1/s — {gs.explanation}")
     print("  what would have to change (tight constants, one factor at a time):")
-    for w in rec["whatif"]["items"]:
-        print(f"    - {w['question']}: {w['explanation']}")
-    if rec.get("delta_condition"):
-        for r in rec["delta_condition"]["rows"]:
+    for w in rec.whatif.items:
+        print(f"    - {w.question}: {w.explanation}")
+    dc = rec.delta_condition
+    if dc is not None:
+        for r in dc.rows:
             print(
-                f"  Delta: lambda_min = {num(rec['delta_condition']['lambda_min_Delta'])} N m vs k_omega "
-                f"({r['what']}) = {num(r['k_omega_empirical'])} N m: {r['status']}"
+                f"  Delta: lambda_min = {num(dc.lambda_min_Delta)} N m vs k_omega "
+                f"({r.what}) = {num(r.k_omega_empirical)} N m: {r.status}"
             )
-    v_ = rec["verdict"]
-    print(f"verdict: {v_['status'].upper()} — {v_['reason']}")
-    return exit_code(v_["status"])
+    print(f"verdict: {rec.verdict.status.upper()} — {rec.verdict.reason}")
+    return exit_code(rec.verdict.status)

@@ -55,8 +55,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"robot {info['robot']} ({info['dof']} DOF) from {info['urdf']}")
     print(f"  sha256 {info['urdf_sha256']}")
     print(
-        f"  {'joint':<12}{'type':<12}{'mass kg':>10}{'f_v Nms/rad':>13}{'f_c Nm':>9}{'effort Nm':>11}"
-        f"{'vel rad/s':>11}  position limits rad"
+        f"  {'joint':<12}{'type':<12}{'mass kg':>10}{'f_v Nms/rad':>13}{'f_c Nm':>9}"
+        f"{'effort Nm':>11}{'vel rad/s':>11}  position limits rad"
     )
     for j in info["joints"]:
         lim = (
@@ -65,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
             else "[{:.4g}, {:.4g}]".format(*j["position_limits_rad"])
         )
         print(
-            f"  {j['name']:<12}{j['type']:<12}{j['moved_mass_kg']:>10.4g}{j['viscous_N_m_s_per_rad']:>13.4g}"
-            f"{j['coulomb_N_m']:>9.4g}{_g(j['effort_limit_N_m']):>11}{_g(j['velocity_limit_rad_s']):>11}  {lim}"
+            f"  {j['name']:<12}{j['type']:<12}{j['moved_mass_kg']:>10.4g}"
+            f"{j['viscous_N_m_s_per_rad']:>13.4g}{j['coulomb_N_m']:>9.4g}"
+            f"{_g(j['effort_limit_N_m']):>11}{_g(j['velocity_limit_rad_s']):>11}  {lim}"
         )
     np.set_printoptions(precision=6, suppress=True)
     print(f"at q = {np.array(info['q_rad'])} rad:")

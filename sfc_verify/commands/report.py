@@ -12,8 +12,10 @@ from sfc_verify.outdir import check_output_dir
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
 DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE
 arm) and write into --out (default: ./reports):
-  sfc-verify-report.md / .tex / .json   one record rendered three ways (JSON schema sfc-verify/report/1)
-  figures/*.png                          lambda(M(q)) with certified bounds, SFC surfaces, simulation
+  sfc-verify-report.md / .tex / .json   one record rendered three ways (JSON schema
+                                         sfc-verify/report/1)
+  figures/*.png                          lambda(M(q)) with certified bounds, SFC surfaces,
+                                         simulation
 With --pdf the LaTeX is compiled with pdflatex (which must be installed). Exit codes: 0 report
 written (whatever the verdict: `sfc-verify check` exits with the verdict), 2 bad input, 3 the PDF
 could not be made (pdflatex missing or failing); after 2 or 3 nothing is written."""
@@ -30,13 +32,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out",
         default="reports",
-        help="output folder, created if needed; existing report files in it are replaced (default: %(default)s)",
+        help="output folder, created if needed; existing report files in it are replaced "
+        "(default: %(default)s)",
     )
     p.add_argument("--pdf", action="store_true", help="also compile the LaTeX to PDF with pdflatex")
     p.add_argument(
         "--no-simulate",
         action="store_true",
-        help="skip the closed-loop simulation (default: simulate when the scenario's [analysis].simulate "
+        help="skip the closed-loop simulation (default: simulate when the scenario's "
+        "[analysis].simulate "
         "is true, as in the bundled scenario)",
     )
     p.add_argument(
@@ -48,8 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sfc_verify.pipeline import verify
     from sfc_verify.report.render import write_report
-    from sfc_verify.verification import verify
 
     check_output_dir(args.out, "--out")
     v = verify(
@@ -68,6 +72,6 @@ def run(args: argparse.Namespace) -> int:
         f"wrote {len(written)} files to {out}/: "
         + ", ".join(str(p.relative_to(out)) for p in written if p.parent == out)
     )
-    vd = v.record["verdict"]
-    print(f"verdict: {vd['status'].upper()} — {vd['reason']}")
+    vd = v.record.verdict
+    print(f"verdict: {vd.status.upper()} — {vd.reason}")
     return 0

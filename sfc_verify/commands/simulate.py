@@ -1,15 +1,21 @@
-"""``sfc-verify simulate``: closed-loop simulation of PD+FF, SFC+FF and SFC+ANN (paper section 6.5)."""
+"""``sfc-verify simulate``: closed-loop simulation of PD+FF, SFC+FF and SFC+ANN (paper section
+6.5)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
 from sfc_verify import jsonout
 from sfc_verify.commands.common import add_scenario
-from sfc_verify.experiment import CONTROLLERS
-from sfc_verify.inputs import load_checked
+from sfc_verify.fuzzy.guidelines import require_sectorial
 from sfc_verify.outdir import check_output_dir
+from sfc_verify.scenario.load import load_scenario
+from sfc_verify.simulation.spec import CONTROLLERS
+
+if TYPE_CHECKING:
+    from sfc_verify.simulation.run import SimulationResult
 
 HELP = "simulate PD+FF, SFC+FF and SFC+ANN on the scenario's experiment and print RMS errors"
 DESCRIPTION = """Simulate the closed loop of the scenario (default: the paper's experiment,
@@ -45,80 +51,74 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sfc_verify.simulate import run_scenario
+    from sfc_verify.simulation.run import run_scenario
 
     if args.plots is not None:
         check_output_dir(args.plots, "--plots")
-    scenario, _robot = load_checked(args.scenario)
+    scenario = load_scenario(args.scenario)
     controllers = CONTROLLERS if args.controller == "all" else (args.controller,)
     sectorial = True
     if any(c != "pd-ff" for c in controllers):
-        from sfc_verify.fuzzy import load_sfc
-        from sfc_verify.fuzzy_guidelines import require_sectorial
-
-        sectorial = require_sectorial(load_sfc(scenario), allow=args.allow_non_sectorial).sectorial
+        sectorial = require_sectorial(scenario.sfc, allow=args.allow_non_sectorial).sectorial
     res = run_scenario(scenario, controllers=controllers, plot_dir=args.plots)
-    d = res.to_dict()
-    d["sectorial"] = sectorial
     if not sectorial:
         print(
             "sfc-verify: warning: the fuzzy controller is NOT sectorial (a design guideline fails)",
             file=sys.stderr,
         )
     if args.json:
+        d = res.to_dict()
+        d["sectorial"] = sectorial
         print(jsonout.dumps(d, indent=2))
         return 0
-    integ = d["integration"]
+    _print(res)
+    return 0
+
+
+def _print(res: SimulationResult) -> None:
+    integ = res.integration
+    how = f"JIT ({integ.compiler})" if integ.jit else "interpreted"
     print(
-        f"scenario {d['scenario']}: {integ['method']} fixed step {integ['fixed_step_s'] * 1e3:g} ms, "
-        f"{integ['steps']} steps, controller {integ['controller']} ({integ['controller_arithmetic']}), "
-        f"{'JIT (' + str(integ['compiler']) + ')' if integ['jit'] else 'interpreted'}"
+        f"scenario {res.scenario}: {integ.method} fixed step {integ.fixed_step_s * 1e3:g} ms, "
+        f"{integ.steps} steps, controller {integ.controller} ({integ.controller_arithmetic}), {how}"
     )
     print(
-        f"  {'controller':<10}{'joint':>6}{'RMS deg':>10}{'RMS ss deg':>12}{'max|e| ss':>11}{'max|tau| Nm':>13}"
-        f"{'sat s':>8}  convergence"
+        f"  {'controller':<10}{'joint':>6}{'RMS deg':>10}{'RMS ss deg':>12}{'max|e| ss':>11}"
+        f"{'max|tau| Nm':>13}{'sat s':>8}  convergence"
     )
-    for name, m in d["controllers"].items():
-        for i in range(len(m["rms_deg"]["total"])):
-            cj = m["convergence"]["joints"][i]
+    for name, m in res.metrics.items():
+        for i, cj in enumerate(m.convergence.joints):
             print(
-                f"  {name:<10}{i + 1:>6}{m['rms_deg']['total'][i]:>10.4f}{m['rms_deg']['steady'][i]:>12.4f}"
-                f"{m['max_abs_error_steady_deg'][i]:>11.4f}{m['max_abs_tau_N_m'][i]:>13.3f}"
-                f"{m['saturation_time_s'][i]:>8.3f}  {cj['verdict']}"
+                f"  {name:<10}{i + 1:>6}{m.rms_deg.total[i]:>10.4f}{m.rms_deg.steady[i]:>12.4f}"
+                f"{m.max_abs_error_steady_deg[i]:>11.4f}{m.max_abs_tau_N_m[i]:>13.3f}"
+                f"{m.saturation_time_s[i]:>8.3f}  {cj.verdict}"
             )
-        if "rms_deg_spread" in m:
-            sp = m["rms_deg_spread"]
+        sp = m.rms_deg_spread
+        if sp is not None:
+            rows = zip(sp.total_min, sp.total_max, sp.steady_min, sp.steady_max, strict=True)
             rng = ", ".join(
                 f"joint {i + 1} total {a:.3f}-{b:.3f}, steady {c:.3f}-{d:.3f}"
-                for i, (a, b, c, d) in enumerate(
-                    zip(
-                        sp["total_min"],
-                        sp["total_max"],
-                        sp["steady_min"],
-                        sp["steady_max"],
-                        strict=True,
-                    )
-                )
+                for i, (a, b, c, d) in enumerate(rows)
             )
-            print(f"  {'':<10}RMS under {sp['perturbation']}: {rng}")
-        if "weights" in m["convergence"]:
-            w = m["convergence"]["weights"]
+            print(f"  {'':<10}RMS under {sp.perturbation}: {rng}")
+        w = m.convergence.weights
+        if w is not None:
+            drift = w.relative_drift_per_s_last_20pct
             print(
-                f"  {'':<10}weights: finite {w['finite']}, settled {w['settled']} "
-                f"(drift %/s V {100 * w['relative_drift_per_s_last_20pct']['V']:.3g}, "
-                f"W {100 * w['relative_drift_per_s_last_20pct']['W']:.3g})"
+                f"  {'':<10}weights: finite {w.finite}, settled {w.settled} "
+                f"(drift %/s V {100 * drift['V']:.3g}, W {100 * drift['W']:.3g})"
             )
-    k = d["k_omega_empirical"]
-    if k:
+    k = res.k_omega
+    if k is not None:
         print(
-            f"  empirical k_omega (simulation, not a bound): NN residual {k['nn_only_N_m']:.4g} N m, with Coulomb "
-            f"friction {k['with_friction_N_m']:.4g} N m; lambda_min(Delta) = {k['lambda_min_delta_N_m']:g} N m"
+            "  empirical k_omega (simulation, not a bound): NN residual "
+            f"{k.nn_only_N_m:.4g} N m, with Coulomb friction {k.with_friction_N_m:.4g} N m; "
+            f"lambda_min(Delta) = {k.lambda_min_delta_N_m:g} N m"
         )
-    p = d["pretrain"]
+    p = res.pretrain
     print(
         f"  NN pre-training: {p['method']}, seed {p['seed']}, fit RMS error "
         f"{', '.join(f'{x:.3g}' for x in p['fit_rms_error_N_m'])} N m"
     )
-    for f in d["plots"]:
+    for f in res.plots:
         print(f"  wrote {f}")
-    return 0

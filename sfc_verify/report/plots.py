@@ -4,7 +4,8 @@ control surfaces, and the simulation plots (errors, torques, weight norms)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+
+from sfc_verify.record import Landscape, Verification
 
 
 def _mpl():
@@ -16,39 +17,38 @@ def _mpl():
     return plt
 
 
-def landscape(rec: dict[str, Any], path: Path) -> Path:
+def landscape(ls: Landscape, path: Path) -> Path:
     """Eigenvalues of M(q) (from the record) with the certified lambda_min / lambda_max bounds."""
     plt = _mpl()
-    ls = rec["landscape"]
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-    for ax, key, bound, label in (
-        (axes[0], "lambda_min", "bound_lambda_min", "λ_min"),
-        (axes[1], "lambda_max", "bound_lambda_max", "λ_max"),
+    for ax, values, bound, label in (
+        (axes[0], ls.lambda_min, ls.bound_lambda_min, "λ_min"),
+        (axes[1], ls.lambda_max, ls.bound_lambda_max, "λ_max"),
     ):
-        ax.plot(ls["axis"], ls[key], lw=1.2, label=f"{label}(M(q))")
-        ax.axhline(ls[bound], color="C3", ls="--", lw=1, label=f"certified bound {ls[bound]:.5g}")
-        ax.set_xlabel("q2 (rad)" if ls["kind"].startswith("sweep") else "configuration (sorted)")
-        ax.set_ylabel(f"{label} ({ls['unit']})")
+        ax.plot(ls.axis, values, lw=1.2, label=f"{label}(M(q))")
+        ax.axhline(bound, color="C3", ls="--", lw=1, label=f"certified bound {bound:.5g}")
+        ax.set_xlabel("q2 (rad)" if ls.kind.startswith("sweep") else "configuration (sorted)")
+        ax.set_ylabel(f"{label} ({ls.unit})")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"Eigenvalues of M(q): {ls['kind']}", fontsize=9)
+    fig.suptitle(f"Eigenvalues of M(q): {ls.kind}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def draw_all(verification: Any, folder: Path) -> dict[str, str]:
+def draw_all(verification: Verification, folder: Path) -> dict[str, str]:
     """Every figure into ``folder/figures``; returns figure id -> path relative to ``folder``."""
     from PIL import Image
 
-    from sfc_verify.fuzzy_plot import plot_control_surface
+    from sfc_verify.fuzzy.plot import plot_control_surface
 
     figdir = folder / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
     out = {
         "landscape": str(
-            landscape(verification.record, figdir / "lambda_M.png").relative_to(folder)
+            landscape(verification.record.landscape, figdir / "lambda_M.png").relative_to(folder)
         )
     }
     paths = []
@@ -66,7 +66,7 @@ def draw_all(verification: Any, folder: Path) -> dict[str, str]:
     canvas.save(figdir / "sfc_surfaces.png")
     out["surfaces"] = "figures/sfc_surfaces.png"
     if verification.simulation is not None:
-        from sfc_verify.sim_plots import plot_result
+        from sfc_verify.simulation.plots import plot_result
 
         for p in sorted(plot_result(verification.simulation, figdir)):
             out["sim:" + Path(p).stem] = str(Path(p).relative_to(folder))

@@ -10,10 +10,11 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
-from typing import Any
 
 from sfc_verify import jsonout
-from sfc_verify.report.document import Document, Figure, Math, Para, Table, build_document
+from sfc_verify.record import Verification
+from sfc_verify.report.blocks import Document, Figure, Math, Para, Table
+from sfc_verify.report.document import build_document
 from sfc_verify.report.format import tex
 
 REPORT_STEM = "sfc-verify-report"
@@ -138,14 +139,14 @@ def compile_pdf(tex_path: Path) -> Path:
 
 # -- the folder
 # -------------------------------------------------------------------------------------
-def make_figures(verification: Any, folder: Path) -> dict[str, str]:
+def make_figures(verification: Verification, folder: Path) -> dict[str, str]:
     """Draw the figures of a verification into ``folder/figures``; returns id -> relative path."""
     from sfc_verify.report.plots import draw_all
 
     return draw_all(verification, folder)
 
 
-def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> list[Path]:
+def write_report(verification: Verification, out_dir: str | Path, pdf: bool = False) -> list[Path]:
     """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) into ``out_dir``.
 
     Everything is first written into a temporary folder in the nearest existing ancestor of
@@ -164,7 +165,7 @@ def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> l
         (tmpd / f"{REPORT_STEM}.md").write_text(to_markdown(doc), encoding="utf-8")
         (tmpd / f"{REPORT_STEM}.tex").write_text(to_latex(doc), encoding="utf-8")
         (tmpd / f"{REPORT_STEM}.json").write_text(
-            jsonout.dumps(rec, indent=1) + "\n", encoding="utf-8"
+            jsonout.dumps(rec.to_dict(), indent=1) + "\n", encoding="utf-8"
         )
         if pdf:
             compile_pdf(tmpd / f"{REPORT_STEM}.tex")

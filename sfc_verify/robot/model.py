@@ -97,7 +97,8 @@ class RobotModel:
         return out
 
     def dM_dq(self, q: np.ndarray) -> np.ndarray:
-        """Partial derivatives D[k, i, j] = dM_ij/dq_k (kg m^2/rad), exact (Pinocchio derivatives)."""
+        """Partial derivatives D[k, i, j] = dM_ij/dq_k (kg m^2/rad), exact (Pinocchio
+        derivatives)."""
         q = self._q(q)
         zero = np.zeros(self.n)
         dg = np.array(pin.computeGeneralizedGravityDerivatives(self.model, self.data, q))
@@ -123,7 +124,8 @@ class RobotModel:
         return self.viscous * dq + self.coulomb * np.sign(dq)
 
     def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Joint accelerations (rad/s^2) of the plant with URDF friction under torque ``tau`` (N m)."""
+        """Joint accelerations (rad/s^2) of the plant with URDF friction under torque ``tau`` (N
+        m)."""
         q, dq = self._q(q), self._q(dq)
         return np.array(pin.aba(self.model, self.data, q, dq, self._q(tau) - self.friction(dq)))
 

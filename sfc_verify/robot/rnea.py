@@ -21,7 +21,7 @@ Vec = tuple[Scalar, Scalar, Scalar]
 
 
 def _lin(
-    coefs: Sequence[float], terms: Sequence[Scalar], number: Callable[[float], Scalar]
+    coefs: Sequence[float] | np.ndarray, terms: Sequence[Scalar], number: Callable[[float], Scalar]
 ) -> Scalar:
     """sum(c * t) skipping c == 0 and writing t alone for c == 1."""
     out = None
@@ -73,18 +73,18 @@ def _cross(a: Vec, b: Vec) -> Vec:
 
 
 def _vadd(*vs: Vec) -> Vec:
-    return tuple(_add(*(v[k] for v in vs)) for k in range(3))  # type: ignore[return-value]
+    return tuple(_add(*(v[k] for v in vs)) for k in range(3))
 
 
 def _sym_matvec(R: Sequence[Sequence[Scalar]], v: Vec, transpose: bool = False) -> Vec:
     rows = []
     for i in range(3):
         rows.append(_add(*(_mul(R[k][i] if transpose else R[i][k], v[k]) for k in range(3))))
-    return tuple(rows)  # type: ignore[return-value]
+    return tuple(rows)
 
 
 def _num_matvec(A: np.ndarray, v: Vec, number: Callable[[float], Scalar]) -> Vec:
-    return tuple(_lin(A[i], v, number) for i in range(3))  # type: ignore[return-value]
+    return tuple(_lin(A[i], v, number) for i in range(3))
 
 
 def _rotation(
@@ -128,7 +128,10 @@ def rnea(
     n = tree.n
     zero = (0.0, 0.0, 0.0)
     base_acc = tuple(number(-float(x)) for x in tree.gravity) if gravity else zero
-    Rs, ws, dws, accs = [], [], [], []
+    Rs: list = []
+    ws: list[Vec] = []
+    dws: list[Vec] = []
+    accs: list[Vec] = []
     for i in range(n):
         R = _rotation(tree.placement_R[i], tree.axis[i], sin(q[i]), cos(q[i]), number)
         par = tree.parents[i]
@@ -154,8 +157,8 @@ def rnea(
         f = tuple(_mul(m, x) for x in a_c)
         Iw = _num_matvec(tree.inertia[i], ws[i], number)
         Idw = _num_matvec(tree.inertia[i], dws[i], number)
-        forces[i] = f  # type: ignore[assignment]
-        moments[i] = _vadd(Idw, _cross(ws[i], Iw), _cross(c, f))  # type: ignore[arg-type]
+        forces[i] = f
+        moments[i] = _vadd(Idw, _cross(ws[i], Iw), _cross(c, f))
     tau: list[Scalar] = [0.0] * n
     for i in reversed(range(n)):
         ax = tree.axis[i]

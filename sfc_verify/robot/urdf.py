@@ -43,7 +43,8 @@ MAX_LENGTH_M = 1e3
 
 
 def _origin(source: Path, el: ET.Element | None, what: str, max_xyz: float) -> None:
-    """``<origin xyz rpy>``: three finite numbers each (urdfdom would otherwise drop the element)."""
+    """``<origin xyz rpy>``: three finite numbers each (urdfdom would otherwise drop the
+    element)."""
     if el is None:
         return
     xyz = _vec(source, el, "xyz", what, "0 0 0")
@@ -97,7 +98,7 @@ def _num(source: Path, el: ET.Element, attr: str, what: str, default: float | No
 
 
 def _vec(source: Path, el: ET.Element | None, attr: str, what: str, default: str) -> np.ndarray:
-    raw = default if el is None or el.get(attr) is None else el.get(attr)
+    raw = default if el is None else el.get(attr, default)
     try:
         v = np.array([float(x) for x in raw.split()])
     except ValueError:
@@ -237,7 +238,8 @@ def load_urdf(path: str | Path) -> UrdfArm:
         p_el, c_el = j.find("parent"), j.find("child")
         if p_el is None or c_el is None:
             raise InputError(source, what, "needs both <parent link=...> and <child link=...>")
-        parent, child = p_el.get("link"), c_el.get("link")
+        # str(): a missing attribute is reported as link 'None' (no such link is defined)
+        parent, child = str(p_el.get("link")), str(c_el.get("link"))
         for role, ln in (("parent", parent), ("child", child)):
             if ln not in links:
                 raise InputError(source, what, f"{role} link '{ln}' is not defined")
@@ -260,17 +262,17 @@ def load_urdf(path: str | Path) -> UrdfArm:
 
     # Walk the chain from the root; collect the movable joints in order.
     specs: list[JointSpec] = []
-    link, seen = roots[0], {roots[0]}
-    while link in children_of:
-        j = children_of[link][0]
+    cur, seen = roots[0], {roots[0]}
+    while cur in children_of:
+        j = children_of[cur][0]
         jname = j.get("name")
-        child = j.find("child").get("link")
+        child = _child_link(j)
         if child in seen:  # pragma: no cover - excluded by the single-parent check
             raise InputError(source, f"joint '{jname}'", "closes a cycle")
         seen.add(child)
         if j.get("type") in _MOVABLE:
             specs.append(_joint_spec(source, j))
-        link = child
+        cur = child
     if not specs:
         raise InputError(source, "<robot>", "has no revolute or continuous joint")
     for spec in specs:  # a joint that moves no mass makes M(q) singular
@@ -286,9 +288,11 @@ def load_urdf(path: str | Path) -> UrdfArm:
             "<robot>",
             f"Pinocchio built nq={model.nq}, nv={model.nv} for {len(specs)} revolute joints",
         )
-    names = list(model.names)[1:]
-    if names != [s.name for s in specs]:
-        raise InputError(source, "<robot>", f"Pinocchio joint order {names} differs from the chain")
+    pin_names = list(model.names)[1:]
+    if pin_names != [s.name for s in specs]:
+        raise InputError(
+            source, "<robot>", f"Pinocchio joint order {pin_names} differs from the chain"
+        )
     _check_dynamics(source, model)
     return UrdfArm(
         path=source,
@@ -351,10 +355,10 @@ def _joint_spec(source: Path, j: ET.Element) -> JointSpec:
     if damping < 0.0 or friction < 0.0:
         raise InputError(source, what + " <dynamics>", "damping and friction must be >= 0")
     return JointSpec(
-        name=jname,
-        type=jtype,
-        parent=j.find("parent").get("link"),
-        child=j.find("child").get("link"),
+        name=str(jname),
+        type=str(jtype),
+        parent=_parent_link(j),
+        child=_child_link(j),
         lower=lower,
         upper=upper,
         effort=effort,
@@ -406,7 +410,8 @@ class _Log:
 
 @contextlib.contextmanager
 def _captured_stderr():
-    """Capture what C++ code writes on file descriptor 2 (urdfdom's console bridge) into ``.text``."""
+    """Capture what C++ code writes on file descriptor 2 (urdfdom's console bridge) into
+    ``.text``."""
     log = _Log()
     sys.stderr.flush()
     saved = os.dup(2)
@@ -444,3 +449,14 @@ def _check_dynamics(source: Path, model: pin.Model) -> None:
             f"M(q) at q = 0 is singular (eigenvalues {lam[0]:.3g} .. {lam[-1]:.3g} "
             "kg m^2): a joint moves no inertia about its axis",
         )
+
+
+def _child_link(j: ET.Element) -> str:
+    """The child link's name of a joint already checked to have one."""
+    el = j.find("child")
+    return str(el.get("link")) if el is not None else ""
+
+
+def _parent_link(j: ET.Element) -> str:
+    el = j.find("parent")
+    return str(el.get("link")) if el is not None else ""

@@ -80,4 +80,5 @@ def paper_trajectory(n: int = 2) -> PaperTrajectory:
     )
     d, w = [2.0, 1.8], [15.0, 3.5]
     pick = [i % 2 for i in range(n)]
-    return PaperTrajectory(*(np.array([v[k] for k in pick]) for v in (a, b, c, d, w)))
+    a_, b_, c_, d_, w_ = (np.array([v[k] for k in pick]) for v in (a, b, c, d, w))
+    return PaperTrajectory(a_, b_, c_, d_, w_)

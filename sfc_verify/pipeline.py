@@ -1,0 +1,283 @@
+"""The whole verification of one scenario, stage by stage, into one typed :class:`Record`.
+
+scenario (parsed once) -> SFC (guidelines, constants) -> robot constants (book, tight) -> conditions
+(63), (78a), (78b), (80) per variant -> feasible gamma set -> robust failures -> what-if ->
+simulation (optional) -> Delta vs empirical k_omega -> record. Each stage is a function of typed
+inputs; the renderers (Markdown, LaTeX, JSON) read the record and compute nothing themselves.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import platform
+import sys
+from collections.abc import Callable
+from dataclasses import replace
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+from sfc_verify import __version__
+from sfc_verify.bounds.robot_constants import RobotConstants, robot_constants
+from sfc_verify.fuzzy.constants import SpecConstants, spec_constants
+from sfc_verify.fuzzy.guidelines import require_sectorial
+from sfc_verify.record import (
+    SCHEMA,
+    VARIANTS,
+    ArmInfo,
+    DeltaCondition,
+    DeltaRow,
+    FrictionRecord,
+    GainsRecord,
+    Landscape,
+    PDFFGainsRecord,
+    Record,
+    Reproducibility,
+    Resolved,
+    ResolvedSFCJoint,
+    ResolvedTrajectory,
+    ScenarioInfo,
+    SFCNNRecord,
+    SFCRecord,
+    Verification,
+    WhatIfRecord,
+)
+from sfc_verify.resources import display_path
+from sfc_verify.robot.model import RobotModel
+from sfc_verify.scenario.load import LoadedScenario, load_scenario
+from sfc_verify.simulation.metrics import KOmega
+from sfc_verify.stability import whatif
+from sfc_verify.stability.conditions import Quantity, Verdict, evaluate, feasible_gamma
+from sfc_verify.stability.conditions import overall_verdict as _overall
+from sfc_verify.stability.inputs import condition_inputs, robust_failures
+
+#: Distributions whose versions the record lists (volatile: ignored when records are compared).
+VERSIONED = (
+    "numpy",
+    "scipy",
+    "pin",
+    "casadi",
+    "sympy",
+    "cvxpy",
+    "clarabel",
+    "python-flint",
+    "matplotlib",
+    "pillow",
+)
+
+
+def verify(
+    scenario: str | Path | LoadedScenario | None = None,
+    *,
+    allow_non_sectorial: bool = False,
+    simulate: bool | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Verification:
+    """Run the pipeline on a scenario (a path, a bundled name, a loaded scenario; ``None``: the
+    bundled default).
+
+    Args:
+        allow_non_sectorial: analyse an SFC that breaks a design guideline (marked in every output)
+            instead of raising :class:`~sfc_verify.fuzzy.guidelines.NotSectorialError`.
+        simulate: override ``[analysis].simulate``.
+        progress: optional callable(str) told about each stage.
+    """
+    say = progress or (lambda _msg: None)
+    sc = load_scenario(scenario)
+    guidelines = require_sectorial(sc.sfc, allow=allow_non_sectorial)
+    gamma = sc.experiment.controllers.sfc_nn.gamma
+    say("SFC constants")
+    sfc_consts = spec_constants(sc.sfc, sectorial=guidelines.sectorial)
+    say("robot constants")
+    constants = robot_constants(
+        sc.robot,
+        sc.trajectory,
+        rel_tol=sc.analysis.rel_tol,
+        budget_s=sc.analysis.budget_s,
+        trajectory_label=f"scenario {sc.name}",
+    )
+    say("conditions")
+    viscous = sc.robot.viscous
+    inputs = {v: condition_inputs(constants, sfc_consts, viscous, gamma, v) for v in VARIANTS}
+    conds = {v: evaluate(inputs[v]) for v in VARIANTS}
+    say("what-if")
+    what = what_if(inputs["tight"], constants, sfc_consts, sc.robot)
+    sim = None
+    if sc.analysis.simulate if simulate is None else simulate:
+        say("simulation")
+        from sfc_verify.simulation.run import run_scenario
+
+        sim = run_scenario(sc)
+    record = Record(
+        schema=SCHEMA,
+        generated_at=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        scenario=scenario_info(sc),
+        arm=ArmInfo.from_summary(sc.robot.summary(), display_path(sc.urdf)),
+        sfc=SFCRecord(guidelines.sectorial, guidelines, sfc_consts),
+        constants=constants,
+        condition_inputs=inputs,
+        conditions=conds,
+        gamma_set={v: feasible_gamma(inputs[v]) for v in VARIANTS},
+        verdict=overall_verdict(conds, guidelines.sectorial),
+        robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),
+        whatif=what,
+        delta_condition=None if sim is None else delta_condition(sc, sim.k_omega),
+        simulation=sim,
+        reproducibility=reproducibility(sc),
+        landscape=landscape(sc.robot, constants),
+    )
+    return Verification(record, sc, sc.robot, sc.sfc, constants, sim)
+
+
+def overall_verdict(conds: dict, sectorial: bool) -> Verdict:
+    """The verdict over both variants; a non-sectorial controller is never "proven"."""
+    verdict = _overall(conds)
+    if sectorial:
+        return verdict
+    return replace(
+        verdict,
+        status="unproven" if verdict.status == "proven" else verdict.status,
+        reason=verdict.reason
+        + "; the controller is NOT sectorial (it breaks a design guideline), so Properties "
+        "1-8 behind the conditions are not guaranteed",
+    )
+
+
+def what_if(
+    q: dict[str, Quantity], constants: RobotConstants, sfc_consts: SpecConstants, robot: RobotModel
+) -> WhatIfRecord:
+    """What would have to change, on the tight constants: one factor at a time, then two."""
+
+    def residual(kappa: float) -> tuple[float, float]:
+        r = constants.residual_at(kappa, "tight")
+        return r["k_h1"], r["k_h2"]
+
+    delta_max = max(j.delta.value for j in sfc_consts.joints)
+    items = [
+        whatif.slow_down(q, residual),
+        whatif.friction(q),
+        whatif.fuzzy_gain(q, delta_max, [float(x) for x in robot.effort_limit]),
+        whatif.lambda_min_A_needed(q),
+        whatif.necessary_ad_bc(q),
+        whatif.fuzzy_gain_tradeoff(q, residual),
+    ]
+    return WhatIfRecord("tight", items)
+
+
+def delta_condition(sc: LoadedScenario, k_om: KOmega | None) -> DeltaCondition | None:
+    """lambda_min{Delta} against the empirical k_omega of the simulation (an estimate, never a
+    bound)."""
+    if k_om is None:
+        return None
+    lam = float(np.min(sc.controllers.sfc_nn.delta))
+    rows = [
+        DeltaRow(label, val, "holds (empirical)" if lam >= val else "fails (empirical)")
+        for label, val in (
+            ("NN residual only", float(k_om.nn_only_N_m)),
+            ("NN residual + Coulomb friction", float(k_om.with_friction_N_m)),
+        )
+    ]
+    return DeltaCondition(
+        lambda_min_Delta=lam,
+        unit="N m",
+        rows=rows,
+        method="sampled (simulation): an estimate, never a bound",
+        definition=k_om.definition,
+    )
+
+
+def scenario_info(sc: LoadedScenario) -> ScenarioInfo:
+    """The scenario as given (name, file, hash) and as resolved (SI units, rad)."""
+    tr, c, plant = sc.trajectory, sc.controllers, sc.plant
+    resolved = Resolved(
+        urdf=display_path(sc.urdf),
+        trajectory=ResolvedTrajectory(
+            kind=tr.kind,
+            a_rad=tr.a.tolist(),
+            b_rad=tr.b.tolist(),
+            c_rad=tr.c.tolist(),
+            d_per_s3=tr.d.tolist(),
+            w_rad_s=tr.w.tolist(),
+            slow_down=tr.slow_down,
+        ),
+        sfc=[
+            ResolvedSFCJoint(None, None, None)
+            if j.partition is None
+            else ResolvedSFCJoint(*(list(p) for p in j.partition))
+            for j in sc.sfc.joints
+        ],
+        gains=GainsRecord(
+            pd_ff=PDFFGainsRecord(c.pd_ff.kp.tolist(), c.pd_ff.kv.tolist()),
+            sfc_nn=SFCNNRecord(
+                gamma_per_s=c.sfc_nn.gamma,
+                delta_N_m=c.sfc_nn.delta.tolist(),
+                r_gain=c.sfc_nn.r_gain,
+                f_gain=c.sfc_nn.f_gain,
+                hidden=c.sfc_nn.hidden,
+                activation=c.sfc_nn.activation,
+            ),
+        ),
+        friction=FrictionRecord(
+            viscous_N_m_s_per_rad=sc.robot.viscous.tolist(),
+            coulomb_positive_N_m=plant.coulomb_positive.tolist(),
+            coulomb_negative_N_m=plant.coulomb_negative.tolist(),
+        ),
+    )
+    return ScenarioInfo(
+        name=sc.name,
+        description=sc.description,
+        path=display_path(sc.path),
+        sha256=sc.sha256(),
+        resolved=resolved,
+    )
+
+
+def versions() -> dict[str, str]:
+    out = {"python": sys.version.split()[0], "sfc-verify": __version__}
+    for dist in VERSIONED:
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+def reproducibility(sc: LoadedScenario) -> Reproducibility:
+    return Reproducibility(
+        versions=versions(),
+        urdf=display_path(sc.urdf),
+        urdf_sha256=hashlib.sha256(Path(sc.urdf).read_bytes()).hexdigest(),
+        scenario_sha256=sc.sha256(),
+        seed=sc.controllers.sfc_nn.pretrain.seed,
+        platform=platform.platform(),
+        rel_tol=sc.analysis.rel_tol,
+    )
+
+
+def landscape(robot: RobotModel, constants: RobotConstants) -> Landscape:
+    """Eigenvalues of M(q) for the figure: M of a serial arm does not depend on q1; for n = 2 it
+    depends on q2 only, so a 1-D sweep is the whole landscape. For n > 2: seeded random
+    configurations, sorted (an illustration, not a bound). The certified bounds are drawn over it.
+    """
+    axis: list
+    if robot.n == 2:
+        q2 = np.linspace(-np.pi, np.pi, 181)
+        lam = np.array([np.linalg.eigvalsh(robot.M(np.array([0.0, x]))) for x in q2])
+        kind, axis = "sweep over q2 (M depends on q2 only)", q2.tolist()
+    else:
+        rng = np.random.default_rng(0)
+        qs = rng.uniform(-np.pi, np.pi, (2000, robot.n))
+        lam = np.array([np.linalg.eigvalsh(robot.M(q))[[0, -1]] for q in qs])
+        lam = lam[np.argsort(lam[:, 0])]
+        kind, axis = "2000 seeded random configurations, sorted by lambda_min", list(range(len(qs)))
+    return Landscape(
+        kind=kind,
+        axis=axis,
+        lambda_min=lam[:, 0].tolist(),
+        lambda_max=lam[:, -1].tolist(),
+        bound_lambda_min=constants.get("lambda_min_M", "tight").value,
+        bound_lambda_max=constants.get("lambda_max_M", "tight").value,
+        unit="kg m^2",
+    )

@@ -1,0 +1,512 @@
+"""One builder per report section: each turns part of the typed
+:class:`~sfc_verify.record.Record` into blocks (paragraphs, tables, display math, figures). Nothing
+here computes a result: every number is read from the record and only formatted."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sfc_verify.record import Record
+from sfc_verify.report.blocks import Figure, Math, Para, Section, Table
+from sfc_verify.report.format import VOLATILE_KEYS, enclosure, num
+from sfc_verify.stability.conditions import Condition
+
+STATUS_WORD = {
+    "proven": "PROVEN",
+    "fails": "FAILS",
+    "unproven": "UNPROVEN (holds only on uncertified constants)",
+}
+COND_HEADER = ["id", "condition", "lhs", "", "rhs", "margin", "rel. margin", "status"]
+
+
+def _kv(d: dict[str, Any]) -> str:
+    """``key = value; ...`` of a descriptive block of the record (volatile keys left out)."""
+    return "; ".join(f"{k} = {_val(v)}" for k, v in d.items() if k not in VOLATILE_KEYS)
+
+
+def _val(v: Any) -> str:
+    if isinstance(v, dict):
+        return (
+            "{" + ", ".join(f"{k}: {_val(x)}" for k, x in v.items() if k not in VOLATILE_KEYS) + "}"
+        )
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_val(x) for x in v) + "]"
+    return num(v)
+
+
+def _joined(xs: list[float], digits: int = 6) -> str:
+    return ", ".join(num(x, digits) for x in xs)
+
+
+def _cond_rows(conds: list[Condition]) -> list[list[str]]:
+    return [
+        [
+            f"({c.id})",
+            c.title,
+            num(c.lhs),
+            c.relation,
+            num(c.rhs),
+            num(c.margin, 4),
+            num(c.relative_margin, 3),
+            c.display_status,
+        ]
+        for c in conds
+    ]
+
+
+def _sim_caption(stem: str) -> str:
+    """'sim_error_joint1' -> 'Simulation: error, joint 1 (PD+FF, SFC+FF, SFC+ANN)'."""
+    words = stem.removeprefix("sim_").split("_")
+    joint = [w for w in words if w.startswith("joint")]
+    rest = " ".join(w for w in words if not w.startswith("joint"))
+    where = f", joint {joint[0][5:]}" if joint else ""
+    return f"Simulation: {rest}{where} (PD+FF, SFC+FF, SFC+ANN)"
+
+
+def verdict(rec: Record) -> Section:
+    v = rec.verdict
+    s = Section("Verdict")
+    s.blocks.append(
+        Para(f"Verdict: {STATUS_WORD.get(v.status, v.status)}. {v.reason}.", strong=True)
+    )
+    s.blocks.append(
+        Table(
+            ["constants variant", "outcome of (63), (78a), (78b), (80)"],
+            [[k, x] for k, x in v.per_variant.items()],
+        )
+    )
+    if not rec.sfc.sectorial:
+        s.blocks.append(
+            Para(
+                "The fuzzy controller is NOT sectorial: it breaks at least one design guideline "
+                "of the paper's section 3, and it was analysed only because this was asked for.",
+                strong=True,
+            )
+        )
+    s.blocks.append(
+        Para(
+            "These are sufficient conditions of one proof: failing them does not show "
+            "instability. 'holds (not proven)' marks a condition that holds on constants not all "
+            "certified (a sampled supremum can be too small). The condition on Delta is checked "
+            "against an empirical k_omega from simulation only (section 'Delta and k_omega')."
+        )
+    )
+    return s
+
+
+def inputs(rec: Record) -> Section:
+    sc, arm = rec.scenario, rec.arm
+    res = sc.resolved
+    s = Section("Inputs")
+    s.blocks.append(
+        Para(f"Scenario {sc.name} ({sc.path}, sha256 {sc.sha256[:16]}…): {sc.description}")
+    )
+    s.blocks.append(
+        Para(
+            f"Arm {arm.robot}, {arm.dof} DOF, URDF {res.urdf} "
+            f"(sha256 {rec.reproducibility.urdf_sha256[:16]}…), "
+            f"gravity {num(-arm.gravity_m_s2[2])} m/s^2."
+        )
+    )
+    fr = res.friction
+    s.blocks.append(
+        Table(
+            [
+                "joint",
+                "type",
+                "moved mass (kg)",
+                "f_v (N m s/rad)",
+                "f_c (N m) URDF",
+                "f_c+ / f_c− plant (N m)",
+                "torque limit (N m)",
+            ],
+            [
+                [
+                    j.name,
+                    j.type,
+                    num(j.moved_mass_kg),
+                    num(j.viscous_N_m_s_per_rad),
+                    num(j.coulomb_N_m),
+                    f"{num(fr.coulomb_positive_N_m[i])} / {num(fr.coulomb_negative_N_m[i])}",
+                    num(j.effort_limit_N_m),
+                ]
+                for i, j in enumerate(arm.joints)
+            ],
+            "Arm (from the URDF)",
+        )
+    )
+    tr = res.trajectory
+    s.blocks.append(
+        Table(
+            ["joint", "a (rad)", "b (rad)", "c (rad)", "d (1/s^3)", "w (rad/s)"],
+            [
+                [
+                    str(i + 1),
+                    num(tr.a_rad[i]),
+                    num(tr.b_rad[i]),
+                    num(tr.c_rad[i]),
+                    num(tr.d_per_s3[i]),
+                    num(tr.w_rad_s[i]),
+                ]
+                for i in range(arm.dof)
+            ],
+            "Trajectory q_d(t) = a + b(1 − e^(−d t³)) + c(1 − e^(−d t³)) sin(w t)",
+        )
+    )
+    s.blocks.append(
+        Table(
+            ["joint", "P1 (rad)", "P2 (rad/s)", "Y (N m)"],
+            [
+                [
+                    str(i + 1),
+                    _joined(j.P1_rad or [], 5),
+                    _joined(j.P2_rad_s or [], 5),
+                    _joined(j.Y_N_m or [], 5),
+                ]
+                for i, j in enumerate(res.sfc)
+            ],
+            "Sectorial fuzzy controller partitions (converted to SI)",
+        )
+    )
+    nn, pd = res.gains.sfc_nn, res.gains.pd_ff
+    s.blocks.append(
+        Para(
+            f"SFC + adaptive NN: gamma = {num(nn.gamma_per_s)} 1/s, Delta = diag("
+            f"{_joined(nn.delta_N_m)}) N m, R = {num(nn.r_gain)} I, F = {num(nn.f_gain)} I, "
+            f"L = {nn.hidden} {nn.activation} neurons. "
+            f"PD+FF: K_p = diag({_joined(pd.kp_N_m_per_rad)}) N m/rad, "
+            f"K_v = diag({_joined(pd.kv_N_m_s_per_rad)}) N m s/rad."
+        )
+    )
+    return s
+
+
+def fuzzy_guidelines(rec: Record, figures: dict[str, str]) -> Section:
+    s = Section("Fuzzy controller: design guidelines")
+    for j in rec.sfc.guidelines.joints:
+        s.blocks.append(
+            Table(
+                ["guideline", "result", "reason"],
+                [[c.name, "pass" if c.passed else "FAIL", c.reason] for c in j.checks],
+                f"Joint {j.joint + 1}: {'sectorial' if j.passed else 'NOT sectorial'}",
+            )
+        )
+    if "surfaces" in figures:
+        s.blocks.append(Figure(figures["surfaces"], "SFC control surfaces"))
+    return s
+
+
+def fuzzy_constants(rec: Record) -> Section:
+    s = Section("Fuzzy controller: constants")
+    joints = rec.sfc.constants.joints
+    rows = []
+    names = ["rho", "zeta_sector", "zeta_origin", "alpha", "alpha_eq23", "varphi", "delta", "beta"]
+    for name in names:
+        cs = [getattr(j, name) for j in joints]
+        rows.append([name] + [num(c.value) for c in cs] + [cs[0].unit, cs[0].method])
+    s.blocks.append(
+        Table(
+            ["constant"] + [f"joint {j.joint + 1}" for j in joints] + ["unit", "method"],
+            rows,
+            "Computed from the controller itself (exact per partition cell); alpha_eq23 is the "
+            "paper's formula",
+        )
+    )
+    for j in joints:
+        if not j.alpha_disagrees:
+            continue
+        ce = j.alpha_eq23_counterexample
+        extra = ""
+        if j.alpha_eq23_unsafe and ce:
+            extra = (
+                f" It is unsafe: Property 7 with it fails at q~ = {num(ce[0], 4)} rad, "
+                f"dq~ = {num(ce[1], 4)} rad/s, where the ratio is {num(ce[2], 4)} N m."
+            )
+        s.blocks.append(
+            Para(
+                f"Joint {j.joint + 1}: eq. (23) gives alpha = {num(j.alpha_eq23.value)} N m, "
+                f"the exact infimum is {num(j.alpha.value)} N m.{extra} "
+                "The conditions use the exact value."
+            )
+        )
+    return s
+
+
+def robot_constants(rec: Record, figures: dict[str, str]) -> Section:
+    s = Section("Robot constants")
+    rc = rec.constants
+    rows = []
+    for name, variants in rc.results.items():
+        for var, r in variants.items():
+            rows.append(
+                [
+                    name,
+                    var,
+                    num(r.value),
+                    enclosure(r.lower, r.upper),
+                    r.unit,
+                    r.method,
+                    "yes" if r.certified else "NO",
+                ]
+            )
+    s.blocks.append(
+        Table(
+            ["constant", "variant", "value used", "enclosure", "unit", "method", "certified"],
+            rows,
+            f"Arm {rc.robot}, trajectory: {rc.trajectory}; requested relative gap "
+            f"{num(rc.rel_tol)}. The value used is the rigorous end of the enclosure (upper for a "
+            "supremum, lower for lambda_min).",
+        )
+    )
+    notes = [
+        [name, var, r.note]
+        for name, variants in rc.results.items()
+        for var, r in variants.items()
+        if r.note and var == "tight"
+    ]
+    if notes:
+        s.blocks.append(
+            Table(["constant", "variant", "how"], notes, "How each tight value was obtained")
+        )
+    if "landscape" in figures:
+        s.blocks.append(
+            Figure(figures["landscape"], "Eigenvalues of M(q) with the certified bounds")
+        )
+    return s
+
+
+def conditions(rec: Record) -> Section:
+    s = Section("Stability conditions")
+    for var, conds in rec.conditions.items():
+        s.blocks.append(
+            Table(COND_HEADER, _cond_rows(conds), f"Conditions with the {var} constants")
+        )
+    rb = rec.robust_failures
+    s.blocks.append(
+        Table(
+            COND_HEADER, _cond_rows(rb.conditions), "With attained values only: " + rb.explanation
+        )
+    )
+    if rb.fail_for_every_valid_bound:
+        s.blocks.append(
+            Para(
+                "Condition(s) "
+                + ", ".join(f"({i})" for i in rb.fail_for_every_valid_bound)
+                + " fail for every valid choice of the constants, not only for the bounds "
+                "used here.",
+                strong=True,
+            )
+        )
+    for c in rec.conditions["tight"]:
+        s.blocks.append(Math(f"({c.id})\\quad {c.latex}"))
+    tight, book = rec.condition_inputs["tight"], rec.condition_inputs["book"]
+    s.blocks.append(
+        Table(
+            [
+                "input",
+                "value (tight)",
+                "value (book)",
+                "unit",
+                "method (tight)",
+                "certified",
+                "source",
+            ],
+            [
+                [
+                    k,
+                    num(x.value),
+                    num(book[k].value),
+                    x.unit,
+                    x.method,
+                    "yes" if x.certified else "NO",
+                    x.source,
+                ]
+                for k, x in tight.items()
+            ],
+            "Inputs of the conditions",
+        )
+    )
+    return s
+
+
+def gamma_set(rec: Record) -> Section:
+    s = Section("Feasible gamma")
+    for var, gs in rec.gamma_set.items():
+        iv = " ∪ ".join(f"({num(a)}, {num(b)})" for a, b in gs.intervals)
+        head = f"gamma ∈ {iv} 1/s" if iv else "no gamma > 0 satisfies all four conditions"
+        g78 = (
+            f"(78b) needs gamma < {num(gs.gamma_78b)}"
+            if gs.gamma_78b is not None
+            else "(78b) holds for no gamma > 0"
+        )
+        if gs.roots_80 and gs.roots_80[1] > 0:
+            r80 = f"(80) holds for gamma in ({num(gs.roots_80[0])}, {num(gs.roots_80[1])})"
+        elif gs.roots_80:
+            r80 = (
+                "(80) holds for no gamma > 0 (its quadratic is positive only on "
+                f"({num(gs.roots_80[0])}, {num(gs.roots_80[1])}))"
+            )
+        else:
+            r80 = "(80) holds for no gamma"
+        s.blocks.append(
+            Para(
+                f"{var} constants: {head}. {gs.explanation}. (63) needs gamma < "
+                f"{num(gs.gamma_63)}; {g78}; {r80} (where (78b) holds). Method: {gs.method}."
+            )
+        )
+    return s
+
+
+def what_if(rec: Record) -> Section:
+    s = Section("What would have to change")
+    items = rec.whatif.items
+    s.blocks.append(
+        Table(
+            ["question", "answer", "unit", "explanation", "method"],
+            [
+                [
+                    w.question,
+                    num(w.finite_value) if w.feasible else "nothing in range",
+                    w.unit,
+                    w.explanation,
+                    w.method,
+                ]
+                for w in items
+            ],
+            f"One factor at a time, the others as given ({rec.whatif.variant} constants)",
+        )
+    )
+    rows = rec.whatif.tradeoff_rows()
+    if rows is not None:
+        s.blocks.append(
+            Table(
+                [
+                    "slow-down kappa",
+                    "lambda_min{F_v} (N m s/rad)",
+                    "k_h1 (N m s/rad)",
+                    "k_h2 (N m)",
+                    "SFC output scale s needed",
+                ],
+                [
+                    [
+                        num(r.kappa),
+                        num(r.lambda_min_Fv),
+                        num(r.k_h1, 4),
+                        num(r.k_h2, 4),
+                        num(r.s, 4) if r.s is not None else "none up to 1e6",
+                    ]
+                    for r in rows
+                ],
+                "Two factors at a time: the SFC output scale s that a feasible gamma needs",
+            )
+        )
+    return s
+
+
+def delta(rec: Record) -> Section:
+    s = Section("Delta and k_omega")
+    dc = rec.delta_condition
+    if dc is None:
+        s.blocks.append(
+            Para(
+                "No simulation was run, so no empirical k_omega is available: the condition "
+                "lambda_min{Delta} >= k_omega is not checked."
+            )
+        )
+        return s
+    s.blocks.append(
+        Table(
+            ["residual", "k_omega (empirical, N m)", "lambda_min{Delta} (N m)", "status"],
+            [
+                [r.what, num(r.k_omega_empirical), num(dc.lambda_min_Delta), r.status]
+                for r in dc.rows
+            ],
+            dc.definition,
+        )
+    )
+    s.blocks.append(Para(f"Method: {dc.method}."))
+    return s
+
+
+def simulation(rec: Record, figures: dict[str, str]) -> Section:
+    sim = rec.simulation
+    s = Section("Closed-loop simulation")
+    if sim is None:
+        s.blocks.append(Para("Not run (analysis.simulate = false or --no-simulate)."))
+        return s
+    s.blocks.append(Para("Integration: " + _kv(sim.integration.to_dict())))
+    rows = []
+    spread_note = ""
+    for name, m in sim.metrics.items():
+        sp = m.rms_deg_spread
+        if sp is None:
+            total = [num(x, 4) for x in m.rms_deg.total]
+            steady = [num(x, 4) for x in m.rms_deg.steady]
+        else:
+            total = [
+                f"{num(x, 4)} ({num(sp.total_min[i], 4)}–{num(sp.total_max[i], 4)})"
+                for i, x in enumerate(m.rms_deg.total)
+            ]
+            steady = [
+                f"{num(x, 4)} ({num(sp.steady_min[i], 4)}–{num(sp.steady_max[i], 4)})"
+                for i, x in enumerate(m.rms_deg.steady)
+            ]
+            spread_note = (
+                f" In parentheses: the range over {sp.runs} runs with {sp.perturbation} "
+                "(a sensitive closed loop: quote the range, not the single run)."
+            )
+        rows.append(
+            [name]
+            + total
+            + steady
+            + [
+                _joined(m.max_abs_tau_N_m, 4),
+                _joined(m.saturation_time_s, 3),
+                "yes" if m.convergence.converged else "no",
+            ]
+        )
+    n = rec.arm.dof
+    s.blocks.append(
+        Table(
+            ["controller"]
+            + [f"RMS q~{i + 1} total (deg)" for i in range(n)]
+            + [f"RMS q~{i + 1} steady (deg)" for i in range(n)]
+            + ["max |tau| (N m)", "saturated (s)", "in band"],
+            rows,
+            "RMS of the tracking error over the whole run and the steady-state window."
+            + spread_note,
+        )
+    )
+    crow = []
+    for name, m in sim.metrics.items():
+        for i, j in enumerate(m.convergence.joints):
+            crow.append([name, str(i + 1), num(j.band_deg, 3), j.verdict])
+        w = m.convergence.weights
+        if w is not None:
+            state = "settled" if w.settled else "NOT settled"
+            crow.append([name, "weights", "—", f"{state} (finite: {'yes' if w.finite else 'no'})"])
+    s.blocks.append(
+        Table(
+            ["controller", "joint", "band (deg)", "convergence (empirical, finite horizon)"], crow
+        )
+    )
+    if sim.pretrain:
+        s.blocks.append(Para("NN pre-training: " + _kv(sim.pretrain)))
+    for key, path in figures.items():
+        if key.startswith("sim:"):
+            s.blocks.append(Figure(path, _sim_caption(key[4:])))
+    return s
+
+
+def reproducibility(rec: Record) -> Section:
+    rp = rec.reproducibility
+    s = Section("Reproducibility")
+    s.blocks.append(Table(["package", "version"], [[k, x] for k, x in rp.versions.items()]))
+    s.blocks.append(
+        Para(
+            f"URDF {rp.urdf} sha256 {rp.urdf_sha256}; scenario sha256 {rp.scenario_sha256}; "
+            f"NN seed {rp.seed}; requested relative gap {num(rp.rel_tol)}. The resolved scenario "
+            "(SI units) is in the JSON record under scenario.resolved."
+        )
+    )
+    return s

@@ -1,0 +1,221 @@
+"""A scenario file (TOML, ``sim/*.toml``) parsed once into :class:`LoadedScenario`, the typed input
+of every stage: the arm (URDF loaded and checked), the trajectory, the fuzzy controller, the
+experiment and the analysis settings, all in SI units and radians.
+
+Every section *present* in the file is parsed here, when the file is loaded, also the sections a
+command does not use, so a typo in ``[simulation]`` is an error for ``sfc-verify bounds`` too. A
+section a command needs but the file lacks is reported when the command asks for it (the property
+raises the :class:`InputError` its parser gives for an empty section, e.g. "the [sfc] section is
+missing or empty"); a command that does not need it never sees that error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from sfc_verify.errors import InputError
+from sfc_verify.fuzzy.spec import SFCSpec
+from sfc_verify.resources import bundled_urdfs, resolve_scenario, resolve_urdf
+from sfc_verify.robot.model import RobotModel
+from sfc_verify.scenario.analysis import AnalysisSpec, parse_analysis
+from sfc_verify.scenario.experiment import parse_controllers, parse_plant, parse_simulation
+from sfc_verify.scenario.fields import check_keys, text
+from sfc_verify.scenario.sfc import parse_sfc
+from sfc_verify.scenario.trajectory import parse_trajectory
+from sfc_verify.simulation.spec import ControllerSpec, Experiment, PlantSpec, SimulationSpec
+from sfc_verify.trajectory import PaperTrajectory
+
+SCHEMA = "sfc-verify/scenario/1"
+#: Top-level keys a scenario may have.
+SECTIONS = {
+    "schema",
+    "name",
+    "description",
+    "robot",
+    "trajectory",
+    "sfc",
+    "controllers",
+    "plant",
+    "simulation",
+    "analysis",
+}
+
+T = TypeVar("T")
+
+
+def _take(value: T | InputError) -> T:
+    if isinstance(value, InputError):
+        raise value
+    return value
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A scenario with every section parsed (SI units, rad). ``raw`` keeps the TOML as read."""
+
+    path: Path
+    name: str
+    description: str
+    urdf: Path
+    robot: RobotModel
+    trajectory: PaperTrajectory
+    analysis: AnalysisSpec
+    raw: dict[str, Any] = field(repr=False)
+    # a section absent from the file holds the error its parser gives for an empty section
+    sfc_or_error: SFCSpec | InputError = field(repr=False)
+    controllers_or_error: ControllerSpec | InputError = field(repr=False)
+    plant_or_error: PlantSpec | InputError = field(repr=False)
+    simulation_or_error: SimulationSpec | InputError = field(repr=False)
+
+    @property
+    def n(self) -> int:
+        """Number of joints of the arm (= of the trajectory)."""
+        return self.robot.n
+
+    @property
+    def sfc(self) -> SFCSpec:
+        """``[sfc]``: the sectorial fuzzy controller (InputError when the section is absent)."""
+        return _take(self.sfc_or_error)
+
+    @property
+    def controllers(self) -> ControllerSpec:
+        """``[controllers]``: PD+FF and SFC+ANN parameters."""
+        return _take(self.controllers_or_error)
+
+    @property
+    def plant(self) -> PlantSpec:
+        """``[plant]``: the simulated plant (absent keys: the URDF's friction and limits)."""
+        return _take(self.plant_or_error)
+
+    @property
+    def simulation(self) -> SimulationSpec:
+        """``[simulation]``: horizon, step, integrator, initial state."""
+        return _take(self.simulation_or_error)
+
+    @property
+    def experiment(self) -> Experiment:
+        """The three experiment sections together (errors in the order controllers, plant,
+        simulation)."""
+        return Experiment(self.controllers, self.plant, self.simulation)
+
+    def sha256(self) -> str:
+        """SHA-256 of the scenario file as stored."""
+        return hashlib.sha256(self.path.read_bytes()).hexdigest()
+
+
+def _section(raw: dict[str, Any], key: str, source: Path) -> dict[str, Any]:
+    value = raw.get(key, {})
+    if not isinstance(value, dict):
+        raise InputError(source, key, f"must be a table [{key}], got {value!r}")
+    return dict(value)
+
+
+def _parse(
+    raw: dict[str, Any], key: str, source: Path, parser: Callable[[dict], T]
+) -> T | InputError:
+    """The parsed section; for an absent section, the parse of an empty table or its error."""
+    table = _section(raw, key, source)
+    if key in raw:
+        return parser(table)
+    try:
+        return parser(table)
+    except InputError as exc:
+        return exc
+
+
+def _read(source: Path) -> dict[str, Any]:
+    if not source.exists():
+        raise InputError(source, "", "scenario file not found")
+    if not source.is_file():
+        raise InputError(source, "", "is not a file (a directory?)")
+    try:
+        return tomllib.loads(source.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, "", f"malformed TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise InputError(source, "", "not a UTF-8 text file") from None
+    except OSError as exc:
+        raise InputError(source, "", f"cannot be read ({exc.strerror})") from None
+
+
+def _urdf(raw: dict[str, Any], source: Path) -> Path:
+    robot = raw["robot"]
+    check_keys(robot, {"urdf"}, source, "robot", {"urdf"})
+    urdf = resolve_urdf(
+        text(robot["urdf"], source, "robot.urdf", nonempty=True), relative_to=source.parent
+    )
+    if not urdf.is_file():
+        where = (
+            "is not a file"
+            if urdf.exists()
+            else "not found (a path relative to the scenario, or a bundled arm: "
+            + ", ".join(p.stem for p in bundled_urdfs())
+            + ")"
+        )
+        raise InputError(source, "robot.urdf", f"URDF {str(urdf)!r} {where}")
+    return urdf
+
+
+def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
+    """Parse a scenario already read from TOML (``source``: its file, for messages and relative
+    paths)."""
+    if not raw:
+        raise InputError(
+            source, "", "the scenario is empty (needs schema, [robot] and [trajectory])"
+        )
+    check_keys(raw, SECTIONS, source, "", {"schema", "robot", "trajectory"})
+    if raw["schema"] != SCHEMA:
+        raise InputError(source, "schema", f"{raw['schema']!r} is not {SCHEMA!r}")
+    for key in ("robot", "trajectory"):
+        if not isinstance(raw[key], dict):
+            raise InputError(source, key, f"must be a table [{key}], got {raw[key]!r}")
+    urdf = _urdf(raw, source)
+    traj = parse_trajectory(raw["trajectory"], source)
+    name = text(raw.get("name", source.stem), source, "name", nonempty=True)
+    description = text(raw.get("description", ""), source, "description")
+    robot = RobotModel.from_urdf(urdf)
+    if traj.n != robot.n:
+        raise InputError(
+            source,
+            "trajectory",
+            f"has {traj.n} joints, the arm {robot.name} ({urdf.name}) has {robot.n}",
+        )
+    n = robot.n
+    sfc = _parse(raw, "sfc", source, lambda t: parse_sfc(t, n, source))
+    controllers = _parse(raw, "controllers", source, lambda t: parse_controllers(t, n, source))
+    plant = _parse(
+        raw,
+        "plant",
+        source,
+        lambda t: parse_plant(t, n, robot.viscous, robot.coulomb, robot.effort_limit, source),
+    )
+    simulation = _parse(raw, "simulation", source, lambda t: parse_simulation(t, n, source))
+    analysis = parse_analysis(_section(raw, "analysis", source), source)
+    return LoadedScenario(
+        path=source,
+        name=name,
+        description=description,
+        urdf=urdf,
+        robot=robot,
+        trajectory=traj,
+        analysis=analysis,
+        raw=raw,
+        sfc_or_error=sfc,
+        controllers_or_error=controllers,
+        plant_or_error=plant,
+        simulation_or_error=simulation,
+    )
+
+
+def load_scenario(scenario: str | Path | LoadedScenario | None = None) -> LoadedScenario:
+    """Load and validate a scenario: a path, the name of a bundled scenario, ``None`` for the
+    bundled default (the paper's experiment), or an already loaded one (returned as it is)."""
+    if isinstance(scenario, LoadedScenario):
+        return scenario
+    source = resolve_scenario(scenario)
+    return scenario_from_table(_read(source), source)

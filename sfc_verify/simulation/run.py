@@ -1,0 +1,243 @@
+"""Runs of the compiled closed loops and the result record (schema ``sfc-verify/sim/1``)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from sfc_verify.errors import InputError
+from sfc_verify.jsonout import JsonRecord
+from sfc_verify.scenario.load import LoadedScenario
+from sfc_verify.simulation import control
+from sfc_verify.simulation.compile import JIT_FLAGS, Compiled, compile_simulation
+from sfc_verify.simulation.metrics import (
+    ControllerMetrics,
+    KOmega,
+    RMSSpread,
+    Run,
+    k_omega_empirical,
+    metrics,
+    rms,
+)
+from sfc_verify.simulation.setup import Setup, load_setup
+from sfc_verify.simulation.spec import CONTROLLERS, PlantSpec, SimulationSpec
+
+SCHEMA = "sfc-verify/sim/1"
+
+
+def initial_state(setup: Setup, controller: str, sim: SimulationSpec | None = None) -> np.ndarray:
+    sim = sim or setup.experiment.simulation
+    z0 = (
+        control.pack_weights(setup.pretrained.V0, setup.pretrained.W0)
+        if controller == "sfc-nn"
+        else np.zeros(0)
+    )
+    return np.concatenate([sim.q0, sim.dq0, z0])
+
+
+def parameter_vector(setup: Setup, plant: PlantSpec | None = None) -> np.ndarray:
+    """P = [plant parameters (PLANT_PARAMS blocks); vec V_ref; vec W_ref]."""
+    return np.concatenate(
+        [
+            setup.plant_vector(plant),
+            control.pack_weights(setup.pretrained.V_ref, setup.pretrained.W_ref),
+        ]
+    )
+
+
+def simulate_compiled(
+    compiled: Compiled, setup: Setup, plant: PlantSpec | None = None, q0_shift: float = 0.0
+) -> Run:
+    """One run of a compiled closed loop (``plant``: instead of the scenario's; ``q0_shift``: added
+    to q_1(0), rad)."""
+    sim = compiled.sim
+    n = setup.n
+    P = parameter_vector(setup, plant)
+    x0 = initial_state(setup, compiled.controller, sim)
+    x0[0] += q0_shift
+    t0 = time.perf_counter()
+    X, Y, S = compiled.run(x0, P)
+    wall = time.perf_counter() - t0
+    pl = plant or setup.experiment.plant
+    e, de, tau_cmd = Y[:n], Y[n : 2 * n], Y[2 * n : 3 * n]
+    tau = (
+        np.clip(tau_cmd, -pl.effort_limit[:, None], pl.effort_limit[:, None])
+        if pl.saturation
+        else tau_cmd
+    )
+    # omega_total needs the plant's Coulomb friction and eta at the slow-log instants
+    idx = np.searchsorted(compiled.t_log, compiled.t_slow)
+    _, dqd, _ = setup.scenario.trajectory(compiled.t_slow)
+    dq = dqd - de[:, idx]
+    sg = np.sign(dq)
+    a, c = pl.coulomb_positive[:, None], pl.coulomb_negative[:, None]
+    fc = 0.5 * (a + c) * sg + 0.5 * (a - c) * sg**2
+    eta = pl.disturbance_amplitude[:, None] * np.sin(
+        2 * np.pi * pl.disturbance_frequency[:, None] * compiled.t_slow
+    )
+    omega = S[:n]
+    return Run(
+        compiled.controller,
+        compiled.t_log,
+        e,
+        de,
+        tau_cmd,
+        tau,
+        compiled.t_slow,
+        omega,
+        omega + fc - eta,
+        S[n],
+        S[n + 1],
+        X[:, -1],
+        wall,
+    )
+
+
+@dataclass(frozen=True)
+class IntegrationInfo(JsonRecord):
+    """How the runs were integrated (fixed step, unrolled, JIT or interpreted)."""
+
+    method: str
+    fixed_step_s: float
+    steps: int
+    horizon_s: float
+    sign: str
+    controller: str
+    controller_arithmetic: str
+    jit: bool
+    compiler: str | None
+    jit_setting: str
+    jit_flags: list[str] | None
+    unrolled_with: str
+    build_time_s: dict[str, float]
+    compile_time_s: dict[str, float]
+    casadi_version: str
+
+
+@dataclass
+class SimulationResult:
+    """Outcome of :func:`run_scenario`; ``to_dict()`` is the JSON record (schema
+    sfc-verify/sim/1)."""
+
+    scenario: str
+    runs: dict[str, Run]
+    metrics: dict[str, ControllerMetrics]
+    integration: IntegrationInfo
+    pretrain: dict[str, Any]  #: how the initial NN weights were obtained (Pretrained.record)
+    k_omega: KOmega | None
+    plots: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "schema": SCHEMA,
+            "scenario": self.scenario,
+            "integration": self.integration.to_dict(),
+            "controllers": {k: m.to_dict() for k, m in self.metrics.items()},
+            "pretrain": self.pretrain,
+            "k_omega_empirical": None if self.k_omega is None else self.k_omega.to_dict(),
+            "plots": self.plots,
+        }
+
+
+def sensitivity(compiled: Compiled, setup: Setup, runs: int, delta_rad: float = 1e-9) -> RMSSpread:
+    """Spread of the RMS figures over the nominal run and runs with q_1(0) shifted by k * delta_rad,
+    k = 1..runs (empirical).
+
+    A closed loop whose RMS changes by more than round-off under a 1e-9 rad shift is sensitive
+    (chaotic on this horizon): its single-run RMS figures are then one sample of a distribution."""
+    sim = compiled.sim
+    st = compiled.t_log >= sim.steady_from_s
+    tot, ss = [], []
+    for k in range(0, runs + 1):
+        r = simulate_compiled(compiled, setup, q0_shift=k * delta_rad)
+        tot.append(np.degrees(rms(r.e)))
+        ss.append(np.degrees(rms(r.e, st)))
+    tots, sss = np.array(tot), np.array(ss)
+    return RMSSpread(
+        perturbation=f"q_1(0) + k * {delta_rad:g} rad, k = 0..{runs}",
+        runs=runs + 1,
+        total_min=tots.min(0).tolist(),
+        total_max=tots.max(0).tolist(),
+        steady_min=sss.min(0).tolist(),
+        steady_max=sss.max(0).tolist(),
+    )
+
+
+def integration_record(sim: SimulationSpec, compiled: Sequence[Compiled]) -> IntegrationInfo:
+    jit = bool(compiled and compiled[0].jit)
+    return IntegrationInfo(
+        method=sim.integrator,
+        fixed_step_s=sim.step_s,
+        steps=sim.steps,
+        horizon_s=sim.horizon_s,
+        sign="exact (sgn(0) = 0)",
+        controller=(
+            "continuous"
+            if sim.controller_rate_hz is None
+            else f"discrete {sim.controller_rate_hz:g} Hz, zero-order hold, "
+            "rectangular-rule weights"
+        ),
+        controller_arithmetic=(
+            "float32 (emulated by rounding)" if sim.controller_float32 else "float64"
+        ),
+        jit=jit,
+        compiler=compiled[0].compiler if compiled else None,
+        jit_setting=sim.jit,
+        jit_flags=list(JIT_FLAGS) if jit else None,
+        unrolled_with="casadi mapaccum over chunks, each an explicit chain of step calls",
+        build_time_s={c.controller: c.build_time_s for c in compiled},
+        compile_time_s={c.controller: c.compile_time_s for c in compiled},
+        casadi_version=str(getattr(ca, "__version__", "unknown")),
+    )
+
+
+def run_scenario(
+    scenario: LoadedScenario | str | Path | None = None,
+    controllers: Sequence[str] = CONTROLLERS,
+    setup: Setup | None = None,
+    sim: SimulationSpec | None = None,
+    plot_dir: str | Path | None = None,
+    sensitivity_runs: int = 4,
+) -> SimulationResult:
+    """Simulate ``controllers`` on ``scenario`` (None: the paper's) and compute every metric; with
+    ``sensitivity_runs`` > 0 also the RMS spread under 1e-9 rad initial-condition shifts."""
+    for c in controllers:
+        if c not in CONTROLLERS:
+            raise InputError(
+                "--controller", c, f"unknown controller (one of {', '.join(CONTROLLERS)})"
+            )
+    setup = setup or load_setup(scenario)
+    sim = sim or setup.experiment.simulation
+    if not 0 <= sim.steady_from_s < sim.horizon_s:
+        raise InputError(
+            setup.scenario.path,
+            "simulation.steady_from_s",
+            f"{sim.steady_from_s:g} must lie in [0, horizon_s = {sim.horizon_s:g})",
+        )
+    comps = [compile_simulation(setup, c, sim) for c in controllers]
+    runs = {c.controller: simulate_compiled(c, setup) for c in comps}
+    mets = {name: metrics(r, setup, sim) for name, r in runs.items()}
+    if sensitivity_runs > 0:
+        for comp in comps:
+            spread = sensitivity(comp, setup, sensitivity_runs)
+            mets[comp.controller] = replace(mets[comp.controller], rms_deg_spread=spread)
+    kom = k_omega_empirical(runs["sfc-nn"], setup, sim) if "sfc-nn" in runs else None
+    res = SimulationResult(
+        setup.scenario.name,
+        runs,
+        mets,
+        integration_record(sim, comps),
+        setup.pretrained.to_dict(),
+        kom,
+    )
+    if plot_dir is not None:
+        from sfc_verify.simulation.plots import plot_result
+
+        res.plots = [str(p) for p in plot_result(res, plot_dir)]
+    return res
