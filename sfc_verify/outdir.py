@@ -217,7 +217,7 @@ def _hidden_siblings(parent: Path) -> list[tuple[Path, str, str]]:
     """``(path, target name, kind)`` of the hidden folders sfc-verify left in ``parent``; kind is
     ``new`` (a build folder), ``old`` (previous content set aside), or ``other`` (a write probe,
     or a temporary folder of an older version)."""
-    out = []
+    out: list[tuple[Path, str, str]] = []
     try:
         entries = list(os.scandir(parent))
     except OSError:

@@ -10,11 +10,13 @@ import os
 import shutil
 import subprocess
 from pathlib import Path
-from typing import Any
 
 from sfc_verify import jsonout
 from sfc_verify.errors import InputError, one_line
-from sfc_verify.report.document import Document, Figure, Math, Para, Table, build_document
+from sfc_verify.outdir import check_replaceable_dir, replacing_dir
+from sfc_verify.record import Verification
+from sfc_verify.report.blocks import Document, Figure, Math, Para, Table
+from sfc_verify.report.document import build_document
 from sfc_verify.report.format import tex
 
 REPORT_STEM = "sfc-verify-report"
@@ -172,7 +174,7 @@ def compile_pdf(tex_path: Path) -> Path:
 
 # -- the folder
 # -------------------------------------------------------------------------------------
-def make_figures(verification: Any, folder: Path) -> dict[str, str]:
+def make_figures(verification: Verification, folder: Path) -> dict[str, str]:
     """Draw the figures of a verification into ``folder/figures``; returns id -> relative path."""
     from sfc_verify.report.plots import draw_all
 
@@ -221,23 +223,19 @@ def foreign_entry(folder: Path) -> str | None:
 def check_report_dir(out_dir: str | Path, option: str = "--out") -> Path:
     """``out_dir`` if a report can be written there (see :func:`foreign_entry` and
     :func:`sfc_verify.outdir.check_replaceable_dir`); creates nothing. Raises InputError."""
-    from sfc_verify.outdir import check_replaceable_dir
-
     return check_replaceable_dir(out_dir, option, foreign_entry)
 
 
-def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> list[Path]:
+def write_report(verification: Verification, out_dir: str | Path, pdf: bool = False) -> list[Path]:
     """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) as the folder ``out_dir``.
 
     The complete report is built in a hidden folder beside ``out_dir`` and swapped in atomically
     (:func:`sfc_verify.outdir.replacing_dir`): after a failure or a kill at any moment,
     ``out_dir`` holds the previous complete report or the new one, never a mix, and no file of a
     previous report survives a new one. Returns the files written (under ``out_dir`` as given)."""
-    from sfc_verify.outdir import replacing_dir
-
     out_dir = check_report_dir(out_dir, "--out")
     try:
-        return _write(verification, out_dir, pdf, replacing_dir)
+        return _write(verification, out_dir, pdf)
     except OSError as exc:  # a full disk, a quota, an I/O error: the previous report is intact
         raise InputError(
             out_dir,
@@ -246,7 +244,7 @@ def write_report(verification: Any, out_dir: str | Path, pdf: bool = False) -> l
         ) from None
 
 
-def _write(verification: Any, out_dir: Path, pdf: bool, replacing_dir: Any) -> list[Path]:
+def _write(verification: Verification, out_dir: Path, pdf: bool) -> list[Path]:
     with replacing_dir(out_dir) as tmpd:
         figures = make_figures(verification, tmpd)
         rec = verification.record
@@ -254,7 +252,7 @@ def _write(verification: Any, out_dir: Path, pdf: bool, replacing_dir: Any) -> l
         (tmpd / f"{REPORT_STEM}.md").write_text(to_markdown(doc), encoding="utf-8")
         (tmpd / f"{REPORT_STEM}.tex").write_text(to_latex(doc), encoding="utf-8")
         (tmpd / f"{REPORT_STEM}.json").write_text(
-            jsonout.dumps(rec, indent=1) + "\n", encoding="utf-8"
+            jsonout.dumps(rec.to_dict(), indent=1) + "\n", encoding="utf-8"
         )
         if pdf:
             compile_pdf(tmpd / f"{REPORT_STEM}.tex")

@@ -9,6 +9,6 @@ import pytest
 def verification():
     """One real verification of the bundled scenario without simulation (about 5 s), reused by
     the tests of the report writer."""
-    from hostile_support import quick_verification
+    from hostile.hostile_support import quick_verification
 
     return quick_verification()

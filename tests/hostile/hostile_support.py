@@ -249,11 +249,10 @@ def tree(folder: Path) -> dict[str, bytes]:
 # -- a real verification, reused
 # ----------------------------------------------------------------------------
 def verify_function():
-    """The pipeline's ``verify`` (wherever the layout puts it)."""
-    for name in ("sfc_verify.pipeline", "sfc_verify.verification"):
-        with contextlib.suppress(ImportError):
-            return importlib.import_module(name).verify
-    raise ImportError("no verify() found")
+    """The pipeline's ``verify``."""
+    from sfc_verify.pipeline import verify
+
+    return verify
 
 
 def quick_verification():

@@ -147,14 +147,9 @@ def _report_writer():
     import matplotlib
 
     matplotlib.use("Agg")
+    from sfc_verify.pipeline import verify
     from sfc_verify.report.render import write_report
 
-    for name in ("sfc_verify.pipeline", "sfc_verify.verification"):
-        try:
-            verify = __import__(name, fromlist=["verify"]).verify
-            break
-        except ImportError:
-            continue
     v = verify(None, simulate=False)  # one record: every child writes the same bytes
     return lambda target: write_report(v, target)
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hostile_support import (
+from hostile.hostile_support import (
     Run,
     assert_one_line_error,
     bundled_urdf_text,

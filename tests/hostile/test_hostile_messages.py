@@ -8,7 +8,7 @@ import shutil
 import unicodedata
 
 import pytest
-from hostile_support import (
+from hostile.hostile_support import (
     assert_one_line_error,
     bundled_scenario_text,
     bundled_urdf_text,

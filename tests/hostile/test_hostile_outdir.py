@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 
 import pytest
-from hostile_support import assert_one_line_error, forbid_computation, run_cli
+from hostile.hostile_support import assert_one_line_error, forbid_computation, run_cli
 
 from sfc_verify.report.render import REPORT_FILES
 

@@ -18,7 +18,7 @@ import threading
 from pathlib import Path
 
 import pytest
-from hostile_support import (
+from hostile.hostile_support import (
     assert_one_line_error,
     cli_env,
     hidden_leftovers,
@@ -153,7 +153,7 @@ def test_a_failed_or_interrupted_write_leaves_the_target_as_it_was(
 
 
 def test_interrupt_in_the_analysis_exits_130_and_writes_nothing(tmp_path, monkeypatch):
-    from hostile_support import verify_function
+    from hostile.hostile_support import verify_function
 
     def interrupted(*_a, **_k):
         raise KeyboardInterrupt

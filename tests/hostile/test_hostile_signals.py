@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from hostile_support import (
+from hostile.hostile_support import (
     cli_command,
     cli_env,
     hidden_leftovers,

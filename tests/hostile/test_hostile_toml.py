@@ -12,7 +12,7 @@ import copy
 import os
 
 import pytest
-from hostile_support import (
+from hostile.hostile_support import (
     assert_one_line_error,
     bundled_scenario,
     bundled_scenario_text,
