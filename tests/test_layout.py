@@ -186,6 +186,6 @@ def test_the_rules_cover_every_stage():
 
 def test_the_import_scanner_sees_imports():
     found = _imports(MODULES["sfc_verify.scenario.sfc"])
-    assert ("sfc_verify.scenario.fields", ["choice"]) in found
+    assert ("sfc_verify.scenario.fields", ["choice", "number"]) in found
     nested = _imports(MODULES["sfc_verify.pipeline"])  # run_scenario is imported inside verify()
     assert ("sfc_verify.simulation.run", ["run_scenario"]) in nested

@@ -1,6 +1,12 @@
 """Typed reading of TOML values: every scenario parser reads numbers, strings and tables through
 these, so that a wrong type, a non-finite number or an unknown key is an :class:`InputError` naming
 the file and the key, never a TypeError.
+
+Every number of a scenario is within :data:`MAX_MAGNITUDE` and, unless it is zero, at least
+:data:`MIN_MAGNITUDE` in magnitude, in the unit it is written in (a :class:`LimitError` otherwise):
+no quantity of an arm scenario needs more, and within these bounds the powers and products the
+analysis forms (``c w^2``, ``d t^3``, ``B / tanh(B / L)``, ...) stay far inside double precision,
+where ``trajectory.w = [1e300, ...]`` overflowed after seconds of computation.
 """
 
 from __future__ import annotations
@@ -11,10 +17,30 @@ from typing import Any
 
 import numpy as np
 
-from sfc_verify.errors import InputError
+from sfc_verify.errors import InputError, LimitError
 
 #: Angle units accepted in scenarios and their factor to radians.
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
+#: Largest magnitude of a number in a scenario (in the unit written).
+MAX_MAGNITUDE = 1e12
+#: Smallest magnitude of a non-zero number in a scenario (in the unit written).
+MIN_MAGNITUDE = 1e-12
+#: Where the limits are explained (named in the messages).
+LIMITS_DOC = "docs/scenario-reference.md, Limits"
+
+
+def show(value: Any, width: int = 60) -> str:
+    """A short, safe ``repr`` of a TOML value for a message: an integer too long to print is
+    described by its number of digits (``repr`` itself fails beyond 4300 digits), a long value is
+    cut at ``width`` characters."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        digits = int(value.bit_length() * math.log10(2)) + 1
+        return f"{'-' if value < 0 else ''}an integer of about {digits} digits"
+    try:
+        out = repr(value)
+    except ValueError:  # a list or table holding such an integer
+        return f"a {type(value).__name__} holding an integer too long to print"
+    return out if len(out) <= width else out[: width - 4] + " ..."
 
 
 def check_keys(
@@ -26,7 +52,7 @@ def check_keys(
 ) -> None:
     """Unknown or missing keys in ``table`` (a TOML table at ``where``) are an InputError."""
     if not isinstance(table, dict):
-        raise InputError(source, where, f"must be a table, got {table!r}")
+        raise InputError(source, where, f"must be a table, got {show(table)}")
     unknown = sorted(set(table) - set(allowed))
     if unknown:
         raise InputError(
@@ -46,12 +72,17 @@ def check_keys(
 def number(
     value: Any, source: Path | str, key: str, positive: bool = False, nonneg: bool = False
 ) -> float:
-    """A finite float from TOML (bool rejected), optionally > 0 or >= 0."""
+    """A finite float from TOML (bool rejected), optionally > 0 or >= 0, within the magnitude
+    limits (:data:`MAX_MAGNITUDE`, :data:`MIN_MAGNITUDE`)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(source, key, f"expected a number, got {value!r}")
+        raise InputError(source, key, f"expected a number, got {show(value)}")
+    if isinstance(value, int) and abs(value) > MAX_MAGNITUDE:  # before float(): no OverflowError
+        raise _magnitude_error(value, source, key)
     x = float(value)
     if not math.isfinite(x):
         raise InputError(source, key, f"{value!r} is not a finite number")
+    if abs(x) > MAX_MAGNITUDE or 0 < abs(x) < MIN_MAGNITUDE:
+        raise _magnitude_error(value, source, key)
     if positive and not x > 0:
         raise InputError(source, key, f"must be > 0, got {x:g}")
     if nonneg and not x >= 0:
@@ -59,12 +90,24 @@ def number(
     return x
 
 
+def _magnitude_error(value: int | float, source: Path | str, key: str) -> LimitError:
+    big = abs(value) > MAX_MAGNITUDE
+    return LimitError(
+        source,
+        key,
+        f"{show(value)} is too {'large' if big else 'small'} in magnitude",
+        f"every number of a scenario is 0 or between {MIN_MAGNITUDE:g} and {MAX_MAGNITUDE:g} in "
+        "magnitude, in the unit written",
+        f"fixed, so that the computed constants stay finite; see {LIMITS_DOC}",
+    )
+
+
 def choice(value: Any, choices: Any, source: Path | str, key: str) -> str:
     """One of the strings ``choices`` (any container of str); a non-string value (a list, a table, a
     number) is an InputError like any other wrong value, never a TypeError."""
     if not isinstance(value, str) or value not in choices:
         raise InputError(
-            source, key, f"{value!r} is not one of {', '.join(repr(c) for c in choices)}"
+            source, key, f"{show(value)} is not one of {', '.join(repr(c) for c in choices)}"
         )
     return value
 
@@ -72,7 +115,7 @@ def choice(value: Any, choices: Any, source: Path | str, key: str) -> str:
 def text(value: Any, source: Path | str, key: str, nonempty: bool = False) -> str:
     """A TOML string (other types are not silently converted)."""
     if not isinstance(value, str):
-        raise InputError(source, key, f"expected a string, got {value!r}")
+        raise InputError(source, key, f"expected a string, got {show(value)}")
     if nonempty and not value.strip():
         raise InputError(source, key, "must not be empty")
     return value
@@ -88,7 +131,7 @@ def vector(
 ) -> np.ndarray:
     """A list of finite numbers of length n (any non-zero length when n is None)."""
     if not isinstance(value, list):
-        raise InputError(source, key, f"expected a list of numbers, got {value!r}")
+        raise InputError(source, key, f"expected a list of numbers, got {show(value)}")
     if n is None and not value:
         raise InputError(
             source, key, "expected at least one value (one per joint), got an empty list"
@@ -119,15 +162,15 @@ def diag(value: Any, n: int, source: Path, key: str, **kw) -> np.ndarray:
 def integer(value: Any, source: Path, key: str, minimum: int, maximum: int | None = None) -> int:
     """An integer (bool rejected) in [minimum, maximum]."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise InputError(source, key, f"expected an integer, got {value!r}")
+        raise InputError(source, key, f"expected an integer, got {show(value)}")
     if value < minimum:
-        raise InputError(source, key, f"must be >= {minimum}, got {value}")
+        raise InputError(source, key, f"must be >= {minimum}, got {show(value)}")
     if maximum is not None and value > maximum:
-        raise InputError(source, key, f"must be <= {maximum}, got {value}")
+        raise InputError(source, key, f"must be <= {maximum}, got {show(value)}")
     return value
 
 
 def boolean(value: Any, source: Path, key: str) -> bool:
     if not isinstance(value, bool):
-        raise InputError(source, key, f"expected true or false, got {value!r}")
+        raise InputError(source, key, f"expected true or false, got {show(value)}")
     return value

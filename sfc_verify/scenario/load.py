@@ -18,13 +18,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-from sfc_verify.errors import InputError
+from sfc_verify.errors import InputError, LimitError
 from sfc_verify.fuzzy.spec import SFCSpec
 from sfc_verify.resources import bundled_urdfs, resolve_scenario, resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.analysis import AnalysisSpec, parse_analysis
 from sfc_verify.scenario.experiment import parse_controllers, parse_plant, parse_simulation
-from sfc_verify.scenario.fields import check_keys, text
+from sfc_verify.scenario.fields import LIMITS_DOC, check_keys, show, text
 from sfc_verify.scenario.sfc import parse_sfc
 from sfc_verify.scenario.trajectory import parse_trajectory
 from sfc_verify.simulation.spec import ControllerSpec, Experiment, PlantSpec, SimulationSpec
@@ -44,6 +44,15 @@ SECTIONS = {
     "simulation",
     "analysis",
 }
+
+#: Largest scenario file (bytes).
+MAX_SCENARIO_BYTES = 16 * 2**20
+#: Deepest nesting of tables and arrays (the top-level table is level 0, ``[sfc]`` level 1).
+MAX_NESTING = 32
+#: Every integer of a scenario is below 2**MAX_INTEGER_BITS in magnitude (fits in 64 bits).
+MAX_INTEGER_BITS = 63
+_NESTING_LIMIT = f"tables and arrays nest at most {MAX_NESTING} levels deep"
+_INTEGER_LIMIT = f"every integer of a scenario is below 2^{MAX_INTEGER_BITS} in magnitude"
 
 T = TypeVar("T")
 
@@ -128,19 +137,84 @@ def _parse(
         return exc
 
 
+def _limit(source: Path, where: str, problem: str, limit: str) -> LimitError:
+    return LimitError(source, where, problem, limit, f"fixed; see {LIMITS_DOC}")
+
+
 def _read(source: Path) -> dict[str, Any]:
+    """The TOML of ``source``, within the size and structure limits (:data:`MAX_SCENARIO_BYTES`,
+    :data:`MAX_NESTING`, :data:`MAX_INTEGER_BITS`)."""
     if not source.exists():
         raise InputError(source, "", "scenario file not found")
     if not source.is_file():
         raise InputError(source, "", "is not a file (a directory?)")
+    limit = f"a scenario file is at most {MAX_SCENARIO_BYTES // 2**20} MiB"
     try:
-        return tomllib.loads(source.read_text(encoding="utf-8"))
+        with source.open("rb") as f:  # read at most one byte past the limit (a growing file)
+            data = f.read(MAX_SCENARIO_BYTES + 1)
+        if len(data) > MAX_SCENARIO_BYTES:
+            size = max(source.stat().st_size, len(data))
+            raise _limit(source, "", f"the file is {size / 2**20:.1f} MiB", limit)
+        raw = tomllib.loads(data.decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(source, "", f"malformed TOML ({exc})") from None
     except UnicodeDecodeError:
         raise InputError(source, "", "not a UTF-8 text file") from None
     except OSError as exc:
         raise InputError(source, "", f"cannot be read ({exc.strerror})") from None
+    except RecursionError:  # tomllib recurses into inline arrays and tables
+        raise _limit(
+            source, "", "arrays or tables are nested too deeply to be read", _NESTING_LIMIT
+        ) from None
+    except ValueError as exc:  # tomllib: a decimal integer of more than 4300 digits
+        raise _limit(source, "", f"a number too long to be read ({exc})", _INTEGER_LIMIT) from None
+    _check_structure(raw, source)
+    return raw
+
+
+def _check_structure(raw: dict[str, Any], source: Path) -> None:
+    """Nesting depth and integer sizes of a parsed scenario, without recursion: a table 3000 deep
+    (``[a.a.a...]``, which tomllib reads without recursing) is refused here, and no later stage
+    (messages, the JSON record) meets an integer Python cannot print or a float cannot hold."""
+    stack: list[tuple[Any, str, int]] = [(raw, "", 0)]
+    while stack:
+        value, where, depth = stack.pop()
+        if isinstance(value, (dict, list)):
+            if depth > MAX_NESTING:
+                raise _limit(
+                    source,
+                    _cut(where),
+                    f"nested {_deepest(value, depth)} levels deep",
+                    _NESTING_LIMIT,
+                )
+            items = value.items() if isinstance(value, dict) else enumerate(value)
+            for k, v in items:
+                sub = (
+                    f"{where}[{k}]"
+                    if isinstance(value, list)
+                    else (f"{where}.{k}" if where else str(k))
+                )
+                stack.append((v, sub, depth + 1))
+        elif isinstance(value, int) and not isinstance(value, bool):
+            if not -(2**MAX_INTEGER_BITS) < value < 2**MAX_INTEGER_BITS:
+                raise _limit(source, _cut(where), f"{show(value)} is too large", _INTEGER_LIMIT)
+
+
+def _deepest(value: Any, depth: int) -> int:
+    """Depth of the deepest container under ``value`` (itself at ``depth``), iteratively."""
+    best = depth
+    stack = [(value, depth)]
+    while stack:
+        v, d = stack.pop()
+        best = max(best, d)
+        children = v.values() if isinstance(v, dict) else v if isinstance(v, list) else ()
+        stack.extend((c, d + 1) for c in children if isinstance(c, (dict, list)))
+    return best
+
+
+def _cut(where: str, width: int = 80) -> str:
+    """A key path short enough for a message (3000 levels of ``a.a.a`` are not)."""
+    return where if len(where) <= width else where[: width - 4] + " ..."
 
 
 def _urdf(raw: dict[str, Any], source: Path) -> Path:

@@ -34,7 +34,7 @@ import numpy as np
 
 from sfc_verify.errors import InputError
 from sfc_verify.fuzzy.spec import Membership, SFCInput, SFCJoint, SFCSpec, five_sets
-from sfc_verify.scenario.fields import choice
+from sfc_verify.scenario.fields import choice, number
 
 #: Units accepted for each quantity and their factor to SI/radians.
 ERROR_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
@@ -45,12 +45,7 @@ DEFUZZIFICATIONS = ("centre_average",)
 
 
 def _num(value: Any, source: Any, key: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(source, key, f"expected a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise InputError(source, key, f"{value!r} is not a finite number")
-    return x
+    return number(value, source, key)
 
 
 def _unit(table: dict, key: str, allowed: dict[str, float], source: Any) -> tuple[str, float]:

@@ -153,11 +153,12 @@ def _bad(raw, **edits):
         ({"output_unit": {"a": 1}}, "sfc.output_unit"),
         ({"inference": ["product"]}, "sfc.inference"),
         ({"rules": [[["NB"], "NB", "NS", "Z", "Z"]] + [["NB"] * 5] * 4}, "sfc.rules[0][0]"),
+        # (since issue 13 the scenario's magnitude limits name the first number beyond them)
         (
             {"joints__0__error_partition": [0, 1e-320, 2e-320, 3e-320]},
-            "sfc.joints[0].error_partition",
+            "sfc.joints[0].error_partition[1]",
         ),
-        ({"joints__0__output": [0.0, 1e308, 1.7e308]}, "sfc.joints[0].output"),
+        ({"joints__0__output": [0.0, 1e308, 1.7e308]}, "sfc.joints[0].output[1]"),
     ],
 )
 def test_bad_input_names_the_key(raw_sfc, edits, key):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 
 import pytest
 from hostile.hostile_support import (
@@ -24,10 +25,6 @@ from hostile.hostile_support import (
     write_scenario,
 )
 from toml_support import dumps
-
-#: Fixed in phase 2 of issue 13 (scenario/fields.py and scenario/load.py after the layout change);
-#: not strict meanwhile because some cases already pass. Removed when the limits land.
-PHASE2 = pytest.mark.xfail(reason="hostile, phase 2: scenario limits", strict=False)
 
 LEAVES = list(numeric_leaves(bundled_scenario()))
 INT_LEAVES = [(p, v) for p, v in LEAVES if isinstance(v, int)]
@@ -56,12 +53,15 @@ HUGE = {
     "int400": 10**400,
     "neg_int400": -(10**400),
     "int_2_1024": 2**1024,
+    "int_2_63": 2**63,
     "float1e300": 1e300,
     "neg_float1e300": -1e300,
+    "float1e13": 1e13,
+    "float1e-300": 1e-300,
+    "subnormal": 5e-324,
 }
 
 
-@PHASE2
 @pytest.mark.parametrize("value", sorted(HUGE))
 @pytest.mark.parametrize("leaf", LEAVES, ids=[path_id(p) for p, _ in LEAVES])
 def test_a_huge_number_anywhere(tmp_path, monkeypatch, leaf, value):
@@ -71,7 +71,39 @@ def test_a_huge_number_anywhere(tmp_path, monkeypatch, leaf, value):
     _check(tmp_path, doc, _last_key(leaf[0]))
 
 
-@PHASE2
+#: Where a giant integer literal is put: (pattern of the value to replace, what replaces it).
+GIANT_PLACES = {
+    "trajectory.a[0]": (r"(?m)^a = \[[^,]+", "a = [{v}"),
+    "pretrain.seed": (r"(?m)^seed = \S+", "seed = {v}"),
+    "sfc.joints.output[1]": (r"(?m)^(output = \[[^,]+, )[^,]+", r"\g<1>{v}"),
+}
+
+
+@pytest.mark.parametrize(
+    "literal", ["1" + "0" * 5000, "0x" + "f" * 5000, "0o" + "7" * 3000, "0b" + "1" * 70]
+)
+@pytest.mark.parametrize("place", sorted(GIANT_PLACES))
+def test_integers_too_long_to_print(tmp_path, monkeypatch, literal, place):
+    """Python cannot even print an integer of more than 4300 digits (tomllib cannot read one in
+    decimal): refused in one short line all the same."""
+    forbid_computation(monkeypatch)
+    pattern, replacement = GIANT_PLACES[place]
+    text = bundled_scenario_text()
+    new = re.sub(pattern, replacement.replace("{v}", literal), text, count=1)
+    assert new != text
+    line = _check(tmp_path, new, "; limit: ")
+    assert len(line) < 400
+
+
+@pytest.mark.parametrize("value", ["1e12", "-1e12", "1e-12", "0.0", "0"])
+def test_numbers_at_the_magnitude_limits_are_accepted(tmp_path, monkeypatch, value):
+    forbid_computation(monkeypatch)
+    doc = bundled_scenario()
+    doc["trajectory"]["c"][0] = float(value) if "." in value or "e" in value else int(value)
+    path = write_scenario(tmp_path, dumps(doc))
+    assert run_cli(["check", "--scenario", path]).rc == "computation"
+
+
 @pytest.mark.parametrize("key", ["w", "d", "c", "b", "a"])
 @pytest.mark.parametrize("value", [1e300, 1e200, 1e100, 1e30, 1e16])
 def test_trajectory_magnitudes_that_overflow_are_refused_before_computation(
@@ -82,7 +114,7 @@ def test_trajectory_magnitudes_that_overflow_are_refused_before_computation(
     forbid_computation(monkeypatch)
     doc = bundled_scenario()
     doc["trajectory"][key][0] = value
-    _check(tmp_path, doc, f"trajectory.{key}[0]", "limit")
+    _check(tmp_path, doc, f"trajectory.{key}[0]", "; limit: ")
 
 
 @pytest.mark.parametrize("value", sorted(HUGE))
@@ -99,7 +131,7 @@ def test_a_huge_number_on_the_command_line(monkeypatch, argv, value):
     if argv[0] == "model" and value == "neg_float1e300":
         pytest.skip("argparse reads -1e+300 after --q as an option (its documented rule)")
     run = run_cli([a.format(v=str(v) if isinstance(v, int) else repr(v)) for a in argv])
-    if isinstance(v, int) or run.rc not in (0, "computation"):
+    if (isinstance(v, int) and abs(v) > 1.8e308) or run.rc not in (0, "computation"):
         assert_one_line_error(run, argv[1].split("=")[0].split()[0])
 
 
@@ -124,7 +156,6 @@ def _nested(form: str, depth: int) -> str:
 FORMS = ["inline_array", "inline_table", "mixed", "header", "array_of_tables", "dotted_key"]
 
 
-@PHASE2
 @pytest.mark.parametrize("form", FORMS)
 @pytest.mark.parametrize("depth", [65, 300, 3000, 5000])
 def test_deep_nesting_is_refused_with_the_limit(tmp_path, monkeypatch, form, depth):
@@ -132,7 +163,27 @@ def test_deep_nesting_is_refused_with_the_limit(tmp_path, monkeypatch, form, dep
     text = bundled_scenario_text() + "\n" + _nested(form, depth)
     if form in ("inline_array", "inline_table", "mixed", "dotted_key"):  # a top-level key
         text = _nested(form, depth) + text
-    _check(tmp_path, text, "nested", "limit")
+    _check(tmp_path, text, "nested", "; limit: ")
+
+
+def test_a_deep_table_message_stays_short(tmp_path, monkeypatch):
+    forbid_computation(monkeypatch)
+    text = bundled_scenario_text() + "\n" + _nested("header", 3000)
+    line = _check(tmp_path, text, "nested 3000 levels deep", "limit: tables and arrays nest")
+    assert len(line) < 400
+
+
+def test_nesting_up_to_the_limit_is_read(tmp_path, monkeypatch):
+    """The document is level 0, ``x = [...]`` level 1: 32 brackets are read, 33 refused."""
+    from sfc_verify.scenario.load import MAX_NESTING
+
+    forbid_computation(monkeypatch)
+
+    def text(depth: int) -> str:
+        return "x = " + "[" * depth + "1" + "]" * depth + "\n" + bundled_scenario_text()
+
+    assert "; limit: " not in _check(tmp_path, text(MAX_NESTING), "unknown key")
+    _check(tmp_path, text(MAX_NESTING + 1), f"nested {MAX_NESTING + 1} levels deep", "; limit: ")
 
 
 @pytest.mark.parametrize("form", FORMS)
@@ -143,16 +194,15 @@ def test_moderate_nesting_is_judged_by_its_content(tmp_path, monkeypatch, form):
     if form in ("inline_array", "inline_table", "mixed", "dotted_key"):
         text = _nested(form, 10) + text
     line = _check(tmp_path, text, "unknown key")
-    assert "limit" not in line
+    assert "; limit: " not in line
 
 
-@PHASE2
 # -- size and kind of file
 # ---------------------------------------------------------------------------------
 def test_a_huge_file_is_refused_without_being_parsed(tmp_path, monkeypatch):
     forbid_computation(monkeypatch)
     text = bundled_scenario_text() + ("# padding " + "x" * 90 + "\n") * 200_000  # 20 MB
-    _check(tmp_path, text, "limit", "MiB")
+    _check(tmp_path, text, "; limit: ", "MiB")
 
 
 @pytest.mark.parametrize(
