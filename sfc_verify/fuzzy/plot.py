@@ -10,6 +10,7 @@ import numpy as np
 
 from sfc_verify.fuzzy.evaluate import phi
 from sfc_verify.fuzzy.spec import SFCJoint
+from sfc_verify.outdir import atomic_file
 
 _TO_USER = {"deg": 180.0 / math.pi, "rad": 1.0, "deg/s": 180.0 / math.pi, "rad/s": 1.0}
 
@@ -59,9 +60,9 @@ def plot_control_surface(
     ax2.set_ylabel(f"dq~ [{rate_unit}]")
     ax2.set_title("top view (lines: partition breakpoints)")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_file(path) as tmp:  # never a half-written PNG, even after a kill
+            fig.savefig(tmp, dpi=110, format="png")
+    finally:
+        plt.close(fig)
     return path

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sfc_verify.outdir import atomic_file
+
 LABELS = {"pd-ff": "PD+FF", "sfc-ff": "SFC+FF", "sfc-nn": "SFC+ANN"}
 
 
@@ -38,7 +40,8 @@ def plot_result(result, out_dir: str | Path) -> list[Path]:
             ax.legend(fontsize=8)
             fig.tight_layout()
             p = out / f"sim_{kind}_joint{i + 1}.png"
-            fig.savefig(p)
+            with atomic_file(p) as tmp:  # never a half-written PNG
+                fig.savefig(tmp)
             plt.close(fig)
             paths.append(p)
     if "sfc-nn" in runs:
@@ -53,7 +56,8 @@ def plot_result(result, out_dir: str | Path) -> list[Path]:
         ax.legend(fontsize=8)
         fig.tight_layout()
         p = out / "sim_weight_norms.png"
-        fig.savefig(p)
+        with atomic_file(p) as tmp:  # never a half-written PNG
+            fig.savefig(tmp)
         plt.close(fig)
         paths.append(p)
     return paths

@@ -201,3 +201,31 @@ def test_good_output_folders_reach_the_analysis(tmp_path, monkeypatch, kind):
         out.symlink_to(tmp_path / "real")
     run = run_cli(["report", "--out", out])
     assert run.rc == "computation", run.err
+
+
+def test_an_interrupted_sfc_plot_leaves_the_previous_pngs_whole(tmp_path, monkeypatch):
+    """``sfc --plot``: a Ctrl-C while a PNG is written leaves the previous PNG as it was and no
+    partial or hidden file (each PNG is written beside its place and renamed in)."""
+    from matplotlib.figure import Figure
+
+    out = tmp_path / "plots"
+    out.mkdir()
+    previous = out / "sfc_surface_joint1.png"
+    previous.write_bytes(b"\x89PNG previous")
+    (out / ".sfc-verify-sfc_surface_joint2.png.new.dead").mkdir()  # a killed run's leftover
+    real = Figure.savefig
+
+    def interrupted(self, fname, *a, **k):
+        Path(fname).write_bytes(b"\x89PNG half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Figure, "savefig", interrupted)
+    run = run_cli(["sfc", "--plot", out])
+    assert run.rc == 130 and run.err.splitlines()[-1] == "sfc-verify: interrupted"
+    assert sorted(p.name for p in out.iterdir()) == ["sfc_surface_joint1.png"]
+    assert previous.read_bytes() == b"\x89PNG previous"
+    monkeypatch.setattr(Figure, "savefig", real)
+    assert run_cli(["sfc", "--plot", out]).rc == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["sfc_surface_joint1.png", "sfc_surface_joint2.png"]
+    assert previous.read_bytes().startswith(b"\x89PNG\r\n")
