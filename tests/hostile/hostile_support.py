@@ -80,10 +80,8 @@ _HEAVY = ("robot_constants", "run_scenario")
 def _all_modules() -> list[Any]:
     mods = []
     for info in pkgutil.walk_packages(sfc_verify.__path__, "sfc_verify."):
-        if info.name.startswith(("sfc_verify.urdf", "sfc_verify.sim")) or info.name.endswith(
-            "__main__"
-        ):
-            continue
+        if info.name.endswith("__main__") or info.name.split(".")[1] in ("urdf", "sim"):
+            continue  # the entry point runs the CLI; urdf/ and sim/ are data
         try:
             mods.append(importlib.import_module(info.name))
         except ImportError:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import subprocess
 import time
@@ -194,6 +195,21 @@ def test_nothing_non_finite_is_certified(change):
 # -- studies: the JIT
 # ---------------------------------------------------------------------------------
 SIMULATE = ["simulate", "--controller", "pd-ff"]
+
+
+@STUDIES
+@pytest.mark.parametrize("key", ["iterations"])
+def test_pretraining_work_is_bounded(tmp_path, monkeypatch, key):
+    """A resource bomb the QA pass did not cover: ``[controllers.sfc_nn.pretrain].iterations`` has
+    no upper bound (samples, hidden neurons and steps have one): 10^12 Levenberg-Marquardt
+    iterations are accepted, and the pre-training then ends in an OverflowError inside SciPy's
+    MINPACK (a C int); 10^9 would run for days."""
+    from hostile.hostile_support import bundled_scenario_text, forbid_computation, write_scenario
+
+    forbid_computation(monkeypatch)
+    text = re.sub(rf"(?m)^{key} = \S+", f"{key} = {10**12}", bundled_scenario_text(), count=1)
+    run = run_cli(["simulate", "--scenario", write_scenario(tmp_path, text)])
+    assert_one_line_error(run, key)
 
 
 @STUDIES

@@ -105,3 +105,31 @@ def test_a_signal_at_each_stage_of_a_report(tmp_path, monkeypatch, verification,
         assert stderr.splitlines()[-1] == f"sfc-verify: {word}"
     assert hidden_leftovers(tmp_path) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+@pytest.mark.slow
+def test_two_reports_into_one_folder_at_once(tmp_path):
+    """Two real runs racing for the same --out: both succeed, the folder ends as one complete
+    report (the last swap wins), nothing is left beside it."""
+    out = tmp_path / "rep"
+    _previous_report(out)
+    procs = [
+        subprocess.Popen(
+            cli_command("report", "--no-simulate", "--out", out),
+            cwd=tmp_path,
+            env=cli_env(),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
+    results = [p.communicate(timeout=300) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], [e for _, e in results]
+    files = tree(out)
+    assert "figures/sim_error_joint1.png" not in files  # nothing of the previous report
+    assert {"sfc-verify-report.md", "sfc-verify-report.tex", "sfc-verify-report.json"} <= set(files)
+    import json
+
+    json.loads(files["sfc-verify-report.json"])
+    assert hidden_leftovers(tmp_path) == []
