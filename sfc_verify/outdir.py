@@ -365,7 +365,9 @@ def _fsync_dir(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def replacing_dir(target: str | Path) -> Iterator[Path]:
+def replacing_dir(
+    target: str | Path, recheck: Callable[[Path], None] | None = None
+) -> Iterator[Path]:
     """Build the new content of the folder ``target`` and swap it in atomically.
 
     Yields an empty folder beside ``target`` (resolved: when ``target`` is a symlink to a folder,
@@ -373,6 +375,10 @@ def replacing_dir(target: str | Path) -> Iterator[Path]:
     ``target`` with one atomic exchange and the previous content is removed; when it raises
     (including KeyboardInterrupt), the new content is removed, any folder created for it too, and
     ``target`` is untouched. Leftovers of killed runs beside ``target`` are removed first.
+
+    ``recheck(target)`` runs just before the swap, under the lock, when ``target`` exists: it
+    raises (an InputError) when the folder changed during the run in a way that forbids replacing
+    it (a user's file put there meanwhile is never removed by the swap).
     """
     real = Path(os.path.realpath(target))
     parent = real.parent
@@ -387,6 +393,8 @@ def replacing_dir(target: str | Path) -> Iterator[Path]:
                 old_mode = stat.S_IMODE(os.stat(real).st_mode)
             os.chmod(build, old_mode if old_mode is not None else _default_dir_mode())
             with _parent_lock(parent):
+                if recheck is not None and os.path.lexists(real):
+                    recheck(real)
                 previous = _commit(build, real)
             committed = True
             _fsync_dir(parent)

@@ -244,8 +244,17 @@ def write_report(verification: Verification, out_dir: str | Path, pdf: bool = Fa
         ) from None
 
 
+def _recheck(folder: Path) -> None:
+    """Before the swap: the folder still holds only a report (nothing put there meanwhile)."""
+    if not folder.is_dir() or folder.is_symlink():
+        raise InputError(folder, "--out", "was replaced by something else during the run")
+    problem = foreign_entry(folder)
+    if problem:
+        raise InputError(folder, "--out", f"changed during the run: {problem}")
+
+
 def _write(verification: Verification, out_dir: Path, pdf: bool) -> list[Path]:
-    with replacing_dir(out_dir) as tmpd:
+    with replacing_dir(out_dir, recheck=_recheck) as tmpd:
         figures = make_figures(verification, tmpd)
         rec = verification.record
         doc = build_document(rec, figures)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -150,6 +151,34 @@ def test_a_failed_or_interrupted_write_leaves_the_target_as_it_was(
         assert hidden_leftovers(out.parent) == []
     else:  # nothing created at all, not even the parents
         assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize("change", ["file_added", "replaced_by_file"])
+def test_a_folder_changed_during_the_run_is_not_swapped_away(
+    tmp_path, monkeypatch, verification, change
+):
+    """A user's file put into --out while the report is built is never removed by the swap."""
+    serve_verification(monkeypatch, verification)
+    out = tmp_path / "rep"
+    _previous_full_report(out)
+    real = render.make_figures
+
+    def meanwhile(v, folder):
+        if change == "file_added":
+            (out / "notes.txt").write_text("mine")
+        else:
+            shutil.rmtree(out)
+            out.write_text("mine")
+        return real(v, folder)
+
+    substitute(monkeypatch, real, meanwhile)
+    before = tree(out) if out.is_dir() else None
+    assert_one_line_error(run_cli(["report", "--out", out]), "--out", "during the run")
+    if change == "file_added":
+        assert tree(out) == {**before, "notes.txt": b"mine"}  # the previous report, and the file
+    else:
+        assert out.read_text() == "mine"
+    assert hidden_leftovers(tmp_path) == []
 
 
 def test_interrupt_in_the_analysis_exits_130_and_writes_nothing(tmp_path, monkeypatch):
