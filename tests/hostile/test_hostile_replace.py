@@ -322,7 +322,7 @@ def _check_crash_results(rows: list[dict], old: dict, mode: str) -> None:
 
 @pytest.mark.parametrize("mode", ["exchange", "fallback"])
 @pytest.mark.parametrize("previous", [True, False])
-def test_a_kill_before_any_operation_leaves_old_or_new(tmp_path, mode, previous):
+def test_a_kill_before_any_operation_leaves_old_or_new(tmp_path, record_property, mode, previous):
     template = tmp_path / "template"
     old = _previous_full_report(template) if previous else {}
     old = {k: hashlib.sha256(v).hexdigest() for k, v in old.items()}
@@ -332,10 +332,11 @@ def test_a_kill_before_any_operation_leaves_old_or_new(tmp_path, mode, previous)
     ops = rows[0]["ops"]
     assert len(rows) == ops + 1 and ops >= 20  # every operation was a kill point
     _check_crash_results(rows, old, mode)
+    record_property("kill_points", ops)
 
 
 @pytest.mark.parametrize("previous", [True, False])
-def test_a_kill_before_any_operation_of_a_single_file_write(tmp_path, previous):
+def test_a_kill_before_any_operation_of_a_single_file_write(tmp_path, record_property, previous):
     """``atomic_file`` (the PNGs of ``sfc --plot`` and ``simulate --plots``)."""
     template = tmp_path / "old.png"
     template.write_bytes(b"old picture")
@@ -345,6 +346,7 @@ def test_a_kill_before_any_operation_of_a_single_file_write(tmp_path, previous):
     rows = _driver("file", work / "plot.png", "all", "exchange", template if previous else None)
     assert rows[0]["ops"] >= 5
     _check_crash_results(rows, old, "exchange")
+    record_property("kill_points", len(rows) - 1)
 
 
 # -- single files
@@ -382,7 +384,7 @@ def test_atomic_file_refuses_a_folder_in_the_way(tmp_path):
 
 
 @pytest.mark.slow
-def test_kills_during_the_real_report_writer(tmp_path):
+def test_kills_during_the_real_report_writer(tmp_path, record_property):
     """The real writer (figures, Markdown, LaTeX, JSON) killed before every 8th of its operations
     and before each of the last 12 (about 20 kills, 1-2 s each)."""
     mode = "exchange"
@@ -393,6 +395,7 @@ def test_kills_during_the_real_report_writer(tmp_path):
     rows = _driver("report", work / "rep", "sample", mode, template)
     assert rows[0]["ops"] > 30 and len(rows) > 15
     _check_crash_results(rows, old, mode)
+    record_property("kill_points", len(rows) - 1)
 
 
 _FAKE_PDFLATEX = {
