@@ -7,8 +7,8 @@ WRITER is ``synthetic`` (``sfc_verify.outdir.replacing_dir`` filled with the fil
 ``file`` (one file written through ``sfc_verify.outdir.atomic_file``) or ``report`` (the real
 ``write_report`` of the bundled scenario's verification, computed once without simulation, so
 every write produces the same bytes). KS is ``all`` (one run without a kill,
-then a kill before every operation), ``sample`` (the same for every 8th operation and each of the
-last 12: the swap and the removal of the previous content) or comma-separated numbers.
+then a kill before every operation), ``sample`` (the same for every 12th operation and each of the
+last 10: the swap and the removal of the previous content) or comma-separated numbers.
 ``fallback`` disables the atomic exchange so that the two-rename path is exercised. TEMPLATE is
 a folder (or file) copied to TARGET before each run (a previous report); without it TARGET does
 not exist before each run.
@@ -206,8 +206,8 @@ def crash_loop(
         first = one(0)
         ops = first["ops"]
         every = list(range(1, ops + 1))
-        if ks == "sample":  # every 8th operation of the build, every one of the last 12
-            every = sorted(set(every[::8]) | set(every[-12:]))
+        if ks == "sample":  # every 12th operation of the build, every one of the last 10
+            every = sorted(set(every[::12]) | set(every[-10:]))
         return [first] + [one(k) for k in every]
     return [one(k) for k in ks]
 

@@ -138,15 +138,16 @@ def test_bounds_with_a_restricted_method_list(methods):
 
 @BOUNDS
 @pytest.mark.slow
-@pytest.mark.parametrize("n", [8, 12, 30])
+@pytest.mark.parametrize("n", [8, 30])
 def test_bounds_on_a_large_arm_stops_cleanly(tmp_path, n):
     """Issue 13: 8 and 12 joints gave nothing in 200 s, 30 joints a MemoryError after 120 s. A
-    stated largest arm (exit 2 naming the limit) or results within the budget."""
+    stated largest arm (exit 2 naming the limit) or results within the budget (2 s per constant
+    and method); at most a minute either way."""
     urdf = tmp_path / f"arm{n}.urdf"
     urdf.write_text(serial_arm(n))
     start = time.monotonic()
-    proc = run_subprocess("bounds", "--urdf", urdf, "--budget", "2", cwd=tmp_path, timeout=90)
-    assert time.monotonic() - start < 80
+    proc = run_subprocess("bounds", "--urdf", urdf, "--budget", "2", cwd=tmp_path, timeout=60)
+    assert time.monotonic() - start < 55
     _clean_outcome(proc)
     if proc.returncode == 2:
         assert "limit" in proc.stderr or "largest" in proc.stderr

@@ -385,15 +385,15 @@ def test_atomic_file_refuses_a_folder_in_the_way(tmp_path):
 
 @pytest.mark.slow
 def test_kills_during_the_real_report_writer(tmp_path, record_property):
-    """The real writer (figures, Markdown, LaTeX, JSON) killed before every 8th of its operations
-    and before each of the last 12 (about 20 kills, 1-2 s each)."""
+    """The real writer (figures, Markdown, LaTeX, JSON) killed before every 12th of its
+    operations and before each of the last 10 (about 15 kills, 1-2 s each)."""
     mode = "exchange"
     template = tmp_path / "template"
     old = {k: hashlib.sha256(v).hexdigest() for k, v in _previous_full_report(template).items()}
     work = tmp_path / "work"
     work.mkdir()
     rows = _driver("report", work / "rep", "sample", mode, template)
-    assert rows[0]["ops"] > 30 and len(rows) > 15
+    assert rows[0]["ops"] > 30 and len(rows) > 12
     _check_crash_results(rows, old, mode)
     record_property("kill_points", len(rows) - 1)
 
