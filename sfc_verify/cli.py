@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import importlib
 import os
 import signal
@@ -29,7 +30,7 @@ import sys
 from collections.abc import Iterator, Sequence
 
 from sfc_verify import __version__
-from sfc_verify.errors import InputError
+from sfc_verify.errors import InputError, one_line
 
 #: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
 #: ``register`` sets ``func`` (args -> exit code) on its parser.
@@ -99,6 +100,11 @@ def _signals() -> Iterator[None]:
             signal.signal(sig, handler)
 
 
+#: errno values that mean "the output could not be written" (not a bug): full disk, quota, file
+#: too large, I/O error.
+_WRITE_FAILURES = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO}
+
+
 def _stdout_closed() -> int:
     """The reader of stdout went away (``sfc-verify ... | head``): stop quietly, 128 + SIGPIPE."""
     with contextlib.suppress(OSError):  # no second BrokenPipeError when Python flushes at exit
@@ -115,6 +121,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     exit 130, SIGTERM ``sfc-verify: terminated`` and 143, after the clean-up of whatever the
     command had started (no half-written output is left: see :mod:`sfc_verify.outdir`).
     """
+    for stream in (sys.stdout, sys.stderr):  # a terminal that cannot show "—" or "γ": escape it
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):
+                reconfigure(errors="backslashreplace")
     try:
         with _signals():
             parser = build_parser()
@@ -138,6 +149,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 128 + signal.SIGINT
     except BrokenPipeError:
         return _stdout_closed()
+    except OSError as exc:
+        if exc.errno not in _WRITE_FAILURES:
+            raise
+        # a full disk or an I/O error while writing (stdout redirected to a file, a cache, ...)
+        print(f"sfc-verify: error: writing failed: {one_line(str(exc))}", file=sys.stderr)
+        _stdout_closed()  # no second error when Python flushes stdout at exit
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
