@@ -92,7 +92,7 @@ def check_output_dir(path: str | Path, option: str) -> Path:
     out = Path(path)
     if str(path).strip() == "":
         raise InputError(option, "", "the output folder is empty")
-    full = Path(os.path.abspath(out))
+    full = Path.cwd() / out  # not normalised: ".." after a symlink is what the kernel follows
     prefix = Path(full.anchor)
     for part in full.parts[1:]:
         prefix = prefix / part

@@ -47,6 +47,11 @@ def _make(kind: str, root: Path) -> tuple[Path, str]:
     if kind == "loop_ancestor":
         (root / "link").symlink_to("link")
         return root / "link" / "sub" / "deeper", "symlink loop"
+    if kind == "dotdot_after_symlink":  # link/.. is the link's parent, not root
+        (root / "a" / "b").mkdir(parents=True)
+        (root / "link").symlink_to(root / "a" / "b")
+        (root / "a" / "dang").symlink_to(root / "nowhere")
+        return root / "link" / ".." / "dang" / "x", "dangling symlink"
     if kind == "symlink_to_file":
         (root / "f").write_text("x")
         (root / "out").symlink_to(root / "f")
@@ -66,6 +71,7 @@ KINDS = [
     "loop_pair",
     "dangling_ancestor",
     "loop_ancestor",
+    "dotdot_after_symlink",
     "symlink_to_file",
     "file",
     "file_ancestor",
