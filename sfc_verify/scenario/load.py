@@ -142,40 +142,57 @@ def _limit(source: Path, where: str, problem: str, limit: str) -> LimitError:
 
 
 def _read(source: Path) -> dict[str, Any]:
-    """The TOML of ``source``, within the size and structure limits (:data:`MAX_SCENARIO_BYTES`,
-    :data:`MAX_NESTING`, :data:`MAX_INTEGER_BITS`)."""
+    """The TOML of the file ``source`` (see :func:`parse_toml`); read at most one byte past the
+    size limit (a growing file, a device)."""
     if not source.exists():
         raise InputError(source, "", "scenario file not found")
     if not source.is_file():
         raise InputError(source, "", "is not a file (a directory?)")
-    limit = f"a scenario file is at most {MAX_SCENARIO_BYTES // 2**20} MiB"
     try:
-        with source.open("rb") as f:  # read at most one byte past the limit (a growing file)
+        with source.open("rb") as f:
             data = f.read(MAX_SCENARIO_BYTES + 1)
-        if len(data) > MAX_SCENARIO_BYTES:
-            size = max(source.stat().st_size, len(data))
-            raise _limit(source, "", f"the file is {size / 2**20:.1f} MiB", limit)
-        raw = tomllib.loads(data.decode("utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, "", f"malformed TOML ({exc})") from None
-    except UnicodeDecodeError:
-        raise InputError(source, "", "not a UTF-8 text file") from None
     except OSError as exc:
         raise InputError(source, "", f"cannot be read ({exc.strerror})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(source, "", "not a UTF-8 text file") from None
+    return parse_toml(text, source, size=max(len(data), source.stat().st_size))
+
+
+def parse_toml(text: str, source: Path, size: int | None = None) -> dict[str, Any]:
+    """Scenario TOML text -> tables, within the size and structure limits
+    (:data:`MAX_SCENARIO_BYTES`, :data:`MAX_NESTING`, :data:`MAX_INTEGER_BITS`); ``size`` is the
+    file's size in bytes when known. Every way into a scenario (a file, TOML text) goes through
+    here; a table given as a dict goes through :func:`check_structure`."""
+    size = len(text.encode("utf-8", "surrogatepass")) if size is None else size
+    if size > MAX_SCENARIO_BYTES:
+        raise _limit(
+            source,
+            "",
+            f"the file is {size / 2**20:.1f} MiB",
+            f"a scenario file is at most {MAX_SCENARIO_BYTES // 2**20} MiB",
+        )
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, "", f"malformed TOML ({exc})") from None
     except RecursionError:  # tomllib recurses into inline arrays and tables
         raise _limit(
             source, "", "arrays or tables are nested too deeply to be read", _NESTING_LIMIT
         ) from None
     except ValueError as exc:  # tomllib: a decimal integer of more than 4300 digits
         raise _limit(source, "", f"a number too long to be read ({exc})", _INTEGER_LIMIT) from None
-    _check_structure(raw, source)
+    check_structure(raw, source)
     return raw
 
 
-def _check_structure(raw: dict[str, Any], source: Path) -> None:
+def check_structure(raw: dict[str, Any], source: Path) -> None:
     """Nesting depth and integer sizes of a parsed scenario, without recursion: a table 3000 deep
     (``[a.a.a...]``, which tomllib reads without recursing) is refused here, and no later stage
-    (messages, the JSON record) meets an integer Python cannot print or a float cannot hold."""
+    (messages, the JSON record) meets an integer Python cannot print or a float cannot hold.
+    A table that contains itself (possible in a dict given through the Python API) ends at the
+    depth limit."""
     stack: list[tuple[Any, str, int]] = [(raw, "", 0)]
     while stack:
         value, where, depth = stack.pop()
@@ -201,11 +218,16 @@ def _check_structure(raw: dict[str, Any], source: Path) -> None:
 
 
 def _deepest(value: Any, depth: int) -> int:
-    """Depth of the deepest container under ``value`` (itself at ``depth``), iteratively."""
+    """Depth of the deepest container under ``value`` (itself at ``depth``), iteratively; each
+    container is visited once (a table that contains itself is not followed round)."""
     best = depth
     stack = [(value, depth)]
+    seen: set[int] = set()
     while stack:
         v, d = stack.pop()
+        if id(v) in seen:
+            continue
+        seen.add(id(v))
         best = max(best, d)
         children = v.values() if isinstance(v, dict) else v if isinstance(v, list) else ()
         stack.extend((c, d + 1) for c in children if isinstance(c, (dict, list)))
@@ -238,6 +260,7 @@ def _urdf(raw: dict[str, Any], source: Path) -> Path:
 def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
     """Parse a scenario already read from TOML (``source``: its file, for messages and relative
     paths)."""
+    check_structure(raw, source)  # (again, cheap) for a table that did not come from parse_toml
     if not raw:
         raise InputError(
             source, "", "the scenario is empty (needs schema, [robot] and [trajectory])"

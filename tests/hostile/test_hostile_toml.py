@@ -257,3 +257,26 @@ def test_integer_fields_refuse_floats_and_negative_huge_values(tmp_path, monkeyp
     doc = copy.deepcopy(bundled_scenario())
     set_at(doc, leaf[0], -(2**70))
     _check(tmp_path, doc, _last_key(leaf[0]))
+
+
+@pytest.mark.parametrize("kind", ["self_containing", "huge_int", "deep"])
+def test_tables_given_as_dicts_get_the_same_limits(tmp_path, kind):
+    """The Python API may hand over a dict instead of a file: the structure limits apply too (a
+    dict that contains itself ends at the depth limit instead of looping)."""
+    from sfc_verify.errors import LimitError
+    from sfc_verify.scenario.load import scenario_from_table
+
+    doc = bundled_scenario()
+    if kind == "self_containing":
+        doc["x"] = {}
+        doc["x"]["y"] = doc["x"]
+    elif kind == "huge_int":
+        doc["trajectory"]["a"][0] = 10**400
+    else:
+        deep: list = []
+        doc["x"] = deep
+        for _ in range(100):
+            deep.append([])
+            deep = deep[0]
+    with pytest.raises(LimitError):
+        scenario_from_table(doc, tmp_path / "api.toml")
