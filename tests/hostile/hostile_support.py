@@ -55,6 +55,15 @@ def run_cli(argv: list[str]) -> Run:
     return Run(rc, out.getvalue(), err.getvalue())
 
 
+def unwarned(stderr: str) -> list[str]:
+    """The lines of ``stderr`` other than ``sfc-verify: warning: ...`` (legal but suspicious
+    input is reported before the outcome); each must itself be an ``sfc-verify:`` line."""
+    lines = stderr.splitlines()
+    stray = [x for x in lines if not x.startswith("sfc-verify: ")]
+    assert not stray, f"lines that are not sfc-verify messages: {stray!r} in {stderr!r}"
+    return [x for x in lines if not x.startswith("sfc-verify: warning: ")]
+
+
 def assert_one_line_error(run: Run, *fragments: str) -> str:
     """Exit 2, no traceback, and every problem on one line of its own: each stderr line is an
     ``sfc-verify: ...`` line (an error, or a warning printed before it), at least one is

@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 
 import pytest
-from hostile.hostile_support import assert_one_line_error, forbid_computation, run_cli
+from hostile.hostile_support import assert_one_line_error, forbid_computation, run_cli, unwarned
 
 from sfc_verify.report.render import REPORT_FILES
 
@@ -227,7 +227,7 @@ def test_an_interrupted_sfc_plot_leaves_the_previous_pngs_whole(tmp_path, monkey
 
     monkeypatch.setattr(Figure, "savefig", interrupted)
     run = run_cli(["sfc", "--plot", out])
-    assert run.rc == 130 and run.err.splitlines()[-1] == "sfc-verify: interrupted"
+    assert run.rc == 130 and unwarned(run.err)[-1] == "sfc-verify: interrupted"
     assert sorted(p.name for p in out.iterdir()) == ["sfc_surface_joint1.png"]
     assert previous.read_bytes() == b"\x89PNG previous"
     monkeypatch.setattr(Figure, "savefig", real)

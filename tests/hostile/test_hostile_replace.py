@@ -27,6 +27,7 @@ from hostile.hostile_support import (
     serve_verification,
     substitute,
     tree,
+    unwarned,
 )
 
 from sfc_verify import outdir
@@ -145,7 +146,7 @@ def test_a_failed_or_interrupted_write_leaves_the_target_as_it_was(
             if failure == "sigterm"
             else (130, "sfc-verify: interrupted")
         )
-        assert (run.rc, run.err.strip()) == expected
+        assert (run.rc, unwarned(run.err)[-1]) == expected
     assert tree(out) == old
     if previous:
         assert hidden_leftovers(out.parent) == []
@@ -189,7 +190,7 @@ def test_interrupt_in_the_analysis_exits_130_and_writes_nothing(tmp_path, monkey
 
     substitute(monkeypatch, verify_function(), interrupted)
     run = run_cli(["report", "--out", tmp_path / "rep"])
-    assert run.rc == 130 and run.err == "sfc-verify: interrupted\n"
+    assert run.rc == 130 and unwarned(run.err) == ["sfc-verify: interrupted"]
     assert list(tmp_path.iterdir()) == []
 
 
@@ -422,7 +423,7 @@ def test_a_failing_pdflatex_is_one_line_exit_3_and_changes_nothing(
     old = _previous_full_report(out)
     run = run_cli(["report", "--pdf", "--out", out])
     assert run.rc == 3
-    lines = run.err.splitlines()
+    lines = unwarned(run.err)
     assert len(lines) == 1 and lines[0].startswith("sfc-verify: error: pdflatex ")
     expected = {
         "error": "Undefined control sequence. (at l.16 \\maketitle)",

@@ -102,7 +102,7 @@ def test_a_signal_at_each_stage_of_a_report(tmp_path, monkeypatch, verification,
         # shows 130 either way.
         codes = (code, -signal.SIGINT) if sig == "SIGINT" and stage == "start-up" else (code,)
         assert proc.returncode in codes, stderr
-        assert stderr.splitlines()[-1] == f"sfc-verify: {word}"
+        assert stderr.splitlines()[-1] == f"sfc-verify: {word}"  # after progress and warnings
     assert hidden_leftovers(tmp_path) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
 

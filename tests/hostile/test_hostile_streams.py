@@ -8,7 +8,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from hostile.hostile_support import cli_command, cli_env
+from hostile.hostile_support import cli_command, cli_env, unwarned
 
 COMMANDS = [["model", "--json"], ["model"], ["sfc"]]
 
@@ -27,7 +27,7 @@ def test_output_into_a_full_disk(tmp_path, argv):
             timeout=120,
         )
     assert proc.returncode == 2
-    assert proc.stderr.splitlines() == [
+    assert unwarned(proc.stderr) == [
         "sfc-verify: error: writing failed: [Errno 28] No space left on device"
     ]
 
