@@ -127,3 +127,28 @@ def test_control_characters_in_the_scenario_name_reach_no_report_raw(tmp_path):
     tex = (out / "sfc-verify-report.tex").read_text()
     assert "\x1b" not in tex and "\\input{/etc" not in tex
     assert (out / "sfc-verify-report.pdf").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("name", ["newline", "cr", "tab"])
+def test_warnings_about_a_hostile_joint_name_stay_on_their_lines(tmp_path, monkeypatch, name):
+    """A legal arm whose joint 2 is named with a line break, under the bundled scenario (whose
+    trajectory exceeds joint 2's velocity limit: a warning names the joint). Every line on stderr
+    is an ``sfc-verify:`` message, warnings included."""
+    from hostile.hostile_support import unwarned
+
+    forbid_computation(monkeypatch)
+    ref = {"newline": "&#10;", "cr": "&#13;", "tab": "&#9;"}[name]
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(bundled_urdf_text().replace('name="joint2"', f'name="joint{ref}2"', 1))
+    text = re.sub(
+        r'(?m)^urdf = ".*?"', lambda _m: f'urdf = "{urdf.as_posix()}"', bundled_scenario_text()
+    )
+    for argv in (
+        ["model", "--urdf", urdf],
+        ["check", "--scenario", write_scenario(tmp_path, text)],
+    ):
+        run = run_cli(argv)
+        assert run.rc in (0, "computation"), run.err
+        unwarned(run.err)  # raises on a line that is not an sfc-verify message (a raw newline)
+        if name != "newline":
+            assert HOSTILE[name][0] not in run.err
