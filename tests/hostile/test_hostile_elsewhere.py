@@ -149,8 +149,8 @@ def test_bounds_on_a_large_arm_stops_cleanly(tmp_path, n):
     proc = run_subprocess("bounds", "--urdf", urdf, "--budget", "2", cwd=tmp_path, timeout=60)
     assert time.monotonic() - start < 55
     _clean_outcome(proc)
-    if proc.returncode == 2:
-        assert "limit" in proc.stderr or "largest" in proc.stderr
+    if proc.returncode == 2:  # the limit stated: "at most N joints", "largest arm", "limit"
+        assert any(w in proc.stderr for w in ("at most", "largest", "limit")), proc.stderr
 
 
 def _robot_and_trajectory(**changes):
