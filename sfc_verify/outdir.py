@@ -165,6 +165,58 @@ def check_replaceable_dir(
     return out
 
 
+def only_entries(files: tuple[str, ...], figures: str, what: str) -> Callable[[Path], str | None]:
+    """The rule of a folder replaced as a whole by a writer (``what``, e.g. "a report") that
+    writes exactly ``files`` and PNGs into the folder ``figures``: the returned function says why
+    an existing folder holds something else (another file, a ``figures`` file, a folder named like
+    one of ``files``, a symlink, a non-PNG in ``figures/``), or returns None."""
+    note = (
+        f"{what} replaces the whole folder, so --out must be a new or empty folder or one that "
+        f"holds only a previous {what.split()[-1]}"
+    )
+
+    def foreign(folder: Path) -> str | None:
+        for entry in sorted(os.scandir(folder), key=lambda e: e.name):
+            name = entry.name
+            if name in files:
+                if entry.is_symlink() or not entry.is_file():
+                    kind = "a folder" if entry.is_dir() else "not a regular file"
+                    return f"{name!r} in it is {kind} ({what} writes a file of that name); {note}"
+            elif name == figures:
+                if entry.is_symlink() or not entry.is_dir():
+                    return (
+                        f"{name!r} in it is not a folder ({what} writes its figures into a "
+                        f"folder {name!r}); {note}"
+                    )
+                for fig in sorted(os.scandir(entry.path), key=lambda e: e.name):
+                    if fig.is_symlink() or not fig.is_file() or not fig.name.endswith(".png"):
+                        return (
+                            f"'{name}/{fig.name}' is not a figure {what} writes (PNG files "
+                            f"only); {note}"
+                        )
+            else:
+                return f"it holds {name!r}, which is not part of {what}; {note}"
+        return None
+
+    return foreign
+
+
+def recheck_entries(
+    foreign: Callable[[Path], str | None], option: str = "--out"
+) -> Callable[[Path], None]:
+    """A ``recheck`` for :func:`replacing_dir`: the folder still holds only what ``foreign``
+    allows (nothing was put there during the run)."""
+
+    def recheck(folder: Path) -> None:
+        if not folder.is_dir() or folder.is_symlink():
+            raise InputError(folder, option, "was replaced by something else during the run")
+        problem = foreign(folder)
+        if problem:
+            raise InputError(folder, option, f"changed during the run: {problem}")
+
+    return recheck
+
+
 # -- atomic replacement of a folder
 # -------------------------------------------------------------------------
 def _exchange(a: Path, b: Path) -> bool:

@@ -6,14 +6,18 @@ same :class:`~sfc_verify.report.document.Document`).
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 from pathlib import Path
 
 from sfc_verify import jsonout
 from sfc_verify.errors import InputError, one_line
-from sfc_verify.outdir import check_replaceable_dir, replacing_dir
+from sfc_verify.outdir import (
+    check_replaceable_dir,
+    only_entries,
+    recheck_entries,
+    replacing_dir,
+)
 from sfc_verify.record import Verification
 from sfc_verify.report.blocks import Document, Figure, Math, Para, Table
 from sfc_verify.report.document import build_document
@@ -184,40 +188,8 @@ def make_figures(verification: Verification, folder: Path) -> dict[str, str]:
 #: The entries a report folder holds (what :func:`write_report` writes; nothing else).
 REPORT_FILES = tuple(f"{REPORT_STEM}{ext}" for ext in (".md", ".tex", ".json", ".pdf"))
 FIGURES_DIR = "figures"
-_REPLACE_NOTE = (
-    "the report replaces the whole folder, so --out must be a new or empty folder or one that "
-    "holds only a previous report"
-)
-
-
-def foreign_entry(folder: Path) -> str | None:
-    """Why the existing ``folder`` may not be replaced by a report (None when it may): it holds
-    something a report does not write (another file, a ``figures`` file, a folder named like a
-    report file, a symlink, a non-PNG in ``figures/``)."""
-    for entry in sorted(os.scandir(folder), key=lambda e: e.name):
-        name = entry.name
-        if name in REPORT_FILES:
-            if entry.is_symlink() or not entry.is_file():
-                kind = "a folder" if entry.is_dir() else "not a regular file"
-                return (
-                    f"{name!r} in it is {kind} (a report writes a file of that name); "
-                    + _REPLACE_NOTE
-                )
-        elif name == FIGURES_DIR:
-            if entry.is_symlink() or not entry.is_dir():
-                return (
-                    f"{name!r} in it is not a folder (a report writes its figures into a folder "
-                    f"{name!r}); {_REPLACE_NOTE}"
-                )
-            for fig in sorted(os.scandir(entry.path), key=lambda e: e.name):
-                if fig.is_symlink() or not fig.is_file() or not fig.name.endswith(".png"):
-                    return (
-                        f"'{name}/{fig.name}' is not a figure a report writes (PNG files only); "
-                        f"{_REPLACE_NOTE}"
-                    )
-        else:
-            return f"it holds {name!r}, which is not part of a report; {_REPLACE_NOTE}"
-    return None
+#: Why the existing folder may not be replaced by a report (None when it may).
+foreign_entry = only_entries(REPORT_FILES, FIGURES_DIR, "a report")
 
 
 def check_report_dir(out_dir: str | Path, option: str = "--out") -> Path:
@@ -244,17 +216,8 @@ def write_report(verification: Verification, out_dir: str | Path, pdf: bool = Fa
         ) from None
 
 
-def _recheck(folder: Path) -> None:
-    """Before the swap: the folder still holds only a report (nothing put there meanwhile)."""
-    if not folder.is_dir() or folder.is_symlink():
-        raise InputError(folder, "--out", "was replaced by something else during the run")
-    problem = foreign_entry(folder)
-    if problem:
-        raise InputError(folder, "--out", f"changed during the run: {problem}")
-
-
 def _write(verification: Verification, out_dir: Path, pdf: bool) -> list[Path]:
-    with replacing_dir(out_dir, recheck=_recheck) as tmpd:
+    with replacing_dir(out_dir, recheck=recheck_entries(foreign_entry)) as tmpd:
         figures = make_figures(verification, tmpd)
         rec = verification.record
         doc = build_document(rec, figures)
