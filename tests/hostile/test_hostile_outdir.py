@@ -235,3 +235,37 @@ def test_an_interrupted_sfc_plot_leaves_the_previous_pngs_whole(tmp_path, monkey
     names = sorted(p.name for p in out.iterdir())
     assert names == ["sfc_surface_joint1.png", "sfc_surface_joint2.png"]
     assert previous.read_bytes().startswith(b"\x89PNG\r\n")
+
+
+def _needs_sweep():
+    from sfc_verify.cli import COMMANDS
+
+    if "sweep" not in COMMANDS:
+        pytest.skip("no sweep command in this version")
+
+
+@pytest.mark.parametrize(
+    "kind", ["foreign_file", "figures_file", "dangling", "dir_named_sweep_json"]
+)
+def test_sweep_out_is_checked_like_a_report_folder(tmp_path, monkeypatch, kind):
+    """``sweep --out`` replaces its folder as a whole (like ``report --out``): a folder holding
+    anything else, or a bad path, is refused before any run."""
+    _needs_sweep()
+    forbid_computation(monkeypatch)
+    out = tmp_path / "sweep"
+    if kind == "dangling":
+        out.symlink_to(tmp_path / "nowhere")
+    else:
+        (out / "figures").mkdir(parents=True)
+        (out / "runs.csv").write_text("old")
+        if kind == "foreign_file":
+            (out / "notes.txt").write_text("mine")
+        elif kind == "figures_file":
+            (out / "figures").rmdir()
+            (out / "figures").write_text("x")
+        else:
+            (out / "sweep.json").mkdir()
+    before = _snapshot(tmp_path)
+    run = run_cli(["sweep", "--study", "study_robustness", "--workers", "1", "--out", out])
+    assert_one_line_error(run, "--out")
+    assert _snapshot(tmp_path) == before
