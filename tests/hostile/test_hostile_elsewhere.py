@@ -37,6 +37,10 @@ from hostile.hostile_support import (
     with_extra,
 )
 
+#: Words of a message that states a limit ("at most 7 joints", "exceed the largest arm accepted
+#: (1000 links)", "; limit: ...").
+STATED_LIMIT = ("limit", "largest", "at most", "exceed")
+
 ARMS = pytest.mark.xfail(reason="owner: arms (issue 9 / 13)", strict=True)
 BOUNDS = pytest.mark.xfail(reason="owner: bounds (issue 10 / 13)", strict=True)
 STUDIES = pytest.mark.xfail(reason="owner: studies (issue 11 / 13)", strict=True)
@@ -79,7 +83,8 @@ def test_a_long_chain_of_massless_fixed_links_is_refused_by_a_stated_limit(tmp_p
     urdf.write_text(_fixed_chain(n))
     proc = run_subprocess("model", "--urdf", urdf, cwd=tmp_path, timeout=120)
     assert proc.returncode >= 0, f"crashed with signal {-proc.returncode} (issue 13: exit 139)"
-    assert_one_line_error(_as_run(proc), str(urdf), "limit")
+    line = assert_one_line_error(_as_run(proc), str(urdf))
+    assert any(w in line for w in STATED_LIMIT), line
 
 
 @pytest.mark.parametrize("n", [10, 100])
@@ -149,8 +154,8 @@ def test_bounds_on_a_large_arm_stops_cleanly(tmp_path, n):
     proc = run_subprocess("bounds", "--urdf", urdf, "--budget", "2", cwd=tmp_path, timeout=60)
     assert time.monotonic() - start < 55
     _clean_outcome(proc)
-    if proc.returncode == 2:  # the limit stated: "at most N joints", "largest arm", "limit"
-        assert any(w in proc.stderr for w in ("at most", "largest", "limit")), proc.stderr
+    if proc.returncode == 2:
+        assert any(w in proc.stderr for w in STATED_LIMIT), proc.stderr
 
 
 def _robot_and_trajectory(**changes):
