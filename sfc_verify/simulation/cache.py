@@ -1,0 +1,536 @@
+"""On-disk cache of compiled simulation kernels and pre-trained NN weights.
+
+Where: ``$SFC_VERIFY_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/sfc-verify``, else
+``~/.cache/sfc-verify``. Layout::
+
+    kernels/<code key>.so   + .json   compiled kernels; meta holds the .so's sha256
+    index/<build key>.json            build key -> code key (skips building the graph when warm)
+    weights/<key>.npz       + .json   pre-trained weights; meta holds the .npz's sha256
+    locks/<key>.lock                  one builder per key at a time (flock; other processes wait)
+    tmp/<random>/                     generated C and the compiler's output while building
+
+Keys. A kernel's *code key* is the SHA-256 of the generated C source, the compiler flags, the
+compiler (resolved path and its ``--version``), the CasADi version and, while the flags hold
+``-march=native``, the CPU (``/proc/cpuinfo`` model name and flags, or ``platform`` elsewhere): the
+binary depends on nothing else. Generating the source means building the CasADi graph first
+(0.4-0.7 s per controller), so a second, *build key* (everything the graph is built from: the
+caller's description of the model, trajectory, fuzzy controller, controller structure, integrator,
+step and the source code of the modules that build it, plus flags, compiler, CasADi and CPU) maps
+to the code key; a warm run looks up the build key and loads the binary without building anything.
+Weights are keyed by what they depend on (the caller passes it: pre-training settings, seed, model,
+trajectory, activation, input layout) and the numpy/scipy versions.
+
+Safety. Every file is written under a temporary name in the same folder and renamed into place
+(``os.replace``), so processes sharing the cache never see a partial file. Every entry is checked
+before use (meta parses, recorded sha256 matches, the binary loads, the arrays have the recorded
+names); anything else is a corrupt entry: it is deleted and rebuilt, never trusted, and a warning
+says so. A build happens in ``tmp/`` (never in the working directory); the temporary folder is
+removed when the build ends, also on Ctrl-C (the compiler is stopped first); folders left by a
+killed process are removed by a later build once they are a day old. If the cache folder cannot be
+written, the kernel is built in a temporary folder (a warning says so) and nothing is cached.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import functools
+import hashlib
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CACHE_ENV = "SFC_VERIFY_CACHE_DIR"
+#: Version of the cache layout and key recipe; bumping it invalidates every entry.
+LAYOUT = 1
+#: Age (s) after which a build folder in tmp/ is considered left behind by a killed process.
+STALE_TMP_S = 86400.0
+
+
+def warn(message: str) -> None:
+    """A one-line warning on stderr."""
+    print(f"sfc-verify: warning: {message}", file=sys.stderr)
+
+
+def cache_root() -> Path:
+    """The cache folder (not created here)."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
+    return base / "sfc-verify"
+
+
+# ------------------------------------------------------------------------------------------------
+# Keys
+
+
+def _canon(obj: Any) -> Any:
+    """A JSON-able canonical form of ``obj`` (floats by repr, arrays by dtype/shape/bytes)."""
+    if isinstance(obj, np.ndarray):
+        a = np.ascontiguousarray(obj)
+        return {
+            "ndarray": str(a.dtype),
+            "shape": list(a.shape),
+            "sha256": hashlib.sha256(a.tobytes()).hexdigest(),
+        }
+    if isinstance(obj, np.generic):
+        return _canon(obj.item())
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {
+            "dataclass": type(obj).__qualname__,
+            "fields": {
+                f.name: _canon(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.compare
+            },
+        }
+    if isinstance(obj, dict):
+        return {"dict": [[_canon(k), _canon(v)] for k, v in sorted(obj.items(), key=str)]}
+    if isinstance(obj, (list, tuple)):
+        return [_canon(v) for v in obj]
+    if isinstance(obj, float):
+        return {"float": repr(obj)} if math.isfinite(obj) else {"float": str(obj)}
+    if isinstance(obj, (bool, int, str)) or obj is None:
+        return obj
+    if isinstance(obj, Path):
+        return {"path": str(obj)}
+    raise TypeError(f"cannot key a {type(obj).__name__}")
+
+
+def digest(*parts: Any) -> str:
+    """SHA-256 (hex) of the canonical form of ``parts``."""
+    text = json.dumps([LAYOUT, *(_canon(p) for p in parts)], sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def source_digest(*modules: Any) -> str:
+    """SHA-256 of the source files of ``modules`` (module objects): part of every build key, so
+    a change of the code that builds a kernel (or fits weights) never reuses an old entry."""
+    h = hashlib.sha256()
+    for m in modules:
+        path = Path(m.__file__)
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=8)
+def compiler_identity(compiler: str) -> dict[str, str]:
+    """Resolved path and first line of ``--version`` of a C compiler."""
+    real = os.path.realpath(compiler)
+    try:
+        out = subprocess.run(
+            [compiler, "--version"], capture_output=True, text=True, timeout=30, check=False
+        ).stdout
+        version = out.splitlines()[0] if out else ""
+    except (OSError, subprocess.SubprocessError) as exc:
+        version = f"unknown ({exc})"
+    return {"path": real, "version": version}
+
+
+@functools.lru_cache(maxsize=1)
+def cpu_identity() -> str:
+    """What ``-march=native`` depends on: the CPU's model name and feature flags."""
+    try:
+        info = Path("/proc/cpuinfo").read_text(errors="replace")
+    except OSError:
+        return f"{platform.machine()} {platform.processor()}"
+    keep = []
+    for line in info.splitlines():
+        name = line.split(":", 1)[0].strip()
+        if name in ("vendor_id", "model name", "flags", "Features", "CPU implementer", "CPU part"):
+            keep.append(line.strip())
+            if len(keep) >= 3 and name in ("flags", "Features"):
+                break
+    return hashlib.sha256("\n".join(keep).encode()).hexdigest()[:16] + " " + platform.machine()
+
+
+def toolchain(flags: list[str], compiler: str | None) -> dict[str, Any]:
+    """The compiler-side part of every kernel key."""
+    import casadi as ca
+
+    return {
+        "flags": list(flags),
+        "compiler": compiler_identity(compiler) if compiler else None,
+        "casadi": ca.__version__,
+        "cpu": cpu_identity() if any("native" in f for f in flags) else None,
+    }
+
+
+# ------------------------------------------------------------------------------------------------
+# Files
+
+
+def _sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return d if isinstance(d, dict) else None
+
+
+@contextlib.contextmanager
+def _lock(path: Path) -> Iterator[None]:
+    """An exclusive advisory lock on ``path`` (no-op where fcntl is unavailable)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    fh = path.open("a")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        yield
+    finally:
+        fcntl.flock(fh, fcntl.LOCK_UN)
+        fh.close()
+
+
+# ------------------------------------------------------------------------------------------------
+# Compiling
+
+
+class CompileError(RuntimeError):
+    """The C compiler failed on generated code (a bug, or a broken compiler installation)."""
+
+
+def compile_shared(
+    source: Path, output: Path, compiler: str, flags: list[str], timeout_s: float = 3600
+) -> None:
+    """``compiler flags -fPIC -shared source -o output -lm`` in ``source``'s folder.
+
+    The compiler runs in its own process group and is waited for in short slices, so Ctrl-C
+    (KeyboardInterrupt) or any other exception stops it (the whole group is killed) within about
+    0.1 s; its messages go to a file next to the source."""
+    cmd = [compiler, *flags, "-fPIC", "-shared", str(source), "-o", str(output), "-lm"]
+    log = source.with_suffix(".log")
+    with log.open("w") as err:
+        proc = subprocess.Popen(
+            cmd,
+            cwd=source.parent,
+            stdin=subprocess.DEVNULL,
+            stdout=err,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        deadline = time.monotonic() + timeout_s
+        try:
+            while True:
+                try:
+                    proc.wait(timeout=0.1)
+                    break
+                except subprocess.TimeoutExpired:
+                    if time.monotonic() > deadline:
+                        raise CompileError(
+                            f"{' '.join(cmd)} took more than {timeout_s:g} s"
+                        ) from None
+        except BaseException:
+            _kill_group(proc)
+            raise
+    if proc.returncode != 0:
+        text = log.read_text(errors="replace").strip()[-2000:]
+        raise CompileError(f"{' '.join(cmd)} failed (exit {proc.returncode}): {text}")
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    with contextlib.suppress(OSError):
+        if hasattr(os, "killpg"):
+            os.killpg(proc.pid, 9)
+        else:  # pragma: no cover - not POSIX
+            proc.kill()
+    proc.wait()
+
+
+def generate_c(fn: Any, folder: Path, name: str) -> Path:
+    """Write the C code of the CasADi Function ``fn`` to ``folder/name.c``."""
+    import casadi as ca
+
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    cg.add(fn)
+    cg.generate(str(folder) + os.sep)
+    return folder / f"{name}.c"
+
+
+@dataclass
+class KernelInfo:
+    """How a kernel was obtained (recorded in the simulation's integration record)."""
+
+    status: str  #: "hit", "built", "rebuilt (corrupt entry)", "not cached (...)"
+    code_key: str | None = None
+    path: str | None = None
+    build_time_s: float = 0.0  #: building the CasADi graph and generating C (0 on a hit)
+    compile_time_s: float = 0.0  #: the C compiler (0 on a hit)
+    load_time_s: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+class Cache:
+    """The cache at ``root`` (default :func:`cache_root`); ``enabled=False`` (``--no-cache``) builds
+    every kernel in a temporary folder and caches nothing."""
+
+    def __init__(self, root: Path | None = None, enabled: bool = True) -> None:
+        self.root = Path(root) if root is not None else cache_root()
+        self.enabled = enabled
+        self._writable: bool | None = None
+
+    # -- folders
+    def _dir(self, name: str) -> Path:
+        p = self.root / name
+        p.mkdir(parents=True, exist_ok=True)
+        return p
+
+    @property
+    def usable(self) -> bool:
+        """Enabled and writable (checked once; a warning when not writable)."""
+        if not self.enabled:
+            return False
+        if self._writable is None:
+            try:
+                for d in ("kernels", "index", "weights", "locks", "tmp"):
+                    self._dir(d)
+                os.rmdir(tempfile.mkdtemp(dir=self.root / "tmp"))
+                self._writable = True
+            except OSError as exc:
+                warn(
+                    f"cache folder {self.root} cannot be written ({exc.strerror}); "
+                    "working without the cache"
+                )
+                self._writable = False
+        return self._writable
+
+    @contextlib.contextmanager
+    def build_folder(self) -> Iterator[Path]:
+        """A fresh temporary folder (in the cache's tmp/, else the system's), removed afterwards."""
+        base = self.root / "tmp" if self.usable else None
+        if base is not None:
+            self._remove_stale(base)
+        folder = Path(tempfile.mkdtemp(prefix="build-", dir=base))
+        try:
+            yield folder
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+
+    @staticmethod
+    def _remove_stale(base: Path) -> None:
+        now = time.time()
+        for p in base.glob("build-*"):
+            with contextlib.suppress(OSError):
+                if now - p.stat().st_mtime > STALE_TMP_S:
+                    shutil.rmtree(p, ignore_errors=True)
+
+    # -- kernels
+    def _kernel_paths(self, code_key: str) -> tuple[Path, Path]:
+        d = self.root / "kernels"
+        return d / f"{code_key}.so", d / f"{code_key}.json"
+
+    def _load_kernel(self, code_key: str, name: str) -> tuple[Any | None, bool]:
+        """(the cached kernel or None, whether a corrupt entry was found and deleted)."""
+        import casadi as ca
+
+        so, meta_p = self._kernel_paths(code_key)
+        if not so.exists() and not meta_p.exists():
+            return None, False
+        meta = _read_json(meta_p)
+        problem = None
+        if meta is None or meta.get("name") != name or not so.is_file():
+            problem = "unreadable metadata or missing binary"
+        elif _sha256_file(so) != meta.get("so_sha256"):
+            problem = "binary does not match its recorded sha256"
+        else:
+            try:
+                return ca.external(name, str(so)), False
+            except Exception as exc:  # any load failure means a corrupt entry
+                problem = f"binary does not load ({str(exc).splitlines()[0][:200]})"
+        warn(f"cache entry {so.name} is corrupt ({problem}); rebuilding it")
+        for p in (so, meta_p):
+            with contextlib.suppress(OSError):
+                p.unlink()
+        return None, True
+
+    def _indexed(self, index: Path, name: str) -> tuple[Any | None, str | None, bool]:
+        """(kernel, code key, corrupt) through the build-key index."""
+        entry = _read_json(index)
+        if entry is None or not isinstance(entry.get("code_key"), str):
+            return None, None, False
+        fn, corrupt = self._load_kernel(entry["code_key"], name)
+        return fn, entry["code_key"], corrupt
+
+    def kernel(
+        self,
+        build_key: str,
+        name: str,
+        make: Callable[[], Any],
+        flags: list[str],
+        compiler: str,
+    ) -> tuple[Any, KernelInfo]:
+        """The compiled kernel for ``build_key``: from the cache, or ``make()`` (a CasADi Function
+        named ``name``) generated, compiled with ``compiler flags`` and stored.
+
+        ``build_key`` must determine the generated code (see the module docstring); the
+        toolchain is added to it here."""
+        if not self.usable:
+            return self._build_uncached(name, make, flags, compiler)
+        tools = toolchain(flags, compiler)
+        index = self._dir("index") / f"{digest('build', build_key, tools)}.json"
+        t0 = time.perf_counter()
+        fn, code_key, corrupt = self._indexed(index, name)
+        if fn is not None:
+            so = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
+            return fn, KernelInfo("hit", code_key, so, load_time_s=time.perf_counter() - t0)
+        with _lock(self._dir("locks") / f"{index.stem}.lock"):
+            fn, code_key, c2 = self._indexed(index, name)  # built meanwhile by another process?
+            corrupt = corrupt or c2
+            if fn is not None:
+                so = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
+                return fn, KernelInfo("hit", code_key, so, load_time_s=time.perf_counter() - t0)
+            with self.build_folder() as folder:
+                t1 = time.perf_counter()
+                src = generate_c(make(), folder, name)
+                code_key = digest("kernel", src.read_text(), tools)
+                build_s = time.perf_counter() - t1
+                so, meta_p = self._kernel_paths(code_key)
+                fn, c3 = self._load_kernel(code_key, name)  # same code from another build key
+                corrupt = corrupt or c3
+                compile_s = 0.0
+                t3 = time.perf_counter()
+                if fn is None:
+                    out = folder / f"{name}.so"
+                    compile_shared(src, out, compiler, flags)
+                    compile_s = time.perf_counter() - t3
+                    os.replace(out, so)  # same file system (tmp/ is inside the cache)
+                    meta = {
+                        "name": name,
+                        "so_sha256": _sha256_file(so),
+                        "toolchain": tools,
+                        "created": time.time(),
+                    }
+                    atomic_write(meta_p, json.dumps(meta, indent=1).encode())
+                    t3 = time.perf_counter()
+                    fn, _ = self._load_kernel(code_key, name)
+                    if fn is None:
+                        raise CompileError(f"the freshly compiled kernel {so} does not load")
+                atomic_write(index, json.dumps({"code_key": code_key}).encode())
+        status = "rebuilt (corrupt entry)" if corrupt else "built" if compile_s else "hit (code)"
+        return fn, KernelInfo(
+            status, code_key, str(so), build_s, compile_s, time.perf_counter() - t3
+        )
+
+    def _build_uncached(
+        self, name: str, make: Callable[[], Any], flags: list[str], compiler: str
+    ) -> tuple[Any, KernelInfo]:
+        import casadi as ca
+
+        with self.build_folder() as folder:
+            t1 = time.perf_counter()
+            src = generate_c(make(), folder, name)
+            t2 = time.perf_counter()
+            out = folder / f"{name}.so"
+            compile_shared(src, out, compiler, flags)
+            t3 = time.perf_counter()
+            fn = ca.external(name, str(out))  # loaded: the file may go (POSIX keeps the mapping)
+            why = "disabled (--no-cache)" if not self.enabled else "cache folder not writable"
+            return fn, KernelInfo(
+                f"not cached ({why})", None, None, t2 - t1, t3 - t2, time.perf_counter() - t3
+            )
+
+    # -- arrays (pre-trained weights)
+    def arrays(
+        self, key: str, make: Callable[[], tuple[dict[str, np.ndarray], dict[str, Any]]]
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any], str]:
+        """(arrays, record, status) for ``key``: cached, or ``make()`` computed and stored.
+
+        ``make`` returns (named arrays, JSON-able record)."""
+        if not self.usable:
+            arrays, record = make()
+            return arrays, record, "not cached"
+        d = self._dir("weights")
+        npz, meta_p = d / f"{key}.npz", d / f"{key}.json"
+        status = "computed"
+        if npz.exists() or meta_p.exists():
+            got = self._load_arrays(npz, meta_p)
+            if got is not None:
+                return got[0], got[1], "hit"
+            status = "recomputed (corrupt entry)"
+        with _lock(self._dir("locks") / f"{key}.lock"):
+            got = self._load_arrays(npz, meta_p) if npz.exists() else None
+            if got is not None:
+                return got[0], got[1], "hit"
+            arrays, record = make()
+            import io
+
+            buf = io.BytesIO()
+            np.savez(buf, **arrays)
+            data = buf.getvalue()
+            atomic_write(npz, data)
+            meta = {
+                "npz_sha256": hashlib.sha256(data).hexdigest(),
+                "arrays": sorted(arrays),
+                "record": record,
+            }
+            atomic_write(meta_p, json.dumps(meta, indent=1).encode())
+        return arrays, record, status
+
+    @staticmethod
+    def _load_arrays(
+        npz: Path, meta_p: Path
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]] | None:
+        meta = _read_json(meta_p)
+        problem = None
+        if meta is None or not npz.is_file():
+            problem = "unreadable metadata or missing data"
+        elif _sha256_file(npz) != meta.get("npz_sha256"):
+            problem = "data does not match its recorded sha256"
+        else:
+            try:
+                with np.load(npz, allow_pickle=False) as z:
+                    arrays = {k: z[k] for k in z.files}
+                if sorted(arrays) != meta.get("arrays") or not all(
+                    np.all(np.isfinite(a)) for a in arrays.values()
+                ):
+                    problem = "unexpected or non-finite arrays"
+                else:
+                    return arrays, meta.get("record", {})
+            except (OSError, ValueError) as exc:
+                problem = f"data does not load ({exc})"
+        warn(f"cache entry {npz.name} is corrupt ({problem}); recomputing it")
+        for p in (npz, meta_p):
+            with contextlib.suppress(OSError):
+                p.unlink()
+        return None
