@@ -164,7 +164,7 @@ def toolchain(flags: list[str], compiler: str | None) -> dict[str, Any]:
     return {
         "flags": list(flags),
         "compiler": compiler_identity(compiler) if compiler else None,
-        "casadi": ca.__version__,
+        "casadi": str(getattr(ca, "__version__", "unknown")),
         "cpu": cpu_identity() if any("native" in f for f in flags) else None,
     }
 
@@ -412,14 +412,14 @@ class Cache:
         t0 = time.perf_counter()
         fn, code_key, corrupt = self._indexed(index, name)
         if fn is not None:
-            so = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
-            return fn, KernelInfo("hit", code_key, so, load_time_s=time.perf_counter() - t0)
+            hit = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
+            return fn, KernelInfo("hit", code_key, hit, load_time_s=time.perf_counter() - t0)
         with _lock(self._dir("locks") / f"{index.stem}.lock"):
             fn, code_key, c2 = self._indexed(index, name)  # built meanwhile by another process?
             corrupt = corrupt or c2
             if fn is not None:
-                so = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
-                return fn, KernelInfo("hit", code_key, so, load_time_s=time.perf_counter() - t0)
+                hit = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
+                return fn, KernelInfo("hit", code_key, hit, load_time_s=time.perf_counter() - t0)
             with self.build_folder() as folder:
                 t1 = time.perf_counter()
                 src = generate_c(make(), folder, name)
@@ -496,7 +496,7 @@ class Cache:
             import io
 
             buf = io.BytesIO()
-            np.savez(buf, **arrays)
+            np.savez(buf, **arrays)  # type: ignore[arg-type]
             data = buf.getvalue()
             atomic_write(npz, data)
             meta = {

@@ -194,7 +194,7 @@ def heat_maps(study: StudyRuns, folder: Path, gamma_key: str | None) -> list[Pat
         d = _metric(study, c, "steady")  # (samples, reps, joints)
         med = _nanmedian(d, axis=1)
         joints = med.shape[1]
-        div = np.array([[o.diverged for o in per] for per in study.outcomes[c]]).any(axis=1)
+        div = [any(o.diverged for o in per) for per in study.outcomes[c]]
         fig, axs = plt.subplots(
             joints,
             nf,
@@ -214,7 +214,7 @@ def heat_maps(study: StudyRuns, folder: Path, gamma_key: str | None) -> list[Pat
                 if margins is not None:
                     mgrid[ix, iy, iz] = margins[s.index]
                 wgrid[ix, iy, iz] = s.index in wins
-                dgrid[ix, iy, iz] = div[s.index]
+                dgrid[ix, iy, iz] = bool(div[s.index])
             finite = grid[np.isfinite(grid) & (grid > 0)]
             norm = LogNorm(finite.min(), finite.max()) if finite.size else None
             for k in range(nf):

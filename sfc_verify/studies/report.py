@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from sfc_verify import jsonout
-from sfc_verify.report.document import Document, Figure, Para, Section, Table
+from sfc_verify.report.blocks import Document, Figure, Para, Section, Table
 from sfc_verify.report.format import num
 from sfc_verify.report.render import to_latex, to_markdown
 

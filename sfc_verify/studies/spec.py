@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from sfc_verify.errors import InputError
-from sfc_verify.scenario import check_keys, choice, number, text
+from sfc_verify.scenario.fields import check_keys, choice, number, text
 
 SCHEMA = "sfc-verify/study/1"
 KINDS = ("monte_carlo", "grid")

@@ -55,7 +55,7 @@ def to_csv(study: StudyRuns) -> str:
         for r in range(study.spec.replicates):
             for c in study.spec.controllers:
                 o = study.outcomes[c][s.index][r]
-                tau = list(o.max_abs_tau_N_m) or [None] * joints
+                tau: list[float | None] = list(o.max_abs_tau_N_m) or [None] * joints
                 w.writerow(
                     [s.index, r, c, *vals, o.status, _num(o.diverged_at_s)]
                     + [_num(x) for x in o.rms_total_deg]
