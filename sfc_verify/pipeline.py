@@ -213,8 +213,8 @@ def scenario_info(sc: LoadedScenario) -> ScenarioInfo:
             sfc_nn=SFCNNRecord(
                 gamma_per_s=c.sfc_nn.gamma,
                 delta_N_m=c.sfc_nn.delta.tolist(),
-                r_gain=c.sfc_nn.r_gain,
-                f_gain=c.sfc_nn.f_gain,
+                r_gain=_rate(c.sfc_nn.r_gain),
+                f_gain=_rate(c.sfc_nn.f_gain),
                 hidden=c.sfc_nn.hidden,
                 activation=c.sfc_nn.activation,
             ),
@@ -281,3 +281,8 @@ def landscape(robot: RobotModel, constants: RobotConstants) -> Landscape:
         bound_lambda_max=constants.get("lambda_max_M", "tight").value,
         unit="kg m^2",
     )
+
+
+def _rate(r: np.ndarray) -> float | list[float]:
+    """A learning-rate diagonal: one number when all its entries are equal."""
+    return float(r[0]) if np.all(r == r[0]) else [float(x) for x in r]

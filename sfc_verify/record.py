@@ -64,8 +64,8 @@ class PDFFGainsRecord(JsonRecord):
 class SFCNNRecord(JsonRecord):
     gamma_per_s: float
     delta_N_m: list[float]
-    r_gain: float
-    f_gain: float
+    r_gain: float | list[float]  #: one number when every NN input has the same rate
+    f_gain: float | list[float]  #: one number when every neuron has the same rate
     hidden: int
     activation: str
 

@@ -22,7 +22,11 @@ DESCRIPTION = """Simulate the closed loop of the scenario (default: the paper's 
 sim/paper_cicese.toml) with a fixed-step integrator (CasADi, JIT-compiled when a C compiler is
 found) and print, per controller and joint, the RMS position error over the whole run and the
 steady-state window (degrees), max |tau| (N m), time in saturation (s), the convergence verdicts and
-the empirical k_omega of eq. (52)."""
+the empirical k_omega of eq. (52). A run whose state becomes non-finite or whose tracking error
+leaves [simulation] divergence_bound (default 360 deg) is reported DIVERGED, with the time (a
+warning on stderr); its RMS figures are flagged. Compiled kernels and pre-trained NN weights are
+cached in $SFC_VERIFY_CACHE_DIR, else $XDG_CACHE_HOME/sfc-verify (default ~/.cache/sfc-verify), so
+a second run skips the compilation (--no-cache: build in a temporary folder, cache nothing)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -47,11 +51,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="simulate SFC+FF / SFC+ANN with a fuzzy controller that breaks a design guideline "
         "(otherwise exit 2, as for check and report); the output is marked not sectorial",
     )
+    p.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="do not read or write the kernel and weight cache (compile and pre-train afresh)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from sfc_verify.simulation.cache import Cache
     from sfc_verify.simulation.run import run_scenario
+    from sfc_verify.simulation.setup import load_setup
 
     if args.plots is not None:
         check_output_dir(args.plots, "--plots")
@@ -60,7 +71,15 @@ def run(args: argparse.Namespace) -> int:
     sectorial = True
     if any(c != "pd-ff" for c in controllers):
         sectorial = require_sectorial(scenario.sfc, allow=args.allow_non_sectorial).sectorial
-    res = run_scenario(scenario, controllers=controllers, plot_dir=args.plots)
+    setup = load_setup(scenario, Cache(enabled=not args.no_cache))
+    res = run_scenario(scenario, controllers=controllers, setup=setup, plot_dir=args.plots)
+    for name, m in res.metrics.items():
+        if m.divergence is not None:
+            print(
+                f"sfc-verify: warning: {name} DIVERGED at t = {m.divergence.at_s:.6g} s: "
+                f"{m.divergence.reason}; its RMS figures do not describe tracking",
+                file=sys.stderr,
+            )
     if not sectorial:
         print(
             "sfc-verify: warning: the fuzzy controller is NOT sectorial (a design guideline fails)",
@@ -93,6 +112,11 @@ def _print(res: SimulationResult) -> None:
                 f"{m.max_abs_error_steady_deg[i]:>11.4f}{m.max_abs_tau_N_m[i]:>13.3f}"
                 f"{m.saturation_time_s[i]:>8.3f}  {cj.verdict}"
             )
+        if m.divergence is not None:
+            print(f"  {'':<10}DIVERGED: {m.divergence.reason}; {m.rms_flag}")
+        elif m.status == "not converged":
+            err = ", ".join(f"{x:.4g}" for x in m.final_error_deg)
+            print(f"  {'':<10}not converged (bounded); final |error| {err} deg")
         sp = m.rms_deg_spread
         if sp is not None:
             rows = zip(sp.total_min, sp.total_max, sp.steady_min, sp.steady_max, strict=True)

@@ -172,7 +172,7 @@ def inputs(rec: Record) -> Section:
     s.blocks.append(
         Para(
             f"SFC + adaptive NN: gamma = {num(nn.gamma_per_s)} 1/s, Delta = diag("
-            f"{_joined(nn.delta_N_m)}) N m, R = {num(nn.r_gain)} I, F = {num(nn.f_gain)} I, "
+            f"{_joined(nn.delta_N_m)}) N m, R = {_diag(nn.r_gain)}, F = {_diag(nn.f_gain)}, "
             f"L = {nn.hidden} {nn.activation} neurons. "
             f"PD+FF: K_p = diag({_joined(pd.kp_N_m_per_rad)}) N m/rad, "
             f"K_v = diag({_joined(pd.kv_N_m_s_per_rad)}) N m s/rad."
@@ -510,3 +510,8 @@ def reproducibility(rec: Record) -> Section:
         )
     )
     return s
+
+
+def _diag(x: float | list[float]) -> str:
+    """A diagonal gain: "2.6 I" or "diag(a, b, ...)"."""
+    return f"{num(x)} I" if isinstance(x, (int, float)) else f"diag({_joined(x)})"

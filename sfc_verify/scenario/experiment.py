@@ -8,6 +8,7 @@ Unknown keys, wrong types, non-finite numbers, negative steps and inconsistent c
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from sfc_verify.scenario.fields import (
 )
 from sfc_verify.simulation.spec import (
     ACTIVATIONS,
+    INPUT_LAYOUTS,
     INTEGRATORS,
     PRETRAIN_METHODS,
     ControllerSpec,
@@ -38,6 +40,8 @@ from sfc_verify.simulation.spec import (
 #: Largest number of integration steps a scenario may ask for (the paper's run is 40 000); beyond it
 #: the stored trajectories would not fit in memory.
 MAX_STEPS = 10**8
+#: Default divergence bound on |q~_i| (deg): a tracking error of a whole revolution.
+DIVERGENCE_BOUND_DEG = 360.0
 #: Largest number of hidden neurons L (the paper uses 20); the NN weights are dense L x (3n + 1)
 #: matrices.
 MAX_HIDDEN = 10**5
@@ -47,7 +51,7 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
     """``[controllers]`` with sub-tables ``pd_ff``, ``sfc_ff`` (no parameters of its own),
     ``sfc_nn``."""
     table = subtable(table, source, "controllers")
-    check_keys(table, {"pd_ff", "sfc_ff", "sfc_nn"}, source, "controllers")
+    check_keys(table, {"pd_ff", "sfc_ff", "sfc_nn", "sfc_output_scale"}, source, "controllers")
     pd = subtable(table.get("pd_ff"), source, "controllers.pd_ff")
     w = "controllers.pd_ff"
     check_keys(
@@ -72,6 +76,7 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
         {
             "hidden_neurons",
             "activation",
+            "input_layout",
             "gamma_per_s",
             "delta_N_m",
             "r_gain",
@@ -96,16 +101,39 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
         iterations=integer(pre.get("iterations", d.iterations), source, f"{wp}.iterations", 0),
         ridge=number(pre.get("ridge", d.ridge), source, f"{wp}.ridge", nonneg=True),
     )
+    hidden = integer(nn["hidden_neurons"], source, f"{w}.hidden_neurons", 1, MAX_HIDDEN)
     sfc_nn = SFCNNParams(
-        hidden=integer(nn["hidden_neurons"], source, f"{w}.hidden_neurons", 1, MAX_HIDDEN),
+        hidden=hidden,
         activation=choice(nn.get("activation", "tanh"), ACTIVATIONS, source, f"{w}.activation"),
         gamma=number(nn["gamma_per_s"], source, f"{w}.gamma_per_s", positive=True),
         delta=diag(nn["delta_N_m"], n, source, f"{w}.delta_N_m", nonneg=True),
-        r_gain=number(nn["r_gain"], source, f"{w}.r_gain", nonneg=True),
-        f_gain=number(nn["f_gain"], source, f"{w}.f_gain", nonneg=True),
+        r_gain=_rates(nn["r_gain"], 3 * n + 1, "NN input", source, f"{w}.r_gain"),
+        f_gain=_rates(nn["f_gain"], hidden, "hidden neuron", source, f"{w}.f_gain"),
         pretrain=pretrain,
+        input_layout=choice(
+            nn.get("input_layout", "bias_last"), INPUT_LAYOUTS, source, f"{w}.input_layout"
+        ),
     )
-    return ControllerSpec(pd_ff=PDFFGains(kp, kv), sfc_nn=sfc_nn)
+    scale = diag(
+        table.get("sfc_output_scale", 1.0), n, source, "controllers.sfc_output_scale", positive=True
+    )
+    return ControllerSpec(pd_ff=PDFFGains(kp, kv), sfc_nn=sfc_nn, sfc_output_scale=scale)
+
+
+def _rates(value: object, count: int, what: str, source: Path, key: str) -> np.ndarray:
+    """A learning rate: one number (the same on every entry) or a list of ``count`` numbers (one
+    per {what}), all >= 0."""
+    if isinstance(value, list):
+        if len(value) != count:
+            raise InputError(
+                source,
+                key,
+                f"expected one number or {count} values (one per {what}), got {len(value)}",
+            )
+        return np.array(
+            [number(v, source, f"{key}[{i}]", nonneg=True) for i, v in enumerate(value)]
+        )
+    return np.full(count, number(value, source, key, nonneg=True))
 
 
 def parse_plant(
@@ -201,6 +229,7 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
             "controller_float32",
             "jit",
             "convergence_band",
+            "divergence_bound",
         },
         source,
         w,
@@ -265,6 +294,20 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         diag(table.get("convergence_band", 1.0), n, source, f"{w}.convergence_band", positive=True)
         * s
     )
+    bound = (
+        diag(
+            table.get("divergence_bound", DIVERGENCE_BOUND_DEG * math.pi / 180.0 / s),
+            n,
+            source,
+            f"{w}.divergence_bound",
+            positive=True,
+        )
+        * s
+    )
+    if np.any(bound <= band):
+        raise InputError(
+            source, f"{w}.divergence_bound", "must exceed the convergence band on every joint"
+        )
     return SimulationSpec(
         horizon_s=horizon,
         step_s=step,
@@ -278,4 +321,5 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         controller_float32=f32,
         jit=choice(table.get("jit", "auto"), ("auto", "on", "off"), source, f"{w}.jit"),
         convergence_band=band,
+        divergence_bound=bound,
     )

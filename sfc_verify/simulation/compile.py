@@ -14,19 +14,23 @@ is recorded.
 
 from __future__ import annotations
 
+import hashlib
+import os
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from sfc_verify.errors import InputError
 from sfc_verify.simulation import control
+from sfc_verify.simulation.cache import Cache, KernelInfo, digest
 from sfc_verify.simulation.integrators import lowrank_rk_step, rk_step
 from sfc_verify.simulation.loop import (
-    PLANT_PARAMS,
     LoopSymbols,
     closed_loop,
     continuous_rhs,
@@ -98,10 +102,10 @@ def unit_function(
     """One step (continuous) or one controller period (discrete): (x, t, p) -> (x_next, Y (ny x K)),
     and K, the number of steps per unit.
 
-    p is the plant block of P only (the reference weights are used by the slow log alone):
-    ``mapaccum`` copies its non-accumulated inputs once per step, so a short p saves that copy."""
+    p is the plant and gain block of P only (the reference weights are used by the slow log
+    alone): a short p saves copying the rest into every step."""
     n = loop.n
-    npl = len(PLANT_PARAMS) * n
+    npl = loop.n_step
     x, t, p = ca.SX.sym("x", 2 * n + loop.nz), ca.SX.sym("t"), ca.SX.sym("p", npl)
     unused = ca.SX.sym("unused", loop.np_ - npl)
     sym = _UnitSymbols(x, t, ca.vertcat(p, unused), n)
@@ -188,29 +192,75 @@ class Compiled:
     t_slow: np.ndarray  #: times of the slow log (chunk starts)
     jit: bool
     compiler: str | None
-    build_time_s: float
-    compile_time_s: float
-    loop: LoopSymbols
+    build_time_s: float  #: building the CasADi graph (and generating C); 0 on a cache hit
+    compile_time_s: float  #: the C compiler; 0 on a cache hit
     sim: SimulationSpec
+    cache: KernelInfo | None = None  #: how the compiled kernel was obtained (None: interpreted)
 
     def run(self, x0: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(X states at chunk ends, Y fast log (3n x steps), S slow log ((n+2) x chunks) at chunk
         starts)."""
-        X, Y, S = self.fn(x0, self.tgrid[None, :], P)
-        return np.array(X), np.array(Y), np.array(S)
+        return self.run_many([x0], [P])[0]
+
+    def run_many(
+        self, x0s: list[np.ndarray], Ps: list[np.ndarray], threads: int | None = None
+    ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """:meth:`run` for several (x0, P), on ``threads`` threads (default: the machine's cores,
+        at most one per run).
+
+        Each run is evaluated through its own CasADi ``FunctionBuffer`` (NumPy memory in and out,
+        its own work memory; the evaluation releases the GIL), so the runs are independent and
+        their results do not depend on the number of threads."""
+        jobs = [_BufferedCall(self.fn, (x0, self.tgrid, P)) for x0, P in zip(x0s, Ps, strict=True)]
+        threads = max(1, min(len(jobs), threads or os.cpu_count() or 1))
+        if threads == 1:
+            for j in jobs:
+                j()
+        else:
+            with ThreadPoolExecutor(threads) as pool:
+                list(pool.map(lambda j: j(), jobs))
+        return [j.results() for j in jobs]  # type: ignore[misc]
 
 
-def compile_simulation(
-    setup: Setup, controller: str, sim: SimulationSpec | None = None, sgn: Callable = exact_sign
-) -> Compiled:
-    """Build and (JIT-)compile the unrolled closed loop of ``controller`` for ``sim`` (default:
-    scenario's)."""
-    sim = sim or setup.experiment.simulation
-    t0 = time.perf_counter()
+class _BufferedCall:
+    """One evaluation of a CasADi Function on NumPy arrays through ``Function.buffer()``."""
+
+    def __init__(self, fn: ca.Function, args: tuple[np.ndarray, ...]) -> None:
+        self.fn = fn
+        self.args = [np.ascontiguousarray(np.asarray(a, dtype=float).ravel()) for a in args]
+        for i, a in enumerate(self.args):
+            if a.size != fn.numel_in(i):
+                raise ValueError(
+                    f"input {i} of {fn.name()} has {a.size} entries, not {fn.numel_in(i)}"
+                )
+        self.outs = [np.zeros(fn.numel_out(i)) for i in range(fn.n_out())]
+        self.buf, self.eval = fn.buffer()  # keep the buffer alive while it is used
+        for i, a in enumerate(self.args):
+            self.buf.set_arg(i, a.data)  # type: ignore[call-arg]
+        for i, a in enumerate(self.outs):
+            self.buf.set_res(i, a.data)  # type: ignore[call-arg]
+
+    def __call__(self) -> None:
+        self.eval()
+
+    def results(self) -> tuple[np.ndarray, ...]:
+        return tuple(o.reshape(self.fn.size_out(i), order="F") for i, o in enumerate(self.outs))
+
+
+def _grid(sim: SimulationSpec) -> tuple[int, int, int]:
+    """(steps per unit K, units, units per chunk)."""
+    K = 1 if sim.controller_rate_hz is None else sim.substeps
+    units = sim.steps // K
+    return K, units, _chunk(units, max(1, CHUNK_STEPS // K))
+
+
+def _outer(setup: Setup, controller: str, sim: SimulationSpec, sgn: Callable) -> ca.Function:
+    """The whole run as one CasADi Function (x0, t grid, P) -> (X, Y, S), not compiled."""
     loop = closed_loop(setup, controller, sgn=sgn, float32=sim.controller_float32)
     unit, K = unit_function(loop, sim, setup.experiment.controllers.sfc_nn.hidden)
-    units = sim.steps // K
-    chunk = _chunk(units, max(1, CHUNK_STEPS // K))
+    K2, units, chunk = _grid(sim)
+    if K != K2:
+        raise AssertionError("steps per unit disagree")
     xs, ts, Ps = (
         ca.MX.sym("x", unit.size1_in(0)),
         ca.MX.sym("t", 1, chunk),
@@ -219,41 +269,84 @@ def compile_simulation(
     n = loop.n
     # the chunk as an explicit chain of calls (not mapaccum, which would copy p and every step's
     # state)
-    p_plant, xk, ys = Ps[: len(PLANT_PARAMS) * n], xs, []
+    p_step, xk, ys = Ps[: loop.n_step], xs, []
     for k in range(chunk):
-        xk, yk = unit(xk, ts[k], p_plant)
+        xk, yk = unit(xk, ts[k], p_step)
         ys.append(yk)
     X, Y = xk, ca.horzcat(*ys)
     slow = loop.slow_log(ts[0], xs[:n], xs[n : 2 * n], xs[2 * n :], Ps)
     chunk_fn = ca.Function("chunk", [xs, ts, Ps], [X, Y, slow])
-    outer = chunk_fn.mapaccum("outer", units // chunk)
+    return chunk_fn.mapaccum("outer", units // chunk)
+
+
+def kernel_build_key(setup: Setup, controller: str, sim: SimulationSpec) -> str | None:
+    """Everything the kernel's graph is built from (see :mod:`sfc_verify.simulation.cache`); None
+    when an input cannot be keyed (the kernel is then cached by its generated code only)."""
+    from sfc_verify import fuzzy, robot, simulation, trajectory
+
+    nn = setup.experiment.controllers.sfc_nn
+    sources = [
+        m
+        for pkg in (simulation, fuzzy, robot, trajectory)
+        for m in sorted(Path(str(pkg.__file__)).parent.glob("*.py"))
+    ]
+    try:
+        return digest(
+            "kernel-build",
+            controller,
+            setup.robot.tree,
+            np.asarray(setup.robot.viscous, dtype=float),
+            setup.scenario.trajectory,
+            replace(setup.sfc, source=""),
+            [sim.horizon_s, sim.step_s, sim.steps, sim.integrator, sim.controller_rate_hz],
+            sim.controller_float32,
+            _grid(sim),
+            [nn.hidden, nn.activation, nn.input_layout],
+            setup.experiment.plant.saturation,
+            [hashlib.sha256(p.read_bytes()).hexdigest() for p in sources],
+        )
+    except TypeError:
+        return None
+
+
+def compile_simulation(
+    setup: Setup, controller: str, sim: SimulationSpec | None = None, sgn: Callable = exact_sign
+) -> Compiled:
+    """The unrolled closed loop of ``controller`` for ``sim`` (default: the scenario's), compiled
+    with the system C compiler (through the kernel cache of ``setup``) or interpreted.
+
+    Every gain, plant parameter and the initial state are inputs of the kernel (see
+    :func:`sfc_verify.simulation.run.parameter_vector`), so one kernel serves every value; only the
+    arm, the trajectory, the fuzzy partitions, the NN structure, the integrator and the step are
+    compiled in."""
+    sim = sim or setup.experiment.simulation
     compiler = c_compiler()
     use_jit = sim.jit == "on" or (sim.jit == "auto" and compiler is not None)
     if sim.jit == "on" and compiler is None:
         raise InputError(
             setup.scenario.path, "simulation.jit", "jit = 'on' but no C compiler was found"
         )
-    build = time.perf_counter() - t0
-    t1 = time.perf_counter()
+    K, units, chunk = _grid(sim)
+    name = "sim_" + controller.replace("-", "_")
+    info = None
+
+    def make() -> ca.Function:
+        outer = _outer(setup, controller, sim, sgn)
+        xs = ca.MX.sym("x", outer.size1_in(0))
+        ts = ca.MX.sym("t", 1, units)
+        Ps = ca.MX.sym("P", outer.size1_in(2))
+        return ca.Function(name, [xs, ts, Ps], list(outer(xs, ts, Ps)))
+
     if use_jit:
-        xs, ts, Ps = (
-            ca.MX.sym("x", unit.size1_in(0)),
-            ca.MX.sym("t", 1, units),
-            ca.MX.sym("P", loop.np_),
-        )
-        fn = ca.Function(
-            "sim_" + controller.replace("-", "_"),
-            [xs, ts, Ps],
-            list(outer(xs, ts, Ps)),
-            {
-                "jit": True,
-                "compiler": "shell",
-                "jit_options": {"flags": JIT_FLAGS, "verbose": False},
-            },
-        )
+        assert compiler is not None
+        key = kernel_build_key(setup, controller, sim) if sgn is exact_sign else None
+        cache = setup.cache if key is not None else Cache(setup.cache.root, enabled=False)
+        fn, info = cache.kernel(key or "", name, make, JIT_FLAGS, compiler)
+        build, compile_time = info.build_time_s, info.compile_time_s
     else:
-        fn = outer
-    compile_time = time.perf_counter() - t1
+        t0 = time.perf_counter()
+        fn = make()
+        build, compile_time = time.perf_counter() - t0, 0.0
     tgrid = np.arange(units) * (K * sim.step_s)
     t_log = np.arange(units * K) * sim.step_s
     t_slow = tgrid[::chunk]
@@ -267,6 +360,6 @@ def compile_simulation(
         compiler if use_jit else None,
         build,
         compile_time,
-        loop,
         sim,
+        info,
     )

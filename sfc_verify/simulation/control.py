@@ -8,8 +8,14 @@ Notation (paper section 2-4): q~ = q_d - q, dq~ = dq_d - dq (rad, rad/s), x_d = 
 - SFC+ANN (33): tau = W^T sigma(V^T x_d) + Phi(q~, dq~) + Delta sgn(r),
   r = dq~ + gamma tanh(q~) (37),
   (35) dV/dt = R x_d r^T W^T sigma',  (36) dW/dt = F (sigma - sigma' V^T x_d) r^T,
-  sigma = tanh(V^T x_d), sigma' = diag(1 - sigma^2); V is (3n+1) x L, W is L x n.
+  sigma = tanh (the paper) or the Mexican hat (1 - x^2) e^{-x^2/2} (the authors' Simulink model),
+  sigma' its derivative as a diagonal matrix; R = diag(one rate per NN input), F = diag(one rate per
+  neuron); V is (3n+1) x L, W is L x n; x_d with the bias last (eq. 34) or first (Simulink).
+Phi is scaled per joint by the SFC output scale (1 = the [sfc] section) in SFC+FF and SFC+ANN.
 The NN state z stacks vec(V) then vec(W) (column-major, CasADi's reshape order).
+
+Every gain is a CasADi value (:class:`Gains`): the simulator passes SX parameters, so that one
+compiled kernel serves every gain value.
 
 ``sgn`` is passed in so that the same law runs with the exact sign (fixed-step integration) or a
 regularised tanh(x/eps) (adaptive-solver cross-check). ``rnd`` emulates reduced-precision controller
@@ -24,7 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sfc_verify.simulation.spec import PDFFGains, SFCNNParams
+from sfc_verify.simulation.spec import ControllerSpec
 
 Sym = ca.SX
 PhiFn = Callable[[int, Sym, Sym], Sym]  # (joint index, e rad, de rad/s) -> N m
@@ -70,9 +76,68 @@ def desired_torque(dyn, viscous: np.ndarray, qd: Sym, dqd: Sym, ddqd: Sym) -> Sy
     )
 
 
-def pd_ff(gains: PDFFGains, e: Sym, de: Sym, tau_d: Sym) -> Sym:
+#: Blocks of the gain vector (see :func:`gains_vector`), with their sizes for n joints and L
+#: neurons.
+GAIN_BLOCKS = ("kp", "kv", "sfc_scale", "gamma", "delta", "r", "f")
+
+
+def gain_sizes(n: int, hidden: int) -> dict[str, int]:
+    return {
+        "kp": n,
+        "kv": n,
+        "sfc_scale": n,
+        "gamma": 1,
+        "delta": n,
+        "r": 3 * n + 1,
+        "f": hidden,
+    }
+
+
+@dataclass(frozen=True)
+class Gains:
+    """The controllers' gains as CasADi values (SX parameters in the simulator)."""
+
+    kp: Sym  #: K_p diagonal (N m/rad)
+    kv: Sym  #: K_v diagonal (N m s/rad)
+    sfc_scale: Sym  #: per-joint factor on Phi
+    gamma: Sym  #: gamma of r (1/s)
+    delta: Sym  #: Delta diagonal (N m)
+    r: Sym  #: R diagonal, one rate per NN input
+    f: Sym  #: F diagonal, one rate per neuron
+
+    @staticmethod
+    def split(p: Sym, n: int, hidden: int) -> Gains:
+        """The gains stored in the vector p (layout of :func:`gains_vector`)."""
+        out, i = {}, 0
+        for name, size in gain_sizes(n, hidden).items():
+            out[name] = p[i : i + size]
+            i += size
+        return Gains(**out)
+
+
+def gains_vector(spec: ControllerSpec, n: int) -> np.ndarray:
+    """The numeric gains in the order of :data:`GAIN_BLOCKS` (a number where a diagonal is
+    expected means that number on every entry)."""
+    nn = spec.sfc_nn
+    scale = 1.0 if spec.sfc_output_scale is None else spec.sfc_output_scale
+    values = {
+        "kp": spec.pd_ff.kp,
+        "kv": spec.pd_ff.kv,
+        "sfc_scale": scale,
+        "gamma": nn.gamma,
+        "delta": nn.delta,
+        "r": nn.r_gain,
+        "f": nn.f_gain,
+    }
+    sizes = gain_sizes(n, nn.hidden)
+    return np.concatenate(
+        [np.broadcast_to(np.asarray(values[k], dtype=float), (sizes[k],)) for k in GAIN_BLOCKS]
+    )
+
+
+def pd_ff(kp: Sym, kv: Sym, e: Sym, de: Sym, tau_d: Sym) -> Sym:
     """PD plus feedforward, eq. (17)."""
-    return ca.DM(gains.kp) * e + ca.DM(gains.kv) * de + tau_d
+    return kp * e + kv * de + tau_d
 
 
 def sfc_term(phi: PhiFn, e: Sym, de: Sym) -> Sym:
@@ -81,9 +146,9 @@ def sfc_term(phi: PhiFn, e: Sym, de: Sym) -> Sym:
     return ca.vertcat(*[phi(i, e[i], de[i]) for i in range(e.shape[0])])
 
 
-def sfc_ff(phi: PhiFn, e: Sym, de: Sym, tau_d: Sym) -> Sym:
-    """SFC plus feedforward (ref. [10])."""
-    return sfc_term(phi, e, de) + tau_d
+def sfc_ff(phi: PhiFn, e: Sym, de: Sym, tau_d: Sym, scale: Sym | float = 1.0) -> Sym:
+    """SFC plus feedforward (ref. [10]), Phi scaled per joint by ``scale``."""
+    return scale * sfc_term(phi, e, de) + tau_d
 
 
 def nn_shapes(n: int, hidden: int) -> tuple[tuple[int, int], tuple[int, int]]:
@@ -104,9 +169,43 @@ def pack_weights(V: np.ndarray, W: np.ndarray) -> np.ndarray:
     )
 
 
-def nn_input(qd: Sym, dqd: Sym, ddqd: Sym) -> Sym:
-    """x_d = [q_d; dq_d; ddq_d; 1] (eq. 34)."""
+def nn_input(qd: Sym, dqd: Sym, ddqd: Sym, layout: str = "bias_last") -> Sym:
+    """x_d = [q_d; dq_d; ddq_d; 1] (eq. 34, "bias_last") or [1; q_d; dq_d; ddq_d]
+    ("bias_first", the authors' Simulink model)."""
+    if layout == "bias_first":
+        return ca.vertcat(1.0, qd, dqd, ddqd)
+    if layout != "bias_last":
+        raise ValueError(f"unknown NN input layout {layout!r}")
     return ca.vertcat(qd, dqd, ddqd, 1.0)
+
+
+def activation(
+    name: str, s: Sym, rnd: Callable[[Sym], Sym] = identity, tanh: Callable[[Sym], Sym] = ca.tanh
+) -> tuple[Sym, Sym]:
+    """(sigma(s), sigma'(s)) elementwise for the hidden layer; ``tanh`` is tanh's implementation.
+
+    "tanh": sigma' = 1 - sigma^2 (of the rounded sigma); "mexican_hat":
+    sigma = (1 - s^2) e^{-s^2/2}, sigma' = -s (3 - s^2) e^{-s^2/2}."""
+    if name == "tanh":
+        sigma = rnd(tanh(s))
+        return sigma, 1 - sigma**2
+    if name == "mexican_hat":
+        s2 = s * s
+        ex = ca.exp(-0.5 * s2)
+        return rnd((1 - s2) * ex), -s * (3 - s2) * ex
+    raise ValueError(f"unknown activation {name!r}")
+
+
+def activation_numpy(name: str, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`activation` for NumPy arrays (pre-training)."""
+    if name == "tanh":
+        sigma = np.tanh(s)
+        return sigma, 1 - sigma**2
+    if name == "mexican_hat":
+        s2 = s * s
+        ex = np.exp(-0.5 * s2)
+        return (1 - s2) * ex, -s * (3 - s2) * ex
+    raise ValueError(f"unknown activation {name!r}")
 
 
 class LowRank:
@@ -156,7 +255,8 @@ class NNOutput:
 
 
 def sfc_nn(
-    params: SFCNNParams,
+    gains: Gains,
+    act: str,
     phi: PhiFn,
     e: Sym,
     de: Sym,
@@ -167,38 +267,39 @@ def sfc_nn(
     rnd: Callable[[Sym], Sym] = identity,
     tanh: Callable[[Sym], Sym] = ca.tanh,
 ) -> NNOutput:
-    """SFC plus adaptive NN, eqs. (33), (35)-(37). V, W may be :class:`LowRank` (RK stage weights);
-    ``tanh`` is the hidden-layer activation's implementation (:func:`tanh_via_exp` in the fast
-    path).
+    """SFC plus adaptive NN, eqs. (33), (35)-(37), activation ``act``. V, W may be
+    :class:`LowRank` (RK stage weights); ``tanh`` is the implementation of tanh in the hidden layer
+    (:func:`tanh_via_exp` in the fast path).
 
     With ``rnd`` = :func:`round_float32`, rounding is applied to the hidden pre-activation and
     output, the NN torque, Phi, the final torque and both weight derivatives (the caller rounds its
     inputs and the stored weights)."""
     s = rnd(_tdot(V, xd))
-    sigma = rnd(tanh(s))
-    dsigma = 1 - sigma**2  # diagonal of sigma'
-    r = rnd(de + params.gamma * ca.tanh(e))
+    sigma, dsigma = activation(act, s, rnd, tanh)  # dsigma: diagonal of sigma'
+    r = rnd(de + gains.gamma * ca.tanh(e))
     nn = rnd(_tdot(W, sigma))
-    tau = rnd(nn + rnd(sfc_term(phi, e, de)) + ca.DM(params.delta) * sgn(r))
-    # (35): R x_d (r^T W^T sigma'), a (3n+1) x L matrix
-    u = params.r_gain * _dot(W, r) * dsigma
-    dV = rnd(ca.mtimes(xd, u.T))
+    tau = rnd(nn + rnd(gains.sfc_scale * sfc_term(phi, e, de)) + gains.delta * sgn(r))
+    # (35): R x_d (r^T W^T sigma') = (R x_d) u^T, u = sigma' W r: a (3n+1) x L matrix
+    u = _dot(W, r) * dsigma
+    l = gains.r * xd
+    dV = rnd(ca.mtimes(l, u.T))
     # (36): F (sigma - sigma' V^T x_d) r^T, an L x n matrix
-    g = params.f_gain * (sigma - dsigma * s)
+    g = gains.f * (sigma - dsigma * s)
     dW = rnd(ca.mtimes(g, r.T))
     return NNOutput(
-        tau=tau, dV=dV, dW=dW, r=r, sigma=sigma, nn=nn, dV_factors=(xd, u), dW_factors=(g, r)
+        tau=tau, dV=dV, dW=dW, r=r, sigma=sigma, nn=nn, dV_factors=(l, u), dW_factors=(g, r)
     )
 
 
-def nn_residual(tau_d: Sym, xd: Sym, V: Sym, W: Sym, V_ref: Sym, W_ref: Sym) -> Sym:
+def nn_residual(
+    tau_d: Sym, xd: Sym, V: Sym, W: Sym, V_ref: Sym, W_ref: Sym, act: str = "tanh"
+) -> Sym:
     """omega(t) of eq. (51)-(52) for reference ("ideal") weights (V_ref, W_ref), N m:
 
     omega = tau_d - W^T sigma^ - W~^T (sigma^ - sigma^' V^T x_d) - W^T sigma^' V~^T x_d,
     V~ = V_ref - V, W~ = W_ref - W; the identity behind (51) holds exactly with this omega."""
     s = ca.mtimes(V.T, xd)
-    sigma = ca.tanh(s)
-    dsigma = 1 - sigma**2
+    sigma, dsigma = activation(act, s)
     Wt, Vt = W_ref - W, V_ref - V
     return (
         tau_d

@@ -84,7 +84,7 @@ def lowrank_rk_step(loop: LoopSymbols, hidden: int, x, t, P, h: float, method: s
         Vi = control.LowRank(V, [(h * a, *fV[j]) for j, a in enumerate(A[i]) if a != 0.0])
         Wi = control.LowRank(W, [(h * a, *fW[j]) for j, a in enumerate(A[i]) if a != 0.0])
         ti = t + ci * h
-        out = nn_law(ti, xi[:n], xi[n:], Vi, Wi)
+        out = nn_law(ti, xi[:n], xi[n:], Vi, Wi, P)
         tau1 = out.tau if tau1 is None else tau1
         ks.append(ca.vertcat(xi[n:], loop.accel(ti, xi[:n], xi[n:], out.tau, P)))
         fV.append(out.dV_factors)

@@ -25,7 +25,7 @@ from sfc_verify.simulation import control
 from sfc_verify.simulation.setup import Setup
 from sfc_verify.simulation.spec import CONTROLLERS
 
-#: Layout of the plant parameter vector p (each block has n entries), see PlantSpec.vector().
+#: Layout of the plant parameter vector (each block has n entries), see PlantSpec.vector().
 PLANT_PARAMS = (
     "coulomb_positive",
     "coulomb_negative",
@@ -33,6 +33,7 @@ PLANT_PARAMS = (
     "mass_scale",
     "disturbance_amplitude",
     "disturbance_frequency",
+    "effort_limit",
 )
 
 
@@ -88,9 +89,12 @@ class LoopSymbols:
     log: ca.Function  #: (t, q, dq, tau_cmd) -> y = [q~, dq~, tau_cmd]  (every step)
     slow_log: ca.Function  #: (t, q, dq, z, P) -> [omega_nn, |V|_F, |W|_F]  (once per chunk)
     ny: int
-    #: sfc-nn in float64 only: (t, q, dq, V, W) -> control.NNOutput, V and W matrices or
+    #: sfc-nn in float64 only: (t, q, dq, V, W, P) -> control.NNOutput, V and W matrices or
     #: control.LowRank; the same law as ``ctrl``, used by :func:`lowrank_rk_step`.
     nn_law: Callable | None = None
+    #: entries of P a step uses: the plant and the gains (the rest, the reference weights, only
+    #: feed the slow log)
+    n_step: int = 0
 
 
 def closed_loop(
@@ -109,15 +113,19 @@ def closed_loop(
     (a, b), (c, d) = control.nn_shapes(n, nn.hidden)
     nref = a * b + c * d
     nz = nref if controller == "sfc-nn" else 0
-    np_ = len(PLANT_PARAMS) * n + nref
+    npl = len(PLANT_PARAMS) * n
+    ngain = sum(control.gain_sizes(n, nn.hidden).values())
+    np_ = npl + ngain + nref
     t = ca.SX.sym("t")
     q, dq, tau_in = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("tau", n)
     z = ca.SX.sym("z", nz)
     P = ca.SX.sym("P", np_)
-    p_plant, p_ref = P[: len(PLANT_PARAMS) * n], P[len(PLANT_PARAMS) * n :]
+    p_plant, p_ref = P[:npl], P[npl + ngain :]
+    gains = control.Gains.split(P[npl : npl + ngain], n, nn.hidden)
     rnd = control.round_float32 if float32 else control.identity
     qd, dqd, ddqd = (ca.vertcat(*v) for v in traj.evaluate(t, ca))
     phi = lambda i, e_, de_: phi_casadi(setup.sfc.joints[i], e_, de_)  # noqa: E731
+    layout = nn.input_layout
     # --- controller (inputs as the controller sees them)
     qm, dqm, qdm, dqdm, ddqdm = (rnd(v) for v in (q, dq, qd, dqd, ddqd))
     e, de = rnd(qdm - qm), rnd(dqdm - dqm)
@@ -125,19 +133,29 @@ def closed_loop(
     if controller == "sfc-nn":
         V, W = control.unpack_weights(rnd(z), n, nn.hidden)  # weights as stored by the controller
         out = control.sfc_nn(
-            nn, phi, e, de, control.nn_input(qdm, dqdm, ddqdm), V, W, sgn=sgn, rnd=rnd
+            gains,
+            nn.activation,
+            phi,
+            e,
+            de,
+            control.nn_input(qdm, dqdm, ddqdm, layout),
+            V,
+            W,
+            sgn=sgn,
+            rnd=rnd,
         )
         tau, dz = out.tau, ca.vertcat(ca.vec(out.dV), ca.vec(out.dW))
         if not float32:
 
-            def nn_law(tt, qq, dqq, VV, WW):
+            def nn_law(tt, qq, dqq, VV, WW, PP):
                 xq, xdq, xddq = (ca.vertcat(*v) for v in traj.evaluate(tt, ca))
                 return control.sfc_nn(
-                    nn,
+                    control.Gains.split(PP[npl : npl + ngain], n, nn.hidden),
+                    nn.activation,
                     phi,
                     xq - qq,
                     xdq - dqq,
-                    control.nn_input(xq, xdq, xddq),
+                    control.nn_input(xq, xdq, xddq, layout),
                     VV,
                     WW,
                     sgn=sgn,
@@ -146,18 +164,18 @@ def closed_loop(
     else:
         tau_d = rnd(control.desired_torque(setup.dyn, setup.robot.viscous, qdm, dqdm, ddqdm))
         tau = rnd(
-            control.pd_ff(exp.controllers.pd_ff, e, de, tau_d)
+            control.pd_ff(gains.kp, gains.kv, e, de, tau_d)
             if controller == "pd-ff"
-            else control.sfc_ff(phi, e, de, tau_d)
+            else control.sfc_ff(phi, e, de, tau_d, gains.sfc_scale)
         )
         dz = ca.SX(0, 1)
     ctrl = ca.Function(
         "ctrl", [t, q, dq, z, P], [tau, dz], ["t", "q", "dq", "z", "P"], ["tau", "dz"]
     )
     # --- plant
-    lim = ca.DM(exp.plant.effort_limit) if exp.plant.saturation else None
-    tau_app = ca.fmin(ca.fmax(tau_in, -lim), lim) if lim is not None else tau_in
     pb = _blocks(p_plant, n)
+    lim = pb["effort_limit"]
+    tau_app = ca.fmin(ca.fmax(tau_in, -lim), lim) if exp.plant.saturation else tau_in
     eta = pb["disturbance_amplitude"] * ca.sin(2 * math.pi * pb["disturbance_frequency"] * t)
     M, rest, fc = plant_terms(setup, q, dq, p_plant, sgn)
     ddq = ca.solve(M, tau_app + eta - rest)
@@ -172,11 +190,12 @@ def closed_loop(
         Vr, Wr = control.unpack_weights(p_ref, n, nn.hidden)
         omega = control.nn_residual(
             plant_desired_torque(setup, qd, dqd, ddqd, p_plant),
-            control.nn_input(qd, dqd, ddqd),
+            control.nn_input(qd, dqd, ddqd, layout),
             V,
             W,
             Vr,
             Wr,
+            nn.activation,
         )
         norms = [ca.norm_fro(V), ca.norm_fro(W)]
     else:
@@ -184,7 +203,9 @@ def closed_loop(
     slow = ca.Function(
         "slow_log", [t, q, dq, z, P], [ca.vertcat(omega, *norms)], ["t", "q", "dq", "z", "P"], ["w"]
     )
-    return LoopSymbols(controller, n, nz, np_, ctrl, accel, log, slow, int(y.shape[0]), nn_law)
+    return LoopSymbols(
+        controller, n, nz, np_, ctrl, accel, log, slow, int(y.shape[0]), nn_law, npl + ngain
+    )
 
 
 def continuous_rhs(loop: LoopSymbols) -> ca.Function:

@@ -102,9 +102,22 @@ class RMSSpread(JsonRecord):
 
 
 @dataclass(frozen=True)
+class Divergence(JsonRecord):
+    """When and how a run diverged: its state became non-finite or |q~_i| left the stated bound."""
+
+    at_s: float  #: first logged time at which it happened (s)
+    joint: int | None  #: 1-based joint whose error left the bound first (None: non-finite state)
+    bound_deg: list[float]  #: the stated bound on |q~_i| (deg)
+    reason: str  #: in words
+
+
+@dataclass(frozen=True)
 class ControllerMetrics(JsonRecord):
     """Per-joint metrics of one controller (degrees for errors, N m for torques, s for times)."""
 
+    #: "converged" (every joint), "not converged" (bounded, some joint not in its band) or
+    #: "diverged" (see ``divergence``); finite horizon, empirical
+    status: str
     rms_deg: RMS
     max_abs_error_steady_deg: list[float]
     max_abs_tau_N_m: list[float]  #: applied (after saturation)
@@ -112,6 +125,10 @@ class ControllerMetrics(JsonRecord):
     saturation_time_s: list[float]
     convergence: Convergence
     wall_time_s: float
+    final_error_deg: list[float]  #: |q~_i| at the end of the run (deg; non-finite if diverged)
+    #: why the RMS figures do not describe tracking (a diverged run); absent otherwise
+    rms_flag: str | None = omit_if_none(default=None)
+    divergence: Divergence | None = omit_if_none(default=None)
     weight_norms: WeightNorms | None = omit_if_none(default=None)  #: SFC+ANN only
     rms_deg_spread: RMSSpread | None = omit_if_none(
         default=None
@@ -136,16 +153,62 @@ class KOmega(JsonRecord):
     delta_dominates_with_friction: bool
 
 
-def convergence(run: Run, sim: SimulationSpec) -> Convergence:
+def divergence(run: Run, sim: SimulationSpec) -> Divergence | None:
+    """The first logged instant at which the run's signals are not finite or |q~_i| exceeds
+    ``sim.divergence_bound`` (None: neither happens, and the final state is finite)."""
+    bound = (
+        np.full(run.e.shape[0], 2 * math.pi)
+        if sim.divergence_bound is None
+        else sim.divergence_bound
+    )
+    finite = (
+        np.isfinite(run.e).all(0) & np.isfinite(run.de).all(0) & np.isfinite(run.tau_cmd).all(0)
+    )
+    with np.errstate(invalid="ignore"):
+        out = np.abs(run.e) > bound[:, None]
+    k_nf = int(np.argmin(finite)) if not finite.all() else None
+    k_out = int(np.argmax(out.any(0))) if out.any() else None
+    bound_deg = np.degrees(bound).tolist()
+    if k_nf is None and k_out is None:
+        if np.all(np.isfinite(run.x_final)):
+            return None
+        return Divergence(
+            float(run.t[-1]),
+            None,
+            bound_deg,
+            "the final state is not finite (the integration blew up in the last step)",
+        )
+    if k_out is not None and (k_nf is None or k_out <= k_nf):
+        j = int(np.argmax(out[:, k_out]))
+        return Divergence(
+            float(run.t[k_out]),
+            j + 1,
+            bound_deg,
+            f"|q~_{j + 1}| = {math.degrees(abs(run.e[j, k_out])):.4g} deg exceeded the bound "
+            f"{bound_deg[j]:.4g} deg at t = {run.t[k_out]:.6g} s",
+        )
+    assert k_nf is not None
+    return Divergence(
+        float(run.t[k_nf]),
+        None,
+        bound_deg,
+        f"the state became non-finite (inf or NaN) at t = {run.t[k_nf]:.6g} s",
+    )
+
+
+def convergence(run: Run, sim: SimulationSpec, diverged: Divergence | None = None) -> Convergence:
     """Finite-horizon convergence check (empirical): does |q~_i| enter the band and stay there, and
     do the weight norms stop growing? Reported, not assumed; a finite run cannot show asymptotic
     limits."""
     band = sim.convergence_band
     joints = []
     for i in range(run.e.shape[0]):
-        out = np.abs(run.e[i]) > band[i]
+        with np.errstate(invalid="ignore"):
+            out = ~(np.abs(run.e[i]) <= band[i])  # a non-finite error is never in the band
         enter: float | None
-        if not out.any():
+        if diverged is not None:
+            enter = None
+        elif not out.any():
             enter = 0.0
         elif out[-1]:
             enter = None
@@ -154,11 +217,14 @@ def convergence(run: Run, sim: SimulationSpec) -> Convergence:
         st = run.t >= sim.steady_from_s
         last = run.t >= sim.horizon_s - 1.0
         first = st & (run.t < sim.steady_from_s + 1.0)
-        trend = float(
-            np.sqrt(np.mean(run.e[i, last] ** 2))
-            / max(np.sqrt(np.mean(run.e[i, first] ** 2)), 1e-300)
-        )
-        if enter is not None and enter <= sim.steady_from_s:
+        with np.errstate(invalid="ignore", over="ignore"):
+            trend = float(
+                np.sqrt(np.mean(run.e[i, last] ** 2))
+                / max(np.sqrt(np.mean(run.e[i, first] ** 2)), 1e-300)
+            )
+        if diverged is not None:
+            verdict = f"diverged at {diverged.at_s:.6g} s"
+        elif enter is not None and enter <= sim.steady_from_s:
             verdict = f"in band from {enter:.3f} s (before the steady window)"
         elif enter is not None:
             verdict = f"in band only from {enter:.3f} s (after the steady window starts)"
@@ -223,18 +289,29 @@ def metrics(run: Run, setup: Setup, sim: SimulationSpec) -> ControllerMetrics:
             V_max=float(run.norm_V.max()),
             W_max=float(run.norm_W.max()),
         )
-    return ControllerMetrics(
-        rms_deg=RMS(
-            total=np.degrees(rms(run.e)).tolist(), steady=np.degrees(rms(run.e, st)).tolist()
-        ),
-        max_abs_error_steady_deg=np.degrees(np.max(np.abs(run.e[:, st]), axis=1)).tolist(),
-        max_abs_tau_N_m=np.max(np.abs(run.tau), axis=1).tolist(),
-        max_abs_tau_commanded_N_m=np.max(np.abs(run.tau_cmd), axis=1).tolist(),
-        saturation_time_s=(sat.sum(axis=1) * h).tolist(),
-        convergence=convergence(run, sim),
-        wall_time_s=run.wall_time_s,
-        weight_norms=norms,
-    )
+    div = divergence(run, sim)
+    conv = convergence(run, sim, div)
+    status = "diverged" if div else "converged" if conv.converged else "not converged"
+    with np.errstate(invalid="ignore", over="ignore"):
+        return ControllerMetrics(
+            status=status,
+            rms_deg=RMS(
+                total=np.degrees(rms(run.e)).tolist(), steady=np.degrees(rms(run.e, st)).tolist()
+            ),
+            max_abs_error_steady_deg=np.degrees(np.max(np.abs(run.e[:, st]), axis=1)).tolist(),
+            max_abs_tau_N_m=np.max(np.abs(run.tau), axis=1).tolist(),
+            max_abs_tau_commanded_N_m=np.max(np.abs(run.tau_cmd), axis=1).tolist(),
+            saturation_time_s=(sat.sum(axis=1) * h).tolist(),
+            convergence=conv,
+            wall_time_s=run.wall_time_s,
+            final_error_deg=np.degrees(np.abs(run.e[:, -1])).tolist(),
+            rms_flag=None
+            if div is None
+            else f"diverged at {div.at_s:.6g} s: the RMS figures describe a run that blew up, "
+            "not tracking",
+            divergence=div,
+            weight_norms=norms,
+        )
 
 
 def k_omega_empirical(run: Run, setup: Setup, sim: SimulationSpec) -> KOmega:

@@ -1,14 +1,16 @@
 """Reproducible pre-training of the SFC+ANN weights (the paper's are unpublished, section 6.4).
 
 Procedure ("offline-fit"), deterministic for a given seed:
-1. sample x_d(t_j) = [q_d; dq_d; ddq_d; 1] at ``samples`` uniform instants of [0, horizon_s] and the
-   target tau_d(x_d) = M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d (eq. 47) of the model
-   the controller knows (the URDF; the plant may deviate from it);
+1. sample x_d(t_j) = [q_d; dq_d; ddq_d; 1] (or [1; q_d; dq_d; ddq_d], the "bias_first" layout) at
+   ``samples`` uniform instants of [0, horizon_s] and the target tau_d(x_d) = M(q_d) ddq_d +
+   C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d (eq. 47) of the model the controller knows (the URDF; the
+   plant may deviate from it);
 2. draw V ((3n+1) x L) from N(0, 1) with row i divided by sqrt(3n+1) times the RMS of input i over
    the samples (so that every pre-activation has unit variance), numpy ``default_rng(seed)``;
-3. W by ridge least squares on tanh(X V) (Tikhonov weight ``ridge`` times the number of samples);
+3. W by ridge least squares on sigma(X V) (Tikhonov weight ``ridge`` times the number of samples),
+   sigma the controller's activation (tanh or the Mexican hat);
 4. ``iterations`` Levenberg-Marquardt iterations on (V, W) jointly (SciPy ``least_squares``,
-   analytic Jacobian) minimising the sum over samples and joints of (W^T tanh(V^T x_d) - tau_d)^2.
+   analytic Jacobian) minimising the sum over samples and joints of (W^T sigma(V^T x_d) - tau_d)^2.
 The adaptive laws (35)-(36) then continue on-line from these weights. The fitted (V, W) also serve
 as the reference ("ideal") weights of the empirical omega(t) (eq. 52), so W~(0) = V~(0) = 0. "none"
 keeps the random V of step 2 and W = 0 (the reference weights are still the fit).
@@ -20,8 +22,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
+from sfc_verify.simulation.control import activation_numpy
 from sfc_verify.simulation.spec import PretrainSpec
 from sfc_verify.trajectory import PaperTrajectory
 
@@ -41,11 +43,21 @@ class Pretrained:
 def sample_inputs(
     traj: PaperTrajectory, horizon_s: float, samples: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(t, X): t (samples,) uniform in [0, horizon_s]; X (samples, 3n+1) rows x_d(t_j)^T."""
+    """(t, X): t (samples,) uniform in [0, horizon_s]; X (samples, 3n+1) rows x_d(t_j)^T, bias
+    last."""
     t = np.linspace(0.0, horizon_s, samples)
     qd, dqd, ddqd = traj(t)
     X = np.vstack([qd, dqd, ddqd, np.ones((1, samples))]).T
     return t, X
+
+
+def to_layout(X: np.ndarray, layout: str) -> np.ndarray:
+    """Columns of bias-last inputs X in the order of ``layout``."""
+    if layout == "bias_last":
+        return X
+    if layout == "bias_first":
+        return np.concatenate([X[:, -1:], X[:, :-1]], axis=1)
+    raise ValueError(f"unknown NN input layout {layout!r}")
 
 
 def desired_torques(dyn, viscous: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -68,15 +80,14 @@ def desired_torques(dyn, viscous: np.ndarray, X: np.ndarray) -> np.ndarray:
     return tau.T
 
 
-def _residual_and_jac(theta: np.ndarray, X: np.ndarray, T: np.ndarray, L: int):
+def _residual_and_jac(theta: np.ndarray, X: np.ndarray, T: np.ndarray, L: int, act: str):
     m, N1 = X.shape
     n = T.shape[1]
     V = theta[: N1 * L].reshape(N1, L, order="F")
     W = theta[N1 * L :].reshape(L, n, order="F")
-    H = np.tanh(X @ V)
+    H, D = activation_numpy(act, X @ V)
     E = H @ W - T  # m x n
-    # d E[j,k] / d W[l,k] = H[j,l];  d E[j,k] / d V[i,l] = W[l,k] (1 - H[j,l]^2) X[j,i]
-    D = 1 - H**2
+    # d E[j,k] / d W[l,k] = H[j,l];  d E[j,k] / d V[i,l] = W[l,k] sigma'(j,l) X[j,i]
     JV = D[:, None, :, None] * W.T[None, :, :, None] * X[:, None, None, :]  # [j, k, l, i]
     JV = JV.reshape(m, n, L * N1)  # col-major vec(V) index = i + N1 * l
     JW = np.zeros((m, n, L, n))
@@ -88,7 +99,13 @@ def _residual_and_jac(theta: np.ndarray, X: np.ndarray, T: np.ndarray, L: int):
 
 
 def pretrain(
-    spec: PretrainSpec, hidden: int, traj: PaperTrajectory, dyn, viscous: np.ndarray
+    spec: PretrainSpec,
+    hidden: int,
+    traj: PaperTrajectory,
+    dyn,
+    viscous: np.ndarray,
+    activation: str = "tanh",
+    layout: str = "bias_last",
 ) -> Pretrained:
     """Run the procedure of the module docstring; returns initial and reference weights and the
     record."""
@@ -96,34 +113,38 @@ def pretrain(
     n = dyn.n
     _, X = sample_inputs(traj, spec.horizon_s, spec.samples)
     T = desired_torques(dyn, np.asarray(viscous, dtype=float), X)
+    X = to_layout(X, layout)
+    act = activation
     N1, L = X.shape[1], hidden
     rng = np.random.default_rng(spec.seed)
     scale = np.sqrt(np.mean(X**2, axis=0))
     scale[scale == 0] = 1.0
     V = rng.standard_normal((N1, L)) / (scale[:, None] * np.sqrt(N1))
-    H = np.tanh(X @ V)
+    H = activation_numpy(act, X @ V)[0]
     A = H.T @ H + spec.ridge * X.shape[0] * np.eye(L)
     W = np.linalg.solve(A, H.T @ T)
     V_rand = V.copy()
     rms_ls = np.sqrt(np.mean((H @ W - T) ** 2, axis=0))
     nfev = 0
     if spec.iterations > 0:
+        from scipy.optimize import least_squares  # 0.5 s to import: only when fitting
+
         theta0 = np.concatenate([V.reshape(-1, order="F"), W.reshape(-1, order="F")])
         res = least_squares(
-            lambda th: _residual_and_jac(th, X, T, L)[0],
+            lambda th: _residual_and_jac(th, X, T, L, act)[0],
             theta0,
-            jac=lambda th: _residual_and_jac(th, X, T, L)[1],
+            jac=lambda th: _residual_and_jac(th, X, T, L, act)[1],
             method="lm",
             max_nfev=spec.iterations,
         )
         V = res.x[: N1 * L].reshape(N1, L, order="F")
         W = res.x[N1 * L :].reshape(L, n, order="F")
         nfev = int(res.nfev)
-    E = np.tanh(X @ V) @ W - T
+    E = activation_numpy(act, X @ V)[0] @ W - T
     record = {
         "method": spec.method,
         "procedure": (
-            "offline fit of W^T tanh(V^T x_d) to tau_d(x_d) = M(q_d)ddq_d + C(q_d,dq_d)dq_d + "
+            f"offline fit of W^T {act}(V^T x_d) to tau_d(x_d) = M(q_d)ddq_d + C(q_d,dq_d)dq_d + "
             "g(q_d) "
             "+ F_v dq_d of the controller's model along the trajectory: seeded random V scaled by "
             "the "
@@ -138,6 +159,8 @@ def pretrain(
         "samples": spec.samples,
         "horizon_s": spec.horizon_s,
         "hidden_neurons": L,
+        **({} if act == "tanh" else {"activation": act}),
+        **({} if layout == "bias_last" else {"input_layout": layout}),
         "iterations": spec.iterations,
         "function_evaluations": nfev,
         "ridge": spec.ridge,

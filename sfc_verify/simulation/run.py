@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 from sfc_verify.errors import InputError
-from sfc_verify.jsonout import JsonRecord
+from sfc_verify.jsonout import JsonRecord, omit_if_none
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation import control
 from sfc_verify.simulation.compile import JIT_FLAGS, Compiled, compile_simulation
@@ -26,9 +26,11 @@ from sfc_verify.simulation.metrics import (
     rms,
 )
 from sfc_verify.simulation.setup import Setup, load_setup
-from sfc_verify.simulation.spec import CONTROLLERS, PlantSpec, SimulationSpec
+from sfc_verify.simulation.spec import CONTROLLERS, ControllerSpec, PlantSpec, SimulationSpec
 
 SCHEMA = "sfc-verify/sim/1"
+#: q_1(0) shift between the runs of the RMS spread (rad)
+SENSITIVITY_SHIFT_RAD = 1e-9
 
 
 def initial_state(setup: Setup, controller: str, sim: SimulationSpec | None = None) -> np.ndarray:
@@ -41,29 +43,75 @@ def initial_state(setup: Setup, controller: str, sim: SimulationSpec | None = No
     return np.concatenate([sim.q0, sim.dq0, z0])
 
 
-def parameter_vector(setup: Setup, plant: PlantSpec | None = None) -> np.ndarray:
-    """P = [plant parameters (PLANT_PARAMS blocks); vec V_ref; vec W_ref]."""
-    return np.concatenate(
-        [
-            setup.plant_vector(plant),
-            control.pack_weights(setup.pretrained.V_ref, setup.pretrained.W_ref),
-        ]
-    )
+def parameter_vector(
+    setup: Setup,
+    plant: PlantSpec | None = None,
+    controllers: ControllerSpec | None = None,
+    controller: str | None = None,
+) -> np.ndarray:
+    """P = [plant parameters (PLANT_PARAMS blocks); gains (control.GAIN_BLOCKS); vec V_ref;
+    vec W_ref] (``plant``, ``controllers``: instead of the scenario's). The reference weights only
+    feed SFC+ANN's omega(t); for another ``controller`` they are zeros (no pre-training needed)."""
+    ctrl = controllers or setup.experiment.controllers
+    nn = ctrl.sfc_nn
+    if controller in (None, "sfc-nn"):
+        ref = control.pack_weights(setup.pretrained.V_ref, setup.pretrained.W_ref)
+    else:
+        (a, b), (c, d) = control.nn_shapes(setup.n, nn.hidden)
+        ref = np.zeros(a * b + c * d)
+    return np.concatenate([setup.plant_vector(plant), control.gains_vector(ctrl, setup.n), ref])
 
 
 def simulate_compiled(
-    compiled: Compiled, setup: Setup, plant: PlantSpec | None = None, q0_shift: float = 0.0
+    compiled: Compiled,
+    setup: Setup,
+    plant: PlantSpec | None = None,
+    q0_shift: float = 0.0,
+    controllers: ControllerSpec | None = None,
+    x0: np.ndarray | None = None,
 ) -> Run:
-    """One run of a compiled closed loop (``plant``: instead of the scenario's; ``q0_shift``: added
+    """One run of a compiled closed loop (``plant``, ``controllers``: instead of the scenario's;
+    ``x0``: the initial state [q, dq, vec V, vec W] instead of the scenario's; ``q0_shift``: added
     to q_1(0), rad)."""
+    return simulate_many(compiled, setup, [q0_shift], plant, controllers, x0)[0]
+
+
+def simulate_many(
+    compiled: Compiled,
+    setup: Setup,
+    q0_shifts: Sequence[float],
+    plant: PlantSpec | None = None,
+    controllers: ControllerSpec | None = None,
+    x0: np.ndarray | None = None,
+) -> list[Run]:
+    """Runs of one compiled closed loop from initial states that differ by ``q0_shifts`` (rad,
+    added to q_1(0)), on the machine's cores (:meth:`Compiled.run_many`)."""
     sim = compiled.sim
-    n = setup.n
-    P = parameter_vector(setup, plant)
-    x0 = initial_state(setup, compiled.controller, sim)
-    x0[0] += q0_shift
+    if not q0_shifts:
+        return []
+    P = parameter_vector(setup, plant, controllers, compiled.controller)
+    base = initial_state(setup, compiled.controller, sim) if x0 is None else np.array(x0, float)
+    x0s = []
+    for shift in q0_shifts:
+        x = base.copy()
+        x[0] += shift
+        x0s.append(x)
     t0 = time.perf_counter()
-    X, Y, S = compiled.run(x0, P)
-    wall = time.perf_counter() - t0
+    raw = compiled.run_many(x0s, [P] * len(x0s))
+    wall = (time.perf_counter() - t0) / len(x0s)  # per run (the runs may share the cores)
+    return [_run(compiled, setup, plant, X, Y, S, wall) for X, Y, S in raw]
+
+
+def _run(
+    compiled: Compiled,
+    setup: Setup,
+    plant: PlantSpec | None,
+    X: np.ndarray,
+    Y: np.ndarray,
+    S: np.ndarray,
+    wall: float,
+) -> Run:
+    n = setup.n
     pl = plant or setup.experiment.plant
     e, de, tau_cmd = Y[:n], Y[n : 2 * n], Y[2 * n : 3 * n]
     tau = (
@@ -118,6 +166,8 @@ class IntegrationInfo(JsonRecord):
     build_time_s: dict[str, float]
     compile_time_s: dict[str, float]
     casadi_version: str
+    #: controller -> how its compiled kernel was obtained ("hit", "built", "not cached (...)", ...)
+    kernel_cache: dict[str, str] | None = omit_if_none(default=None)
 
 
 @dataclass
@@ -145,20 +195,25 @@ class SimulationResult:
         }
 
 
-def sensitivity(compiled: Compiled, setup: Setup, runs: int, delta_rad: float = 1e-9) -> RMSSpread:
+def sensitivity(
+    compiled: Compiled,
+    setup: Setup,
+    runs: int,
+    delta_rad: float = 1e-9,
+    done: Sequence[Run] = (),
+) -> RMSSpread:
     """Spread of the RMS figures over the nominal run and runs with q_1(0) shifted by k * delta_rad,
-    k = 1..runs (empirical).
+    k = 1..runs (empirical); ``done``: those runs already made (k = 0, 1, ... in order).
 
     A closed loop whose RMS changes by more than round-off under a 1e-9 rad shift is sensitive
     (chaotic on this horizon): its single-run RMS figures are then one sample of a distribution."""
     sim = compiled.sim
     st = compiled.t_log >= sim.steady_from_s
-    tot, ss = [], []
-    for k in range(0, runs + 1):
-        r = simulate_compiled(compiled, setup, q0_shift=k * delta_rad)
-        tot.append(np.degrees(rms(r.e)))
-        ss.append(np.degrees(rms(r.e, st)))
-    tots, sss = np.array(tot), np.array(ss)
+    rest = simulate_many(compiled, setup, [k * delta_rad for k in range(len(done), runs + 1)])
+    all_runs = [*done, *rest] if len(done) < runs + 1 else list(done)
+    with np.errstate(invalid="ignore", over="ignore"):
+        tots = np.array([np.degrees(rms(r.e)) for r in all_runs])
+        sss = np.array([np.degrees(rms(r.e, st)) for r in all_runs])
     return RMSSpread(
         perturbation=f"q_1(0) + k * {delta_rad:g} rad, k = 0..{runs}",
         runs=runs + 1,
@@ -194,6 +249,8 @@ def integration_record(sim: SimulationSpec, compiled: Sequence[Compiled]) -> Int
         build_time_s={c.controller: c.build_time_s for c in compiled},
         compile_time_s={c.controller: c.compile_time_s for c in compiled},
         casadi_version=str(getattr(ca, "__version__", "unknown")),
+        kernel_cache={c.controller: c.cache.status for c in compiled if c.cache is not None}
+        or None,
     )
 
 
@@ -221,11 +278,16 @@ def run_scenario(
             f"{sim.steady_from_s:g} must lie in [0, horizon_s = {sim.horizon_s:g})",
         )
     comps = [compile_simulation(setup, c, sim) for c in controllers]
-    runs = {c.controller: simulate_compiled(c, setup) for c in comps}
+    shifts = [k * SENSITIVITY_SHIFT_RAD for k in range(sensitivity_runs + 1)]
+    # the nominal run is k = 0 of the sensitivity runs: all made in one batch per controller
+    batches = {c.controller: simulate_many(c, setup, shifts) for c in comps}
+    runs = {name: b[0] for name, b in batches.items()}
     mets = {name: metrics(r, setup, sim) for name, r in runs.items()}
     if sensitivity_runs > 0:
         for comp in comps:
-            spread = sensitivity(comp, setup, sensitivity_runs)
+            spread = sensitivity(
+                comp, setup, sensitivity_runs, SENSITIVITY_SHIFT_RAD, batches[comp.controller]
+            )
             mets[comp.controller] = replace(mets[comp.controller], rms_deg_spread=spread)
     kom = k_omega_empirical(runs["sfc-nn"], setup, sim) if "sfc-nn" in runs else None
     res = SimulationResult(

@@ -14,7 +14,12 @@ import numpy as np
 #: The three controllers of the paper's comparison: PD+FF (17), SFC+FF (ref. [10]), SFC+ANN (33).
 CONTROLLERS = ("pd-ff", "sfc-ff", "sfc-nn")
 INTEGRATORS = ("rk4", "dopri5")
-ACTIVATIONS = ("tanh",)
+#: Hidden-layer activations: "tanh" (the paper, section 6.4) and "mexican_hat",
+#: sigma(x) = (1 - x^2) exp(-x^2 / 2) (the authors' Simulink model).
+ACTIVATIONS = ("tanh", "mexican_hat")
+#: Order of the NN input x_d: "bias_last" [q_d; dq_d; ddq_d; 1] (eq. 34) or "bias_first"
+#: [1; q_d; dq_d; ddq_d] (the authors' Simulink model).
+INPUT_LAYOUTS = ("bias_last", "bias_first")
 PRETRAIN_METHODS = ("offline-fit", "none")
 
 
@@ -44,12 +49,15 @@ class SFCNNParams:
     """SFC + adaptive NN, eqs. (33)-(36)."""
 
     hidden: int  #: L, neurons; paper 20
-    activation: str  #: sigma; paper tanh
+    activation: str  #: sigma, one of ACTIVATIONS; paper tanh
     gamma: float  #: gamma in r = dq~ + gamma tanh(q~) (1/s); paper 0.4
     delta: np.ndarray  #: Delta diagonal (N m); paper 0.69
-    r_gain: float  #: R = r_gain I (learning rate of V); paper 2.6
-    f_gain: float  #: F = f_gain I (learning rate of W); paper 2.2
+    #: R = diag(r_gain), one learning rate of V per NN input (3n + 1 entries, in the order of
+    #: ``input_layout``); paper 2.6 on every input
+    r_gain: np.ndarray
+    f_gain: np.ndarray  #: F = diag(f_gain), one learning rate of W per neuron (L); paper 2.2
     pretrain: PretrainSpec
+    input_layout: str = "bias_last"  #: one of INPUT_LAYOUTS; paper bias last (eq. 34)
 
 
 @dataclass(frozen=True)
@@ -58,6 +66,8 @@ class ControllerSpec:
 
     pd_ff: PDFFGains
     sfc_nn: SFCNNParams
+    #: per-joint factor on the fuzzy output Phi in SFC+FF and SFC+ANN (1 = the [sfc] section)
+    sfc_output_scale: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -74,8 +84,8 @@ class PlantSpec:
     disturbance_frequency: np.ndarray  #: f_i (Hz)
 
     def vector(self) -> np.ndarray:
-        """The numeric plant parameters p passed to the compiled simulation (see
-        simulate.PLANT_PARAMS)."""
+        """The numeric plant parameters passed to the compiled simulation, in the order of
+        :data:`sfc_verify.simulation.loop.PLANT_PARAMS`."""
         return np.concatenate(
             [
                 self.coulomb_positive,
@@ -84,6 +94,7 @@ class PlantSpec:
                 self.mass_scale,
                 self.disturbance_amplitude,
                 self.disturbance_frequency,
+                self.effort_limit,
             ]
         )
 
@@ -102,6 +113,8 @@ class SimulationSpec:
     controller_float32: bool  #: emulate float32 controller arithmetic (discrete mode only)
     jit: str  #: "auto" (JIT when a C compiler is found), "on", "off"
     convergence_band: np.ndarray  #: |q~_i| band for the convergence verdict (rad)
+    #: a run whose |q~_i| exceeds this (rad), or whose state is not finite, is "diverged"
+    divergence_bound: np.ndarray | None = None
 
     @property
     def steps(self) -> int:

@@ -27,7 +27,9 @@ def test_paper_values_and_units(paper):
     assert ex.controllers.pd_ff.kp.tolist() == [225.0, 10.0]
     assert ex.controllers.pd_ff.kv.tolist() == [70.0, 4.0]
     nn = ex.controllers.sfc_nn
-    assert (nn.hidden, nn.gamma, nn.r_gain, nn.f_gain) == (20, 0.4, 2.6, 2.2)
+    assert (nn.hidden, nn.gamma) == (20, 0.4)
+    assert nn.r_gain.tolist() == [2.6] * 7 and nn.f_gain.tolist() == [2.2] * 20
+    assert (nn.activation, nn.input_layout) == ("tanh", "bias_last")
     assert nn.delta.tolist() == [0.69, 0.69]
     assert ex.plant.coulomb_positive.tolist() == [7.17, 1.734]
     assert ex.plant.coulomb_negative.tolist() == [8.049, 1.734]
