@@ -83,6 +83,21 @@ FORBIDDEN = {
         "scenario.trajectory",
         "scenario.analysis",
     ],
+    # studies: sampling and aggregation know no stage; studies.simulate adapts the simulation
+    "studies": [
+        "pipeline",
+        "record",
+        "commands",
+        "cli",
+        "stability",
+        "bounds",
+        "scenario.fields",
+        "scenario.sfc",
+        "scenario.experiment",
+        "scenario.trajectory",
+        "scenario.analysis",
+        "scenario.study",
+    ],
     "report": [
         "pipeline",
         "commands",

@@ -118,7 +118,7 @@ def _run_on_cluster(
     }
     results: dict[str, RunOutcome] = {}
     try:
-        for fut in as_completed(list(futures)):
+        for fut in as_completed(list(futures), loop=client.loop):
             results[futures[fut]] = fut.result()
             bar.advance()
     except BaseException:

@@ -105,7 +105,7 @@ def histograms(study: StudyRuns, folder: Path) -> list[Path]:
 def _axis_coords(ax: list[Parameter]) -> tuple[np.ndarray, list[str], bool]:
     """(numeric coordinates, tick labels, log scale) of a grid axis (its first parameter)."""
     vals = ax[0].grid_values()
-    labels = [", ".join(f"{x:g}" for x in v) if isinstance(v, list) else f"{v:g}" for v in vals]
+    labels = [", ".join(f"{x:.4g}" for x in v) if isinstance(v, list) else f"{v:.4g}" for v in vals]
     if all(not isinstance(v, list) for v in vals):
         x = np.array(vals, dtype=float)
         log = bool(np.all(x > 0) and (ax[0].distribution == "logspace" or x.max() / x.min() > 20))
@@ -113,13 +113,20 @@ def _axis_coords(ax: list[Parameter]) -> tuple[np.ndarray, list[str], bool]:
     return np.arange(len(vals), dtype=float), labels, False
 
 
-def _edges(x: np.ndarray, log: bool) -> np.ndarray:
-    if len(x) == 1:
-        return np.array([x[0] / 2, x[0] * 2]) if log else np.array([x[0] - 0.5, x[0] + 0.5])
-    t = np.log(x) if log else x
-    mid = (t[1:] + t[:-1]) / 2
-    e = np.concatenate([[t[0] - (mid[0] - t[0])], mid, [t[-1] + (t[-1] - mid[-1])]])
-    return np.exp(e) if log else e
+def _cell_position(values: np.ndarray, v: float) -> float:
+    """Where ``v`` falls on an axis of equal cells centred at 0, 1, ... for ``values``
+    (interpolated between neighbouring cells, logarithmically when every value is positive)."""
+    order = np.argsort(values)
+    vals, idx = values[order], order.astype(float)
+    log = bool(np.all(vals > 0))
+    t, tv = (np.log(vals), np.log(v)) if log and v > 0 else (vals, v)
+    if len(vals) == 1:
+        return float(idx[0]) + (0.5 if v > vals[0] else -0.5)
+    if tv <= t[0]:
+        return float(idx[0]) - 0.5
+    if tv >= t[-1]:
+        return float(idx[-1]) + 0.5
+    return float(np.interp(tv, t, idx))
 
 
 def _axis_name(ax: list[Parameter]) -> str:
@@ -175,8 +182,10 @@ def heat_maps(study: StudyRuns, folder: Path, gamma_key: str | None) -> list[Pat
     axes_p = study.spec.grid_axes()
     ax_x, ax_y = axes_p[0], axes_p[1]
     facets = axes_p[2] if len(axes_p) == 3 else None
-    x, xl, xlog = _axis_coords(ax_x)
-    y, yl, ylog = _axis_coords(ax_y)
+    xv, xl, _ = _axis_coords(ax_x)
+    yv, yl, _ = _axis_coords(ax_y)
+    # equal cells, labelled with the values (grids are rarely evenly spaced, and may hold 0)
+    x, y = np.arange(len(xv), dtype=float), np.arange(len(yv), dtype=float)
     nf = len(facets[0].grid_values()) if facets else 1
     bound, margins = _bound(study)
     gamma_axis = (
@@ -220,8 +229,8 @@ def heat_maps(study: StudyRuns, folder: Path, gamma_key: str | None) -> list[Pat
             for k in range(nf):
                 a = axs[j, k]
                 m = a.pcolormesh(
-                    _edges(x, xlog),
-                    _edges(y, ylog),
+                    np.arange(len(x) + 1) - 0.5,
+                    np.arange(len(y) + 1) - 0.5,
                     grid[:, :, k].T,
                     norm=norm,
                     cmap="viridis",
@@ -243,20 +252,19 @@ def heat_maps(study: StudyRuns, folder: Path, gamma_key: str | None) -> list[Pat
                 if xs.size:
                     a.plot(x[xs], y[ys], "rx", ms=6, ls="none", label="diverged (a replicate)")
                 if gamma_axis and margins is not None:
-                    if bound is not None:
+                    gv = xv if gamma_axis == "x" else yv
+                    if bound is not None and all(not isinstance(v, list) for v in gv):
                         (a.axvline if gamma_axis == "x" else a.axhline)(
-                            bound, color="r", ls="--", lw=1.2, label=f"(63) bound {bound:.4g}"
+                            _cell_position(np.asarray(gv, dtype=float), bound),
+                            color="r",
+                            ls="--",
+                            lw=1.2,
+                            label=f"(63) bound gamma = {bound:.4g}",
                         )
                     elif np.nanmin(mgrid) < 0 < np.nanmax(mgrid) and len(x) > 1 and len(y) > 1:
                         a.contour(x, y, mgrid[:, :, k].T, levels=[0.0], colors="r")
-                if xlog:
-                    a.set_xscale("log")
-                if ylog:
-                    a.set_yscale("log")
-                if any(isinstance(v, list) for v in ax_x[0].grid_values()):
-                    a.set_xticks(x, xl, fontsize=6)
-                if any(isinstance(v, list) for v in ax_y[0].grid_values()):
-                    a.set_yticks(y, yl, fontsize=6)
+                a.set_xticks(x, xl, fontsize=6, rotation=45 if len(x) > 6 else 0)
+                a.set_yticks(y, yl, fontsize=6)
                 a.set_xlabel(_axis_name(ax_x), fontsize=8)
                 a.set_ylabel(_axis_name(ax_y), fontsize=8)
                 title = f"{_label(c)}, joint {j + 1}"

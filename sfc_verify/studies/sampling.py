@@ -11,7 +11,6 @@ inverse distribution function (normal: ``scipy.special.ndtri``).
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -68,19 +67,25 @@ def _broadcast(p: Parameter, x: np.ndarray, nominal: Value, spec: StudySpec) -> 
     return tuple(float(a) for a in arr)
 
 
-def _from_uniform(p: Parameter, u: np.ndarray) -> np.ndarray:
-    """Inverse distribution function of ``p`` applied to u in [0, 1)."""
+def _from_uniform(p: Parameter, u: np.ndarray, spec: StudySpec) -> np.ndarray:
+    """Inverse distribution function of ``p`` applied to u in [0, 1) (per-element bounds: one
+    pair per element of u)."""
     from scipy.special import ndtri
 
+    a, b = (np.asarray(x, dtype=float) for x in p.args[:2])
+    if (a.size > 1 or b.size > 1) and max(a.size, b.size) != u.size:
+        raise InputError(
+            spec.source,
+            f"parameters.{p.key}.{p.distribution}",
+            f"{max(a.size, b.size)} per-element bounds for {u.size} drawn value(s)"
+            + (" (per_element = false draws one)" if not p.per_element else ""),
+        )
     if p.distribution == "uniform":
-        lo, hi = p.args
-        return lo + u * (hi - lo)
+        return a + u * (b - a)
     if p.distribution == "loguniform":
-        lo, hi = p.args
-        return np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo)))
+        return np.exp(np.log(a) + u * (np.log(b) - np.log(a)))
     if p.distribution == "normal":
-        mean, sd = p.args
-        return mean + sd * ndtri(np.clip(u, 1e-300, 1.0 - 2**-53))
+        return a + b * ndtri(np.clip(u, 1e-300, 1.0 - 2**-53))
     raise AssertionError(p.distribution)
 
 
@@ -137,7 +142,7 @@ def draw(spec: StudySpec, nominal: Mapping[str, float | np.ndarray | tuple | lis
             if p.distribution == "values":
                 values[p.key] = _draw_values(p, u, nom[p.key], spec)
             else:
-                values[p.key] = _broadcast(p, _from_uniform(p, u), nom[p.key], spec)
+                values[p.key] = _broadcast(p, _from_uniform(p, u, spec), nom[p.key], spec)
         out.append(Sample(i, values))
     return out
 

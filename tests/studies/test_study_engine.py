@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 from study_toy import NOMINAL, ToyEvaluator
 
+from sfc_verify.scenario.study import parse_study
 from sfc_verify.studies import figures
 from sfc_verify.studies.aggregate import SCHEMA, sweep_record
 from sfc_verify.studies.engine import plan, run_study
 from sfc_verify.studies.report import write_outputs
 from sfc_verify.studies.sampling import draw
 from sfc_verify.studies.spec import SCHEMA as STUDY
-from sfc_verify.studies.spec import parse_study
 from sfc_verify.studies.table import to_csv
 
 CTRL = ("pd-ff", "sfc-ff", "sfc-nn")

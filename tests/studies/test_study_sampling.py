@@ -9,8 +9,9 @@ import pytest
 from study_toy import NOMINAL
 
 from sfc_verify.errors import InputError
+from sfc_verify.scenario.study import parse_study
 from sfc_verify.studies.sampling import draw
-from sfc_verify.studies.spec import SCHEMA, parse_study
+from sfc_verify.studies.spec import SCHEMA
 
 CTRL = ("pd-ff", "sfc-ff", "sfc-nn")
 

@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from sfc_verify.errors import InputError
-from sfc_verify.studies.spec import SCHEMA, parse_study, read_study
+from sfc_verify.scenario.study import parse_study, read_study
+from sfc_verify.studies.spec import SCHEMA
 
 CTRL = ("pd-ff", "sfc-ff", "sfc-nn")
 SRC = Path("study.toml")
