@@ -118,7 +118,9 @@ def _print(res: SimulationResult) -> None:
             err = ", ".join(f"{x:.4g}" for x in m.final_error_deg)
             print(f"  {'':<10}not converged (bounded); final |error| {err} deg")
         sp = m.rms_deg_spread
-        if sp is not None:
+        if sp is not None and m.divergence is not None:
+            print(f"  {'':<10}RMS under {sp.perturbation}: not meaningful (diverged)")
+        elif sp is not None:
             rows = zip(sp.total_min, sp.total_max, sp.steady_min, sp.steady_max, strict=True)
             rng = ", ".join(
                 f"joint {i + 1} total {a:.3f}-{b:.3f}, steady {c:.3f}-{d:.3f}"
@@ -140,9 +142,10 @@ def _print(res: SimulationResult) -> None:
             f"lambda_min(Delta) = {k.lambda_min_delta_N_m:g} N m"
         )
     p = res.pretrain
-    print(
-        f"  NN pre-training: {p['method']}, seed {p['seed']}, fit RMS error "
-        f"{', '.join(f'{x:.3g}' for x in p['fit_rms_error_N_m'])} N m"
-    )
+    if p:
+        print(
+            f"  NN pre-training: {p['method']}, seed {p['seed']}, fit RMS error "
+            f"{', '.join(f'{x:.3g}' for x in p['fit_rms_error_N_m'])} N m"
+        )
     for f in res.plots:
         print(f"  wrote {f}")

@@ -295,7 +295,7 @@ def run_scenario(
         runs,
         mets,
         integration_record(sim, comps),
-        setup.pretrained.to_dict(),
+        setup.pretrained.to_dict() if "sfc-nn" in runs else {},
         kom,
     )
     if plot_dir is not None:
