@@ -115,9 +115,11 @@ def digest(*parts: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+@functools.lru_cache(maxsize=32)
 def source_digest(*modules: Any) -> str:
     """SHA-256 of the source files of ``modules`` (module objects): part of every build key, so
-    a change of the code that builds a kernel (or fits weights) never reuses an old entry."""
+    a change of the code that builds a kernel (or fits weights) never reuses an old entry (read
+    once per process)."""
     h = hashlib.sha256()
     for m in modules:
         path = Path(m.__file__)

@@ -14,6 +14,7 @@ is recorded.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -279,17 +280,23 @@ def _outer(setup: Setup, controller: str, sim: SimulationSpec, sgn: Callable) ->
     return chunk_fn.mapaccum("outer", units // chunk)
 
 
-def kernel_build_key(setup: Setup, controller: str, sim: SimulationSpec) -> str | None:
-    """Everything the kernel's graph is built from (see :mod:`sfc_verify.simulation.cache`); None
-    when an input cannot be keyed (the kernel is then cached by its generated code only)."""
+@functools.lru_cache(maxsize=1)
+def _graph_sources() -> list[str]:
+    """SHA-256 of every source file of the packages that build a kernel's graph (read once per
+    process)."""
     from sfc_verify import fuzzy, robot, simulation, trajectory
 
-    nn = setup.experiment.controllers.sfc_nn
-    sources = [
-        m
+    return [
+        hashlib.sha256(m.read_bytes()).hexdigest()
         for pkg in (simulation, fuzzy, robot, trajectory)
         for m in sorted(Path(str(pkg.__file__)).parent.glob("*.py"))
     ]
+
+
+def kernel_build_key(setup: Setup, controller: str, sim: SimulationSpec) -> str | None:
+    """Everything the kernel's graph is built from (see :mod:`sfc_verify.simulation.cache`); None
+    when an input cannot be keyed (the kernel is then cached by its generated code only)."""
+    nn = setup.experiment.controllers.sfc_nn
     try:
         return digest(
             "kernel-build",
@@ -303,7 +310,7 @@ def kernel_build_key(setup: Setup, controller: str, sim: SimulationSpec) -> str 
             _grid(sim),
             [nn.hidden, nn.activation, nn.input_layout],
             setup.experiment.plant.saturation,
-            [hashlib.sha256(p.read_bytes()).hexdigest() for p in sources],
+            _graph_sources(),
         )
     except TypeError:
         return None
