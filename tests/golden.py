@@ -35,6 +35,7 @@ VOLATILE = {
     "build_time_s",
     "platform",
     "versions",
+    "kernel_cache",  # "hit" / "built": depends on the state of the kernel cache, not on the results
 }
 #: name -> the command line that produces it
 CASES: dict[str, list[str]] = {

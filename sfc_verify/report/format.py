@@ -21,6 +21,7 @@ VOLATILE_KEYS = frozenset(
         "compile_time_s",
         "build_time_s",
         "platform",
+        "kernel_cache",
     }
 )
 

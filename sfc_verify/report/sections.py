@@ -462,7 +462,9 @@ def simulation(rec: Record, figures: dict[str, str]) -> Section:
             + [
                 _joined(m.max_abs_tau_N_m, 4),
                 _joined(m.saturation_time_s, 3),
-                "yes" if m.convergence.converged else "no",
+                f"DIVERGED at {num(m.divergence.at_s, 4)} s"
+                if m.divergence is not None
+                else m.status,
             ]
         )
     n = rec.arm.dof
@@ -471,12 +473,21 @@ def simulation(rec: Record, figures: dict[str, str]) -> Section:
             ["controller"]
             + [f"RMS q~{i + 1} total (deg)" for i in range(n)]
             + [f"RMS q~{i + 1} steady (deg)" for i in range(n)]
-            + ["max |tau| (N m)", "saturated (s)", "in band"],
+            + ["max |tau| (N m)", "saturated (s)", "status"],
             rows,
             "RMS of the tracking error over the whole run and the steady-state window."
             + spread_note,
         )
     )
+    for name, m in sim.metrics.items():
+        if m.divergence is not None:
+            s.blocks.append(
+                Para(
+                    f"{name} DIVERGED: {m.divergence.reason}. Its RMS figures describe a run that "
+                    "blew up, not tracking.",
+                    strong=True,
+                )
+            )
     crow = []
     for name, m in sim.metrics.items():
         for i, j in enumerate(m.convergence.joints):
