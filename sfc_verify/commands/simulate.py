@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     sectorial = True
     if any(c != "pd-ff" for c in controllers):
         sectorial = require_sectorial(scenario.sfc, allow=args.allow_non_sectorial).sectorial
-    setup = load_setup(scenario, Cache(enabled=not args.no_cache))
+    setup = load_setup(scenario, Cache(enabled=not args.no_cache, progress=_progress))
     res = run_scenario(scenario, controllers=controllers, setup=setup, plot_dir=args.plots)
     for name, m in res.metrics.items():
         if m.divergence is not None:
@@ -92,6 +92,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     _print(res)
     return 0
+
+
+def _progress(message: str) -> None:
+    print(f"simulate: {message}", file=sys.stderr, flush=True)
 
 
 def _print(res: SimulationResult) -> None:

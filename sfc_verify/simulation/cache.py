@@ -307,10 +307,20 @@ class Cache:
     """The cache at ``root`` (default :func:`cache_root`); ``enabled=False`` (``--no-cache``) builds
     every kernel in a temporary folder and caches nothing."""
 
-    def __init__(self, root: Path | None = None, enabled: bool = True) -> None:
+    def __init__(
+        self,
+        root: Path | None = None,
+        enabled: bool = True,
+        progress: Callable[[str], None] | None = None,
+    ) -> None:
         self.root = Path(root) if root is not None else cache_root()
         self.enabled = enabled
+        self.progress = progress  #: told (one line) before anything slow is built
         self._writable: bool | None = None
+
+    def _say(self, message: str) -> None:
+        if self.progress is not None:
+            self.progress(message)
 
     # -- folders
     def _dir(self, name: str) -> Path:
@@ -423,6 +433,7 @@ class Cache:
                 hit = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
                 return fn, KernelInfo("hit", code_key, hit, load_time_s=time.perf_counter() - t0)
             with self.build_folder() as folder:
+                self._say(f"building the {name} kernel (cached for later runs) ...")
                 t1 = time.perf_counter()
                 src = generate_c(make(), folder, name)
                 code_key = digest("kernel", src.read_text(), tools)
@@ -460,6 +471,7 @@ class Cache:
         import casadi as ca
 
         with self.build_folder() as folder:
+            self._say(f"building the {name} kernel (not cached) ...")
             t1 = time.perf_counter()
             src = generate_c(make(), folder, name)
             t2 = time.perf_counter()
@@ -480,6 +492,7 @@ class Cache:
 
         ``make`` returns (named arrays, JSON-able record)."""
         if not self.usable:
+            self._say("pre-training the NN weights (not cached) ...")
             arrays, record = make()
             return arrays, record, "not cached"
         d = self._dir("weights")
@@ -494,6 +507,7 @@ class Cache:
             got = self._load_arrays(npz, meta_p) if npz.exists() else None
             if got is not None:
                 return got[0], got[1], "hit"
+            self._say("pre-training the NN weights (cached for later runs) ...")
             arrays, record = make()
             import io
 

@@ -212,15 +212,28 @@ class Compiled:
         Each run is evaluated through its own CasADi ``FunctionBuffer`` (NumPy memory in and out,
         its own work memory; the evaluation releases the GIL), so the runs are independent and
         their results do not depend on the number of threads."""
-        jobs = [_BufferedCall(self.fn, (x0, self.tgrid, P)) for x0, P in zip(x0s, Ps, strict=True)]
-        threads = max(1, min(len(jobs), threads or os.cpu_count() or 1))
-        if threads == 1:
-            for j in jobs:
-                j()
-        else:
-            with ThreadPoolExecutor(threads) as pool:
-                list(pool.map(lambda j: j(), jobs))
-        return [j.results() for j in jobs]  # type: ignore[misc]
+        return run_all([(self, x0s, Ps)], threads)[0]
+
+
+def run_all(
+    requests: list[tuple[Compiled, list[np.ndarray], list[np.ndarray]]], threads: int | None = None
+) -> list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+    """The runs of several compiled loops ((compiled, x0s, Ps) each) in one pool of ``threads``
+    threads (default: the machine's cores), started in the order given (put the longest first);
+    results per request, in order. See :meth:`Compiled.run_many`."""
+    jobs = [
+        [_BufferedCall(c.fn, (x0, c.tgrid, P)) for x0, P in zip(x0s, Ps, strict=True)]
+        for c, x0s, Ps in requests
+    ]
+    flat = [j for js in jobs for j in js]
+    threads = max(1, min(len(flat), threads or os.cpu_count() or 1))
+    if threads == 1:
+        for j in flat:
+            j()
+    else:
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(lambda j: j(), flat))
+    return [[j.results() for j in js] for js in jobs]  # type: ignore[misc]
 
 
 class _BufferedCall:

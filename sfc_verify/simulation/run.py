@@ -15,7 +15,7 @@ from sfc_verify.errors import InputError
 from sfc_verify.jsonout import JsonRecord, omit_if_none
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation import control
-from sfc_verify.simulation.compile import JIT_FLAGS, Compiled, compile_simulation
+from sfc_verify.simulation.compile import JIT_FLAGS, Compiled, compile_simulation, run_all
 from sfc_verify.simulation.metrics import (
     ControllerMetrics,
     KOmega,
@@ -86,20 +86,41 @@ def simulate_many(
 ) -> list[Run]:
     """Runs of one compiled closed loop from initial states that differ by ``q0_shifts`` (rad,
     added to q_1(0)), on the machine's cores (:meth:`Compiled.run_many`)."""
-    sim = compiled.sim
     if not q0_shifts:
         return []
-    P = parameter_vector(setup, plant, controllers, compiled.controller)
-    base = initial_state(setup, compiled.controller, sim) if x0 is None else np.array(x0, float)
-    x0s = []
-    for shift in q0_shifts:
-        x = base.copy()
-        x[0] += shift
-        x0s.append(x)
+    return simulate_batches(setup, [(compiled, list(q0_shifts))], plant, controllers, x0)[0]
+
+
+def simulate_batches(
+    setup: Setup,
+    batches: Sequence[tuple[Compiled, Sequence[float]]],
+    plant: PlantSpec | None = None,
+    controllers: ControllerSpec | None = None,
+    x0: np.ndarray | None = None,
+) -> list[list[Run]]:
+    """:func:`simulate_many` for several compiled loops at once: every run shares one pool of
+    threads (better use of the cores than one batch after the other)."""
+    requests = []
+    for compiled, shifts in batches:
+        P = parameter_vector(setup, plant, controllers, compiled.controller)
+        base = (
+            initial_state(setup, compiled.controller, compiled.sim)
+            if x0 is None
+            else np.array(x0, float)
+        )
+        x0s = []
+        for shift in shifts:
+            x = base.copy()
+            x[0] += shift
+            x0s.append(x)
+        requests.append((compiled, x0s, [P] * len(x0s)))
     t0 = time.perf_counter()
-    raw = compiled.run_many(x0s, [P] * len(x0s))
-    wall = (time.perf_counter() - t0) / len(x0s)  # per run (the runs may share the cores)
-    return [_run(compiled, setup, plant, X, Y, S, wall) for X, Y, S in raw]
+    raw = run_all(requests)
+    wall = (time.perf_counter() - t0) / max(1, sum(len(r[1]) for r in requests))  # per run
+    return [
+        [_run(c, setup, plant, X, Y, S, wall) for X, Y, S in res]
+        for (c, _, _), res in zip(requests, raw, strict=True)
+    ]
 
 
 def _run(
@@ -280,7 +301,11 @@ def run_scenario(
     comps = [compile_simulation(setup, c, sim) for c in controllers]
     shifts = [k * SENSITIVITY_SHIFT_RAD for k in range(sensitivity_runs + 1)]
     # the nominal run is k = 0 of the sensitivity runs: all made in one batch per controller
-    batches = {c.controller: simulate_many(c, setup, shifts) for c in comps}
+    # the longest runs (SFC+ANN) start first in the shared pool of threads
+    order = sorted(comps, key=lambda c: c.controller != "sfc-nn")
+    done = simulate_batches(setup, [(c, shifts) for c in order])
+    batches = {c.controller: b for c, b in zip(order, done, strict=True)}
+    batches = {c.controller: batches[c.controller] for c in comps}
     runs = {name: b[0] for name, b in batches.items()}
     mets = {name: metrics(r, setup, sim) for name, r in runs.items()}
     if sensitivity_runs > 0:

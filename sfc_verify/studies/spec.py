@@ -22,14 +22,15 @@ controllers = ["sfc-ff"]          # default: all three
 ```
 
 Distributions (one per parameter): ``uniform = [lo, hi]``, ``loguniform = [lo, hi]`` (lo > 0),
-``normal = [mean, sd]``, ``values = [v1, v2, ...]`` (Monte Carlo: each drawn with equal
-probability; grid: the axis), and for grids ``linspace = [lo, hi, count]``, ``logspace = [lo, hi,
-count]`` (both ends included). Options: ``relative = true`` (the value multiplies the scenario's
-nominal value, element by element), ``per_element = false`` (one draw for every element of a
-per-joint key instead of one draw per element), ``axis = "NAME"`` (grid: parameters with the same
-axis name move together, zipped, instead of forming a product; their value lists must have the
-same length). A value in ``values`` may be a number (every element of a per-joint key) or a list
-(one number per element).
+``normal = [mean, sd]`` (each of the two a number, or a list with one number per element, e.g.
+``uniform = [[0, 0], [10, 1]]`` for per-joint ranges), ``values = [v1, v2, ...]`` (Monte Carlo: each
+drawn with equal probability; grid: the axis), and for grids ``linspace = [lo, hi, count]``,
+``logspace = [lo, hi, count]`` (both ends included). Options: ``relative = true`` (the value
+multiplies the scenario's nominal value, element by element), ``per_element = false`` (one draw for
+every element of a per-joint key instead of one draw per element), ``axis = "NAME"`` (grid:
+parameters with the same axis name move together, zipped, instead of forming a product; their value
+lists must have the same length). A value in ``values`` may be a number (every element of a per-
+joint key) or a list (one number per element).
 """
 
 from __future__ import annotations
