@@ -162,3 +162,31 @@ def test_nn_input_layouts():
     assert last == [1, 2, 3, 4, 5, 6, 1] and first == [1, 1, 2, 3, 4, 5, 6]
     with pytest.raises(ValueError):
         control.nn_input(qd, dqd, ddqd, "middle")
+
+
+def test_pretrained_weights_come_from_the_cache(tmp_path, monkeypatch):
+    from sfc_verify.simulation import setup as setup_module
+
+    first = load_setup(None, Cache(tmp_path)).pretrained
+
+    def boom(*a, **k):
+        raise AssertionError("a cache hit must not pre-train")
+
+    monkeypatch.setattr(setup_module, "pretrain", boom)
+    again = load_setup(None, Cache(tmp_path)).pretrained
+    for name in ("V0", "W0", "V_ref", "W_ref"):
+        assert np.array_equal(getattr(first, name), getattr(again, name))
+    assert again.record["fit_rms_error_N_m"] == first.record["fit_rms_error_N_m"]
+    other = load_scenario(None)
+    seed1 = replace(
+        other,
+        controllers_or_error=replace(
+            other.controllers,
+            sfc_nn=replace(
+                other.controllers.sfc_nn,
+                pretrain=replace(other.controllers.sfc_nn.pretrain, seed=1),
+            ),
+        ),
+    )
+    with pytest.raises(AssertionError, match="must not pre-train"):  # another seed: another key
+        Setup(seed1, seed1.robot, seed1.sfc, seed1.experiment, Cache(tmp_path)).pretrained

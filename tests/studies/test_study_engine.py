@@ -243,3 +243,21 @@ def test_outputs_written_completely(tmp_path, kind, params, expect):
     for n in expect:
         assert f"figures/{n}" in md and f"figures/{n}" in (out / "study.tex").read_text()
     assert json.loads((out / "sweep.json").read_text())["files"]["runs"] == "runs.csv"
+
+
+def test_progress_lines_off_a_terminal():
+    import io as _io
+
+    from sfc_verify.studies.progress import Progress
+
+    buf = _io.StringIO()
+    bar = Progress(4, "sweep x", stream=buf, interval_s=0.0)
+    for _ in range(4):
+        bar.advance()
+    bar.close()
+    lines = buf.getvalue().splitlines()
+    assert lines[-1].startswith("sweep x [") and "4/4 runs" in lines[-1]
+    assert all("\r" not in ln for ln in lines)
+    quiet = _io.StringIO()
+    Progress(4, "q", stream=quiet, enabled=False).advance()
+    assert quiet.getvalue() == ""

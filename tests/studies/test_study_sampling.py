@@ -133,3 +133,20 @@ def test_grid_vector_values_broadcast_and_lists():
 def test_shape_mismatch_is_an_input_error(params, words):
     with pytest.raises(InputError, match=words):
         draw(study("grid", **params), NOMINAL)
+
+
+def test_per_element_bounds():
+    ss = draw(
+        study(samples=300, **{"plant.disturbance_amplitude_N_m": {"uniform": [[0, 0], [10, 1]]}}),
+        {"plant.disturbance_amplitude_N_m": (0.0, 0.0)},
+    )
+    a = np.array([s.values["plant.disturbance_amplitude_N_m"] for s in ss])
+    assert 0 <= a[:, 0].min() and a[:, 0].max() <= 10 and a[:, 0].max() > 5
+    assert 0 <= a[:, 1].min() and a[:, 1].max() <= 1
+    with pytest.raises(InputError, match="per-element bounds"):
+        draw(
+            study(
+                samples=3, **{"plant.mass_scale": {"uniform": [[0.8, 0.9, 1.0], [1.2, 1.2, 1.2]]}}
+            ),
+            NOMINAL,
+        )
