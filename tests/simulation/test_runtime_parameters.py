@@ -189,4 +189,4 @@ def test_pretrained_weights_come_from_the_cache(tmp_path, monkeypatch):
         ),
     )
     with pytest.raises(AssertionError, match="must not pre-train"):  # another seed: another key
-        Setup(seed1, seed1.robot, seed1.sfc, seed1.experiment, Cache(tmp_path)).pretrained
+        _ = Setup(seed1, seed1.robot, seed1.sfc, seed1.experiment, Cache(tmp_path)).pretrained
