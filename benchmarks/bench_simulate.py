@@ -46,7 +46,10 @@ def main(quick: bool = False) -> None:
     )
     t0 = time.perf_counter()
     setup = load_setup(None)
-    print(f"setup (URDF, CasADi model, NN pre-training): {time.perf_counter() - t0:.2f} s")
+    print(
+        "setup (scenario; CasADi models and NN weights are built on first use): "
+        f"{time.perf_counter() - t0:.2f} s"
+    )
     x0, P = initial_state(setup, "sfc-nn"), parameter_vector(setup)
     comp = {}
     for method in ("rk4", "dopri5"):
