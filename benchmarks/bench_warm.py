@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -25,7 +26,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+CPU: dict[str, list[float]] = {"model": [], "simulate": []}
+
+
 def timed(args: list[str], env: dict[str, str], cwd: str) -> float:
+    """Wall time of one command (its CPU time, user + system, goes to CPU[args[0]])."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(
         [sys.executable, "-m", "sfc_verify", *args],
@@ -33,8 +39,12 @@ def timed(args: list[str], env: dict[str, str], cwd: str) -> float:
         cwd=cwd,
         check=True,
         stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    CPU.setdefault(args[0], []).append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+    return wall
 
 
 def main(repeats: int) -> None:
@@ -62,6 +72,12 @@ def main(repeats: int) -> None:
     mm, mw = statistics.median(model), statistics.median(warm)
     print(f"best:   model {bm:.2f} s, warm simulate {bw:.2f} s, ratio {bw / bm:.2f} (target <= 3)")
     print(f"median: model {mm:.2f} s, warm simulate {mw:.2f} s, ratio {mw / mm:.2f}")
+    cm, cs = CPU["model"], CPU["simulate"][2:]  # the warm simulate runs
+    print(
+        f"CPU time (user + system, less sensitive to the load): model best {min(cm):.2f} s, warm "
+        f"simulate best {min(cs):.2f} s, ratio {min(cs) / min(cm):.2f} (the runs use up to "
+        f"{os.cpu_count()} threads, so CPU time can exceed wall time)"
+    )
     print(f"cold / warm (all): {cold_all / bw:.1f}x")
     print(f"working directory after the runs holds: {left} (cache dirs only)")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
