@@ -22,14 +22,14 @@ runs that converged (per joint) and that diverged. A study file (schema sfc-veri
 sim/study_*.toml) names dotted scenario keys ("plant.mass_scale", "controllers.sfc_nn.gamma_per_s")
 with a distribution (kind = "monte_carlo": uniform, loguniform, normal, values; samples, seed) or
 value lists (kind = "grid": every combination). Samples depend on the seed only, never on the number
-of workers. Runs go to a local Dask cluster (--workers N processes; default: the machine's cores;
-1 = in this process) or to an existing one (--scheduler tcp://HOST:8786, started with
-`dask scheduler` and `dask worker tcp://HOST:8786`; the workers must see the scenario's URDF at the
-same path). One kernel is compiled per controller structure and cached (see `simulate --help`);
+of workers. Runs go to a local Dask cluster (--workers N processes; default: the machine's cores; 1
+= in this process) or to an existing one (--scheduler tcp://HOST:8786, started with `dask scheduler`
+and `dask worker tcp://HOST:8786`; the workers need sfc-verify installed and the scenario's URDF at
+the same path). One kernel is compiled per controller structure and cached (see `simulate --help`);
 every gain, plant parameter and initial state of a sample is an input of it. --out DIR writes every
 run as runs.csv, the summary as sweep.json, figures (histograms; heat maps for 2-D and 3-D grids,
-with the bound of condition (63) when gamma varies) and a study report (study.md, study.tex).
-Exit codes: 0 done (divergent runs are results, reported and warned about), 2 bad input."""
+with the bound of condition (63) when gamma varies) and a study report (study.md, study.tex). Exit
+codes: 0 done (divergent runs are results, reported and warned about), 2 bad input."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
