@@ -70,8 +70,6 @@ def _broadcast(p: Parameter, x: np.ndarray, nominal: Value, spec: StudySpec) -> 
 def _from_uniform(p: Parameter, u: np.ndarray, spec: StudySpec) -> np.ndarray:
     """Inverse distribution function of ``p`` applied to u in [0, 1) (per-element bounds: one
     pair per element of u)."""
-    from scipy.special import ndtri
-
     a, b = (np.asarray(x, dtype=float) for x in p.args[:2])
     if (a.size > 1 or b.size > 1) and max(a.size, b.size) != u.size:
         raise InputError(
@@ -85,6 +83,8 @@ def _from_uniform(p: Parameter, u: np.ndarray, spec: StudySpec) -> np.ndarray:
     if p.distribution == "loguniform":
         return np.exp(np.log(a) + u * (np.log(b) - np.log(a)))
     if p.distribution == "normal":
+        from scipy.special import ndtri  # imported only when needed (0.3-0.5 s)
+
         return a + b * ndtri(np.clip(u, 1e-300, 1.0 - 2**-53))
     raise AssertionError(p.distribution)
 
