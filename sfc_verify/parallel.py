@@ -80,7 +80,7 @@ def dask_client(
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # its HTTP server on a free port (None still tries 8787)
         silence_logs=logging.ERROR,
     )
     client = Client(cluster, set_as_default=False)

@@ -31,7 +31,7 @@ def test_local_cluster_runs_work_on_separate_processes():
 def test_an_existing_scheduler_is_used_by_address():
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0") as cluster:
         with dask_client(scheduler=cluster.scheduler_address) as client:
             assert client is not None
             assert client.submit(_square, 7).result() == 49
