@@ -9,7 +9,7 @@ from typing import Any
 
 from sfc_verify import jsonout
 from sfc_verify.fuzzy.guidelines import require_sectorial
-from sfc_verify.outdir import check_output_dir
+from sfc_verify.outdir import check_replaceable_dir
 from sfc_verify.resources import resolve_scenario
 from sfc_verify.scenario.load import load_scenario
 from sfc_verify.scenario.study import read_study
@@ -87,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     from sfc_verify.studies import figures
     from sfc_verify.studies.aggregate import sweep_record
     from sfc_verify.studies.engine import run_study
-    from sfc_verify.studies.report import write_outputs
+    from sfc_verify.studies.report import foreign_entry, write_outputs
     from sfc_verify.studies.sampling import draw
     from sfc_verify.studies.simulate import (
         GAMMA_KEY,
@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from sfc_verify.studies.table import to_csv
 
-    out = check_output_dir(args.out, "--out") if args.out is not None else None
+    out = check_replaceable_dir(args.out, "--out", foreign_entry) if args.out is not None else None
     if args.workers is not None:
         check_workers(args.workers)
     study_path = resolve_scenario(args.study)

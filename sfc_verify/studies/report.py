@@ -8,12 +8,11 @@ leaves a half-written file.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from sfc_verify import jsonout
+from sfc_verify.outdir import only_entries, recheck_entries, replacing_dir
 from sfc_verify.report.blocks import Document, Figure, Para, Section, Table
 from sfc_verify.report.format import num
 from sfc_verify.report.render import to_latex, to_markdown
@@ -198,15 +197,11 @@ def build_study_document(rec: dict[str, Any], figures: dict[str, str]) -> Docume
     return Document(f"Study {rec['study']}", f"scenario {rec['scenario']}", secs)
 
 
-def _atomic_write(path: Path, data: str | bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+#: What ``sweep --out DIR`` writes into DIR (the folder is replaced as a whole, atomically).
+SWEEP_FILES = ("runs.csv", "sweep.json", "study.md", "study.tex")
+FIGURES_DIR = "figures"
+#: Why an existing folder may not be replaced by a sweep's files (None when it may).
+foreign_entry = only_entries(SWEEP_FILES, FIGURES_DIR, "a sweep")
 
 
 def write_outputs(
@@ -216,28 +211,20 @@ def write_outputs(
     draw_figures: Any,
 ) -> list[Path]:
     """Write runs.csv, sweep.json, the figures (``draw_figures(folder) -> {name: caption}``),
-    study.md and study.tex into ``out`` (created if needed)."""
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    p = out / "runs.csv"
-    _atomic_write(p, csv_text)
-    written.append(p)
-    figdir = out / "figures"
-    figdir.mkdir(exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=out, prefix=".figures-") as tmp:
-        caps = draw_figures(Path(tmp))
-        figures = {}
-        for name, cap in caps.items():
-            os.replace(Path(tmp) / name, figdir / name)
-            written.append(figdir / name)
-            figures[f"figures/{name}"] = cap
-    rec = dict(rec)
-    rec["files"] = {"runs": "runs.csv", "figures": sorted(figures)}
-    p = out / "sweep.json"
-    _atomic_write(p, jsonout.dumps(rec, indent=1) + "\n")
-    written.append(p)
-    doc = build_study_document(rec, figures)
-    for name, text in (("study.md", to_markdown(doc)), ("study.tex", to_latex(doc))):
-        _atomic_write(out / name, text)
-        written.append(out / name)
-    return written
+    study.md and study.tex as the folder ``out``: built beside it and swapped in atomically
+    (:func:`sfc_verify.outdir.replacing_dir`), so after a failure or a kill ``out`` holds the
+    previous complete sweep or the new one, and no file of a previous sweep survives."""
+    with replacing_dir(out, recheck=recheck_entries(foreign_entry)) as build:
+        (build / "runs.csv").write_text(csv_text, encoding="utf-8")
+        figdir = build / FIGURES_DIR
+        figdir.mkdir()
+        caps = draw_figures(figdir)
+        figures = {f"{FIGURES_DIR}/{name}": cap for name, cap in caps.items()}
+        rec = dict(rec)
+        rec["files"] = {"runs": "runs.csv", "figures": sorted(figures)}
+        (build / "sweep.json").write_text(jsonout.dumps(rec, indent=1) + "\n", encoding="utf-8")
+        doc = build_study_document(rec, figures)
+        (build / "study.md").write_text(to_markdown(doc), encoding="utf-8")
+        (build / "study.tex").write_text(to_latex(doc), encoding="utf-8")
+        written = sorted(p.relative_to(build) for p in build.rglob("*") if p.is_file())
+    return [out / p for p in written]

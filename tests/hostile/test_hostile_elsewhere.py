@@ -218,7 +218,6 @@ def test_pretraining_work_is_bounded(tmp_path, monkeypatch, key):
     assert_one_line_error(run, key)
 
 
-@STUDIES
 def test_simulate_in_a_read_only_working_directory():
     """/proc cannot be written even by root: CasADi's jit_tmp*.c went there."""
     proc = run_subprocess(*SIMULATE, cwd=Path("/proc"), timeout=300)
@@ -266,16 +265,17 @@ def _descends(child: int, ancestor: int) -> bool:
     return False
 
 
-@STUDIES
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", ["SIGKILL", "SIGINT"])
 def test_a_signal_during_the_jit_leaves_nothing_behind(tmp_path, sig):
     """Issue 13: a kill during the compilation left jit_tmp*.c in the working directory; Ctrl-C
     printed CasADi's "Compilation failed" and exited 1 (must be 130, "interrupted")."""
-    proc = subprocess.Popen(
+    cwd, cache = tmp_path / "cwd", tmp_path / "cache"
+    cwd.mkdir()
+    proc = subprocess.Popen(  # a fresh kernel cache: the kernel is compiled
         cli_command(*SIMULATE),
-        cwd=tmp_path,
-        env=cli_env(),
+        cwd=cwd,
+        env=cli_env(SFC_VERIFY_CACHE_DIR=str(cache)),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -291,7 +291,13 @@ def test_a_signal_during_the_jit_leaves_nothing_behind(tmp_path, sig):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no jit_tmp*.c, no .so
+    assert sorted(p.name for p in cwd.iterdir()) == []  # no jit_tmp*.c, no .so
+    left = sorted(str(p.relative_to(cache)) for p in cache.rglob("*") if p.is_file())
+    half_built = [p for p in left if p.endswith((".c", ".o"))]
+    if sig == "SIGINT":  # cleaned up before exiting
+        assert half_built == [], left
+    else:  # a hard kill leaves its build folder in the cache's tmp/ (removed there after a day)
+        assert all(p.startswith("tmp/build-") for p in half_built), left
     if sig == "SIGINT":
         assert proc.returncode == 130, err[-800:]
         assert err.strip().splitlines()[-1] == "sfc-verify: interrupted"
