@@ -11,18 +11,74 @@ Coefficients are python-flint ``arb`` balls: running the recursive Newton-Euler 
 coefficients of the URDF's (binary floating-point) numbers. Evaluating on balls (:meth:`TrigPoly.
 eval_arb`) is therefore a rigorous enclosure of the true function; :meth:`TrigPoly.eval_np`
 evaluates the midpoint polynomial in floating point (for sampling and local optimisation only).
+
+Pruning (:func:`pruning`): inside a ``with pruning(rel):`` block, every sum and product drops the
+terms whose coefficient is at most ``rel`` times the scale of the operation (the sum of the
+operands' coefficient sums, or their product) and adds their coefficient sum to the polynomial's
+``tail``: a rigorous bound of sup |exact - stored| over the torus. Real arms need it: float
+rotations such as cos(1.5707963267949) = 6e-17 and round-off residues of exact cancellations
+otherwise make every entry depend on every monomial (xArm7: 5.3 million Christoffel-derivative
+terms instead of a few hundred thousand). Tails propagate through arithmetic (|P1 E2 + E1 P2 + E1
+E2| <= S1 t2 + t1 S2 + t1 t2, S = coefficient sum) and through differentiation by Bernstein's
+inequality: the pruned part is a trigonometric polynomial of degree <= D_v in angle v, so its
+derivative is bounded by D_v times its bound (``tdeg`` keeps the degree bounds D_v).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 
 import numpy as np
 from flint import arb
 
 Mono = tuple[tuple[int, int, int], ...]
 _ONE: Mono = ()
+#: Relative pruning threshold of sums and products (0: exact arithmetic, the default).
+_PRUNE = [0.0]
+
+
+@contextmanager
+def pruning(rel: float) -> Iterator[None]:
+    """Within the block, sums and products prune terms below ``rel`` times their scale into the
+    rigorous ``tail`` (see the module docstring)."""
+    old = _PRUNE[0]
+    _PRUNE[0] = float(rel)
+    try:
+        yield
+    finally:
+        _PRUNE[0] = old
+
+
+def _mag(c: arb) -> float:
+    """An upper bound of |c| for a ball c."""
+    return up(abs(c))
+
+
+def _degrees(terms: dict[Mono, arb]) -> dict[int, int]:
+    out: dict[int, int] = {}
+    for m in terms:
+        for v, cp, sp in m:
+            d = cp + sp
+            if d > out.get(v, 0):
+                out[v] = d
+    return out
+
+
+def _merge_max(a: dict[int, int], b: dict[int, int]) -> dict[int, int]:
+    out = dict(a)
+    for v, d in b.items():
+        if d > out.get(v, 0):
+            out[v] = d
+    return out
+
+
+def _merge_sum(a: dict[int, int], b: dict[int, int]) -> dict[int, int]:
+    out = dict(a)
+    for v, d in b.items():
+        out[v] = out.get(v, 0) + d
+    return out
 
 
 def _mono_mul(a: Mono, b: Mono) -> list[tuple[Mono, int]]:
@@ -63,14 +119,49 @@ def _reduce(d: dict[int, list[int]]) -> list[tuple[Mono, int]]:
 
 
 class TrigPoly:
-    """A polynomial in (c_i, s_i) with arb coefficients, reduced modulo c_i^2 + s_i^2 = 1."""
+    """A polynomial in (c_i, s_i) with arb coefficients, reduced modulo c_i^2 + s_i^2 = 1.
 
-    __slots__ = ("terms",)
+    ``tail`` >= 0 bounds sup |exact - stored| over the torus (terms pruned away, see
+    :func:`pruning`); ``tdeg`` maps each angle to a bound of the pruned part's degree in it.
+    """
 
-    def __init__(self, terms: dict[Mono, arb] | None = None) -> None:
+    __slots__ = ("terms", "tail", "tdeg")
+
+    def __init__(
+        self,
+        terms: dict[Mono, arb] | None = None,
+        tail: float = 0.0,
+        tdeg: dict[int, int] | None = None,
+    ) -> None:
         self.terms: dict[Mono, arb] = (
             {} if terms is None else {m: c for m, c in terms.items() if not c.is_zero()}
         )
+        self.tail = float(tail)
+        self.tdeg: dict[int, int] = dict(tdeg) if tdeg else {}
+
+    def _pruned(self, scale: float) -> TrigPoly:
+        """Self with the terms below _PRUNE * scale moved into the tail (in place; returns self)."""
+        rel = _PRUNE[0]
+        if rel <= 0.0 or not self.terms:
+            return self
+        thr = rel * scale
+        drop = [m for m, c in self.terms.items() if _mag(c) <= thr]
+        if not drop:
+            return self
+        total = arb(0)
+        deg = dict(self.tdeg)
+        for m in drop:
+            total += abs(self.terms.pop(m))
+            for v, cp, sp in m:
+                if cp + sp > deg.get(v, 0):
+                    deg[v] = cp + sp
+        self.tail = up(arb(self.tail) + total)
+        self.tdeg = deg
+        return self
+
+    def degrees(self) -> dict[int, int]:
+        """Per-angle degree bound of the exact polynomial (stored terms and tail)."""
+        return _merge_max(_degrees(self.terms), self.tdeg)
 
     # -- constructors -----------------------------------------------------------------------------
     @classmethod
@@ -91,19 +182,27 @@ class TrigPoly:
         return x if isinstance(x, TrigPoly) else TrigPoly.const(x)
 
     def is_zero(self) -> bool:
-        return not self.terms
+        """Exactly zero (no terms and no tail)."""
+        return not self.terms and self.tail == 0.0
 
     def __add__(self, other: TrigPoly | float) -> TrigPoly:
         other = self._lift(other)
         out = dict(self.terms)
         for m, c in other.terms.items():
             out[m] = out[m] + c if m in out else c
-        return TrigPoly(out)
+        res = TrigPoly(
+            out,
+            up(arb(self.tail) + arb(other.tail)) if (self.tail or other.tail) else 0.0,
+            _merge_max(self.tdeg, other.tdeg),
+        )
+        if _PRUNE[0] > 0.0:
+            res._pruned(self.sup_abs_coefs() + other.sup_abs_coefs())
+        return res
 
     __radd__ = __add__
 
     def __neg__(self) -> TrigPoly:
-        return TrigPoly({m: -c for m, c in self.terms.items()})
+        return TrigPoly({m: -c for m, c in self.terms.items()}, self.tail, self.tdeg)
 
     def __sub__(self, other: TrigPoly | float) -> TrigPoly:
         return self + (-self._lift(other))
@@ -114,7 +213,8 @@ class TrigPoly:
     def __mul__(self, other: TrigPoly | float) -> TrigPoly:
         if not isinstance(other, TrigPoly):
             a = arb(other)
-            return TrigPoly({m: c * a for m, c in self.terms.items()})
+            tail = up(arb(self.tail) * abs(a)) if self.tail else 0.0
+            return TrigPoly({m: c * a for m, c in self.terms.items()}, tail, self.tdeg)
         out: dict[Mono, arb] = {}
         for m1, c1 in self.terms.items():
             for m2, c2 in other.terms.items():
@@ -122,7 +222,16 @@ class TrigPoly:
                 for m, k in _mono_mul(m1, m2):
                     term = c * k
                     out[m] = out[m] + term if m in out else term
-        return TrigPoly(out)
+        tail, tdeg = 0.0, {}
+        if self.tail or other.tail:
+            s1, s2 = arb(self.sup_abs_coefs(False)), arb(other.sup_abs_coefs(False))
+            t1, t2 = arb(self.tail), arb(other.tail)
+            tail = up(s1 * t2 + t1 * s2 + t1 * t2)
+            tdeg = _merge_sum(self.degrees(), other.degrees())
+        res = TrigPoly(out, tail, tdeg)
+        if _PRUNE[0] > 0.0:
+            res._pruned(self.sup_abs_coefs() * other.sup_abs_coefs())
+        return res
 
     __rmul__ = __mul__
 
@@ -144,7 +253,10 @@ class TrigPoly:
                 for m, k in _reduce(d):
                     term = coef * (mult * k)
                     out[m] = out[m] + term if m in out else term
-        return TrigPoly(out)
+        # Bernstein: |d/dtheta_v E| <= deg_v(E) sup |E| for the pruned part E
+        deg = self.tdeg.get(v, 0)
+        tail = up(arb(self.tail) * deg) if (self.tail and deg) else 0.0
+        return TrigPoly(out, tail, self.tdeg if tail else None)
 
     def absorb_residues(self, tol: float = 1e-12) -> TrigPoly:
         """Move terms whose coefficient ball contains 0 with radius <= tol times the largest
@@ -158,6 +270,8 @@ class TrigPoly:
                 extra += arb(0, up(abs(c)))
             else:
                 out[m] = c
+        if self.tail:
+            extra += arb(0, self.tail)  # the pruned part, as a radius (values only)
         if not extra.is_zero():
             out[_ONE] = out.get(_ONE, arb(0)) + extra
         return TrigPoly(out)
@@ -168,16 +282,19 @@ class TrigPoly:
         for m, c in self.terms.items():
             key = tuple(sorted((mapping.get(v, v), cp, sp) for v, cp, sp in m))
             out[key] = out[key] + c if key in out else c
-        return TrigPoly(out)
+        return TrigPoly(out, self.tail, {mapping.get(v, v): d for v, d in self.tdeg.items()})
 
     def variables(self) -> set[int]:
         """Indices of the angles the polynomial depends on."""
         return {v for m in self.terms for v, _, _ in m}
 
-    def sup_abs_coefs(self) -> float:
-        """Sum of |coefficient| upper ends: a bound on sup |p| over the torus (every |monomial| <=
-        1)."""
-        return float(sum((abs(c) for c in self.terms.values()), arb(0)).upper())
+    def sup_abs_coefs(self, with_tail: bool = True) -> float:
+        """Sum of |coefficient| upper ends (plus the tail): a bound on sup |p| over the torus
+        (every |monomial| <= 1)."""
+        total = sum((abs(c) for c in self.terms.values()), arb(0))
+        if with_tail and self.tail:
+            total += arb(self.tail)
+        return up(total)
 
     # -- evaluation --------------------------------------------------------------------------------
     def eval_arb(self, cs: dict[int, tuple[arb, arb]]) -> arb:
@@ -195,6 +312,8 @@ class TrigPoly:
                     cache[key] = f
                 t = t * f
             total += t
+        if self.tail:
+            total += arb(0, self.tail)
         return total
 
     def compile_np(self) -> tuple[np.ndarray, list[list[tuple[int, int, int]]]]:
