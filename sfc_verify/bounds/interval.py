@@ -328,6 +328,7 @@ def maximize_abs_family(
     budget_s: float,
     samples: int = 2048,
     seed: int = 0,
+    max_boxes: int = 5_000_000,
 ) -> BnBResult:
     """Rigorous enclosure of max over the family of sup |p| on ``domain`` (the book formulas'
     maxima).
@@ -358,7 +359,14 @@ def maximize_abs_family(
     upper, boxes, converged = lower, 0, True
     for i in order:
         left = budget_s - (time.perf_counter() - t0)
-        res = maximize_batch(objs[i], ok, budget_s=max(left, 0.05), lower=lower, witness=witness)
+        res = maximize_batch(
+            objs[i],
+            ok,
+            budget_s=max(left, 0.05),
+            lower=lower,
+            witness=witness,
+            max_boxes=max(1, (max_boxes - boxes) // max(1, len(order) - order.index(i))),
+        )
         boxes += res.boxes
         converged &= res.converged
         if res.lower > lower:

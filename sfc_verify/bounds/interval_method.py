@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 from sfc_verify.bounds.eig_interval import EigObjective
+from sfc_verify.bounds.eigen_method import EIGEN_CONSTANTS, eigen_constant
 from sfc_verify.bounds.interval import (
     PolyObjective,
     maximize_abs_family,
@@ -20,6 +21,10 @@ def interval(
     spec: ConstantSpec, rel_tol: float = 1e-3, budget_s: float = 10.0
 ) -> BoundResult | None:
     t0 = time.perf_counter()
+    if spec.variant == "tight" and spec.polys.n >= 3 and spec.name in EIGEN_CONSTANTS:
+        from sfc_verify.bounds.search import Work
+
+        return eigen_constant(spec.polys, spec.name, rel_tol, spec.work or Work())
     if spec.name in ("lambda_max_M", "lambda_min_M") and spec.polys.n >= 3:
         which = "max" if spec.name == "lambda_max_M" else "min"
         obj = EigObjective(spec.polys.M, which)
@@ -45,19 +50,29 @@ def interval(
         obj = PolyObjective(pr.f, pr.domain)
         L, w = sample_witness(obj, 4096)
         res = maximize_batch(
-            obj, gap_ok_for(pr.transform, rel_tol), budget_s=budget_s, lower=L, witness=w
+            obj,
+            gap_ok_for(pr.transform, rel_tol),
+            budget_s=budget_s,
+            lower=L,
+            witness=w,
+            max_boxes=spec.max_boxes,
         )
         lo, hi = transform_enclosure(pr.transform, res.lower, res.upper)
         dims = len(obj.variables)
     elif spec.entries is not None:
-        res = maximize_abs_family(spec.entries, spec.domain, rel_tol, budget_s)
+        res = maximize_abs_family(
+            spec.entries, spec.domain, rel_tol, budget_s, max_boxes=spec.max_boxes
+        )
         lo, hi = scale_enclosure(res.lower, res.upper, spec.multiplier)
         dims = len({v for p in spec.entries for v in p.variables()})
     else:
         return None
     note = f"branch and bound, {res.boxes} boxes in {dims} dims"
     if not res.converged:
-        note += f"; budget {budget_s:g} s exhausted before the requested gap {rel_tol:g}"
+        note += (
+            f"; work budget ({spec.max_boxes} boxes) or wall clock ({budget_s:g} s) spent before "
+            f"the requested gap {rel_tol:g}"
+        )
     return make_result(
         spec.sense, lo, hi, spec.unit, "interval", True, time.perf_counter() - t0, note
     )

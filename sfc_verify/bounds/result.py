@@ -81,6 +81,11 @@ def make_result(
     certified, otherwise the best sampled estimate."""
     if sense not in ("max", "min"):
         raise ValueError(f"sense must be 'max' or 'min', got {sense!r}")
+    if certified and not _finite_and_ordered(lower, upper, sense):
+        # a bound is certified only when its enclosure is finite and ordered
+        certified = False
+        why = "not certified: the enclosure is not finite and ordered (lower <= value <= upper)"
+        note = f"{note}; {why}" if note else why
     if certified:
         value = upper if sense == "max" else lower
         if value is None:
@@ -91,6 +96,8 @@ def make_result(
             upper = None
         else:
             lower = None
+    if value is None:  # nothing usable at all: NaN, never certified
+        value = math.nan
     return BoundResult(
         value=float(value),
         lower=None if lower is None else float(lower),
@@ -102,6 +109,16 @@ def make_result(
         note=note,
         sense=sense,
     )
+
+
+def _finite_and_ordered(lower: float | None, upper: float | None, sense: str) -> bool:
+    """The rigorous end exists and is finite, and lower <= upper where both exist."""
+    safe = upper if sense == "max" else lower
+    if safe is None or not math.isfinite(safe):
+        return False
+    if lower is not None and upper is not None:
+        return math.isfinite(lower) and math.isfinite(upper) and lower <= upper
+    return True
 
 
 #: name -> callable(problem, rel_tol, budget_s) -> BoundResult | None (None: method does not apply).

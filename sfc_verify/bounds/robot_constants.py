@@ -50,11 +50,20 @@ from sfc_verify.bounds import sos as _sos  # noqa: F401
 from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
+from sfc_verify.bounds.search import Work
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
 from sfc_verify.bounds.trajectory_norms import trajectory_sup_norm
-from sfc_verify.bounds.trigpoly import down, up
+from sfc_verify.bounds.trigpoly import down, pruning, up
 
 SCHEMA = "sfc-verify/bounds/1"
+#: Largest arm whose constants are certified: the polynomial lift of M(q) has up to 5^(n-1) terms
+#: per entry (the xArm7's 28 entries: 11 000 terms; with derivatives up to second order 227 000),
+#: and one box of the branch and bound costs about 6 ms at n = 7 on the 2-core machine.
+MAX_DOF = 7
+#: Default work budget: boxes per branch-and-bound search (results do not depend on the clock).
+DEFAULT_MAX_BOXES = 100_000
+#: Relative threshold of the pruning of the polynomial lift for n >= 3 (see trigpoly.pruning).
+PRUNE_REL = 1e-14
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
 MAX_TIGHT_POLY_DOF = 3
 #: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and
@@ -149,8 +158,27 @@ def _run(spec: ConstantSpec, methods: list[str], rel_tol: float, budget_s: float
         if best.certified and best.rel_gap <= rel_tol:
             break
     if best is None:
-        raise RuntimeError(f"no method in {methods} applies to {spec.name} ({spec.variant})")
+        return not_computed(
+            spec.sense, spec.unit, f"not computed: none of the methods {methods} applies"
+        )
     return best.with_(seconds=spent)
+
+
+def not_computed(sense: str, unit: str, why: str) -> BoundResult:
+    """A result no method produced: value NaN, no enclosure, never certified."""
+    return make_result(sense, None, None, unit, "none", False, 0.0, why)
+
+
+def check_methods(methods: list[str] | tuple[str, ...] | None) -> None:
+    """ValueError unless ``methods`` can bound every constant: closed_form and sos only bound
+    lambda{M} (2-DOF) and lambda{M}, g_max, k_g (small arms); k_M, k_C1, k_C2 and the book
+    maxima need interval (certified) or sampled (estimate)."""
+    chosen = set(methods or METHODS)
+    if not chosen & {"interval", "sampled"}:
+        raise ValueError(
+            f"{', '.join(sorted(chosen))} alone cannot bound k_M, k_C1, k_C2 and the book "
+            "constants: add interval (certified) or sampled (estimates)"
+        )
 
 
 def _copy(r: BoundResult, note: str) -> BoundResult:
@@ -262,7 +290,7 @@ def _necessary_kh1(
 
 
 def _tight_B_parts(
-    polys: RobotPolys, res, rel_tol: float, budget_s: float, search: bool = True
+    polys: RobotPolys, res, rel_tol: float, budget_s: float, search: bool = True, work=None
 ) -> tuple[dict, str]:
     """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v||
     for the tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and
@@ -289,6 +317,21 @@ def _tight_B_parts(
             "B with D_M <= lambda_max - lambda_min and k_Cd <= k_C1 "
             "(interval search not requested)",
         )
+    if polys.n >= 3:
+        # D_M by the second-order eigenvalue search over two copies of the torus; k_Cd is the
+        # tight k_C1 exactly (Banach: c_ijk is symmetric in i, j; see eigen_method)
+        from sfc_verify.bounds.eigen_method import diameter
+
+        d_lo, d_hi, how = diameter(polys, rel_tol, work or Work(), cap_dm)
+        dm = (d_lo, d_hi)
+        kd = (kc1.lower if kc1.lower is not None else 0.0, kc1.upper)
+        note = (
+            f"B = 2 g_max + D_M ||ddq_d||_M + 2 k_Cd ||dq_d||_M^2 with D_M = sup||M(x) - M(y)|| in "
+            f"[{dm[0]:.5g}, {dm[1]:.5g}] kg m^2 ({how}; capped by lambda_max - lambda_min), k_Cd "
+            f"= sup||C(q,v)v||/|v|^2 = the tight k_C1 (Banach's theorem: c_ijk is symmetric in "
+            f"i, j) in [{kd[0]:.5g}, {kd[1]:.5g}] kg m^2"
+        )
+        return {"D_M": dm, "k_C_diag": kd}, note
     r = mass_matrix_diameter(polys.M, rel_tol, budget_s / 2)
     dm = (min(r.lower, cap_dm), min(r.upper, cap_dm))
     if polys.n <= MAX_TIGHT_POLY_DOF:
@@ -432,13 +475,212 @@ def _g_max_componentwise(
     )
 
 
+def _work(max_boxes: int, budget_s: float, client, progress) -> Work:
+    """A fresh work budget for one constant: the box budget and an outer deadline."""
+    return Work(
+        max_boxes=max_boxes,
+        deadline=time.monotonic() + budget_s,
+        client=client,
+        progress=progress,
+    )
+
+
+def _relaxed_tensor_norm(
+    robot, polys: RobotPolys, name: str, book: BoundResult, rel_tol: float, budget_s: float, t0
+) -> BoundResult:
+    """Tight k_M, k_C1, k_C2 when the sphere search is not run: a certified upper bound from the
+    Frobenius norm or the book value, a sampled attained lower end."""
+    n = polys.n
+    est = _sampled.numeric_tensor_sample(robot, name, count=4000 if n <= 3 else 1500)
+    if not book.certified:
+        return make_result(
+            "max",
+            est,
+            None,
+            UNITS[name],
+            "sampled",
+            False,
+            time.perf_counter() - t0,
+            "sampled estimate",
+        )
+    fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s)
+    hi = min(book.value, fro)
+    src = "the Frobenius norm " + how if fro < book.value else "the certified book value"
+    return make_result(
+        "max",
+        est,
+        max(hi, est),
+        UNITS[name],
+        "interval",
+        True,
+        time.perf_counter() - t0,
+        f"n = {n}: upper = {src} (valid, not tight: the operator norm is <= the Frobenius norm); "
+        "lower = best local maximum of sampled multilinear forms (floating point)",
+    )
+
+
+def _tighter(a: BoundResult, b: BoundResult) -> BoundResult:
+    """The intersection of two certified enclosures of the same constant (a if b is not
+    certified)."""
+    if not b.certified:
+        return a
+    if not a.certified:
+        return b
+    lo = max(x for x in (a.lower, b.lower) if x is not None)
+    hi = min(x for x in (a.upper, b.upper) if x is not None)
+    base = a if (a.upper or math.inf) <= (b.upper or math.inf) else b
+    other = b if base is a else a
+    note = base.note
+    if other.lower is not None and base.lower is not None and other.lower > base.lower:
+        note += "; lower end from " + other.method + " (" + other.note.split(";")[0] + ")"
+    return base.with_(lower=lo, upper=max(hi, lo), value=max(hi, lo), note=note)
+
+
+def _robot_constant(
+    name: str,
+    robot,
+    polys: RobotPolys,
+    methods: list[str],
+    rel_tol: float,
+    budget_s: float,
+    make_work,
+) -> dict[str, BoundResult]:
+    """Both variants of one robot constant (lambda{M}, k_M, k_C1, k_C2, k_g, g_max)."""
+    n = polys.n
+    t0 = time.perf_counter()
+    dom = joint_domain(n)
+    large = n >= 3
+    tight: BoundResult | None
+    if large and "interval" in methods:
+        # the second-order eigenvalue search (sos for lambda{M} of small arms when it is tighter)
+        spec = ConstantSpec(name, "tight", polys, work=make_work(), problem=None)
+        if name in ("lambda_min_M", "lambda_max_M", "g_max", "k_g") and n <= MAX_TIGHT_POLY_DOF:
+            spec.problem = tight_problem(polys, name)
+        tight = _run(spec, methods, rel_tol, budget_s)
+    elif name in BOOK and n > MAX_SPHERE_DOF and not (name == "k_g" and n <= MAX_TIGHT_POLY_DOF):
+        tight = None  # relaxation below, once the book value is known
+    elif n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M"):
+        spec = ConstantSpec(
+            name, "tight", polys, problem=tight_problem(polys, name), work=make_work()
+        )
+        tight = _run(spec, methods, rel_tol, budget_s)
+    elif name == "g_max":
+        tight = _g_max_componentwise(robot, polys, methods, rel_tol, budget_s)
+    else:
+        tight = None
+    if name not in BOOK:
+        assert tight is not None
+        return {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
+    entries, mult = book_entries(polys, name)
+    book = _run(
+        ConstantSpec(
+            name, "book", polys, entries=entries, multiplier=mult, domain=dom, work=make_work()
+        ),
+        methods,
+        rel_tol,
+        budget_s,
+    )
+    if tight is None:
+        tight = _relaxed_tensor_norm(robot, polys, name, book, rel_tol, budget_s, t0)
+    elif large and name in ("k_M", "k_C1", "k_C2") and tight.rel_gap > rel_tol:
+        # the search stopped on its budget: intersect with the Frobenius / book relaxation
+        tight = _tighter(
+            tight, _relaxed_tensor_norm(robot, polys, name, book, rel_tol, budget_s, t0)
+        )
+    if tight.certified and book.certified and tight.value > book.value:
+        tight = _copy(
+            tight.with_(value=book.value, upper=book.value),
+            "upper capped by the certified book value",
+        )
+    return {"book": book, "tight": tight.with_(seconds=time.perf_counter() - t0)}
+
+
+def _trajectory_constant(name: str, order: int, trajectory, methods, rel_tol, budget_s):
+    t0 = time.perf_counter()
+    if "interval" in methods:
+        nb = trajectory_sup_norm(trajectory, order, rel_tol, budget_s)
+        r = make_result(
+            "max",
+            nb.lower,
+            nb.upper,
+            UNITS[name],
+            "interval",
+            True,
+            time.perf_counter() - t0,
+            nb.note + ("" if nb.converged else "; budget exhausted"),
+        )
+    else:
+        ts = np.linspace(0, 200 * trajectory.slow_down, 400001)
+        vals = np.linalg.norm(trajectory(ts)[order], axis=0)
+        r = make_result(
+            "max",
+            float(vals.max()),
+            None,
+            UNITS[name],
+            "sampled",
+            False,
+            time.perf_counter() - t0,
+            "sampled on t in [0, 200 kappa] s",
+        )
+    return {"book": _copy(r, "book = tight (one definition)"), "tight": r}
+
+
+def _uncertified_reason(g: dict[str, BoundResult]) -> str:
+    bad = [k for k, r in g.items() if not r.certified]
+    return "uncertified inputs: " + ", ".join(bad) if bad else ""
+
+
+def _residual_constants(
+    out: RobotConstants, robot, polys, trajectory, methods, rel_tol, budget_s, make_work
+) -> None:
+    """k_h1, k_h2 (both variants) and k_h1_necessary from the robot and trajectory constants."""
+    res = out.results
+    for variant in VARIANTS:
+        g = {k: res[k][variant] for k in _ROBOT + ("qd_dot_max", "qd_ddot_max")}
+        res.setdefault("k_h1", {})[variant] = _mul(
+            g["k_C1"], g["qd_dot_max"], UNITS["k_h1"], f"k_C1 ({variant}) * ||dq_d||_M"
+        )
+        cert = all(r.certified for r in g.values())
+        parts = {}
+        for k, r in g.items():
+            lo = r.lower if r.lower is not None else r.value
+            hi = r.upper if r.upper is not None else r.value
+            parts[k] = (lo, hi) if k != "lambda_min_M" else (hi, lo)  # enters B negatively
+        t_b = time.perf_counter()
+        extra_note = ""
+        if variant == "tight":
+            extra, extra_note = _tight_B_parts(
+                polys, res, rel_tol, budget_s, "interval" in methods, make_work()
+            )
+            parts.update(extra)
+        r_h2 = _kh2(parts, variant, UNITS["k_h2"], cert)
+        if not cert:
+            r_h2 = _copy(r_h2, _uncertified_reason(g))
+        res.setdefault("k_h2", {})[variant] = r_h2
+        out.kh2_parts[variant] = dict(parts)
+        if variant == "tight":
+            nec, t_n, q_n = k_h2_necessary_sampled(robot, trajectory)
+            extra_note += (
+                f"; any valid k_h2 >= {nec:.5g} N m (||h0||/||tanh q~|| at t = {t_n:.4g} s, "
+                f"q~ = {np.array2string(q_n, precision=3)} rad; sampled, floating point)"
+            )
+            res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
+                seconds=time.perf_counter() - t_b
+            )
+    nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
+    res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
+
+
 def robot_constants(
     robot,
     trajectory=None,
     rel_tol: float = 1e-3,
     methods: tuple[str, ...] | list[str] | None = None,
-    budget_s: float = 10.0,
+    budget_s: float = 600.0,
     trajectory_label: str = "",
+    max_boxes: int = DEFAULT_MAX_BOXES,
+    client=None,
+    progress=None,
 ) -> RobotConstants:
     """Bound every constant for ``robot`` (a RobotModel) and ``trajectory`` (PaperTrajectory or
     None: then the trajectory-dependent constants are left out).
@@ -446,146 +688,65 @@ def robot_constants(
     Args:
         rel_tol: requested relative gap (upper - lower) / upper of each certified enclosure.
         methods: subset of :data:`~sfc_verify.bounds.result.METHODS` to try, in order (default:
-            all).
-        budget_s: time budget per constant and method (s); a certified bound is still returned when
-            it runs out, with its wider gap and a note.
+            all); it must contain interval or sampled (:func:`check_methods`).
+        budget_s: outer wall-clock stop per constant and method (s). The searches are bounded by
+            ``max_boxes``, so the same input gives the same enclosures on any machine load; a
+            result stopped by ``budget_s`` says so in its note (it then depends on the load).
+        max_boxes: work budget, boxes per branch-and-bound search (a certified bound is returned
+            when it is spent, with its wider gap and a note).
+        client: a ``distributed.Client`` (the searches of an arm with n >= 3 are cut into parts
+            run as Dask tasks; results identical to the serial run), or None (serial).
+        progress: optional callable(str), told which constant is being bounded and how the gap
+            of a running search shrinks (one line per round).
+
+    Raises:
+        ValueError: an unknown method, a method set that cannot bound every constant, or an arm
+            with more than :data:`MAX_DOF` joints.
     """
     t_all = time.perf_counter()
     unknown = set(methods or []) - set(METHODS)
     if unknown:
         raise ValueError(f"unknown methods {sorted(unknown)}")
-    methods = [m for m in TRY_ORDER if m in (methods or METHODS) and m in registered()]
+    check_methods(methods)
     n = robot.n
-    polys = RobotPolys.from_tree(robot.tree)
+    if n > MAX_DOF:
+        raise ValueError(
+            f"{n} joints: certified constants are computed for arms of at most {MAX_DOF} joints "
+            f"(the polynomial lift of M(q) has up to 5^(n-1) terms per entry, and a "
+            f"{MAX_DOF}-joint arm already takes minutes)"
+        )
+    methods = [m for m in TRY_ORDER if m in (methods or METHODS) and m in registered()]
+    say = progress or (lambda _msg: None)
+    if n >= 3:
+        with pruning(PRUNE_REL):
+            polys = RobotPolys.from_tree(robot.tree)
+    else:
+        polys = RobotPolys.from_tree(robot.tree)
     out = RobotConstants(
         robot=robot.name,
         dof=n,
         rel_tol=rel_tol,
         trajectory=trajectory_label or ("none" if trajectory is None else "paper family"),
     )
-    res = out.results
-    dom = joint_domain(n)
+
+    def make_work() -> Work:
+        return _work(max_boxes, budget_s, client, progress)
+
     for name in _ROBOT:
-        t0 = time.perf_counter()
-        if name in BOOK and n > MAX_SPHERE_DOF and not (name == "k_g" and n <= MAX_TIGHT_POLY_DOF):
-            tight = None  # relaxation below, once the book value is known
-        elif n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M"):
-            spec = ConstantSpec(name, "tight", polys, problem=tight_problem(polys, name))
-            tight = _run(spec, methods, rel_tol, budget_s)
-        elif name == "g_max":
-            tight = _g_max_componentwise(robot, polys, methods, rel_tol, budget_s)
-        else:
-            tight = None
-        if name in BOOK:
-            entries, mult = book_entries(polys, name)
-            book = _run(
-                ConstantSpec(name, "book", polys, entries=entries, multiplier=mult, domain=dom),
-                methods,
-                rel_tol,
-                budget_s,
-            )
-            if tight is None:
-                est = _sampled.numeric_tensor_sample(robot, name, count=4000 if n <= 3 else 1500)
-                if book.certified:
-                    fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s)
-                    hi = min(book.value, fro)
-                    src = (
-                        "the Frobenius norm " + how
-                        if fro < book.value
-                        else "the certified book value"
-                    )
-                    tight = make_result(
-                        "max",
-                        est,
-                        max(hi, est),
-                        UNITS[name],
-                        "interval",
-                        True,
-                        time.perf_counter() - t0,
-                        f"n = {n}: upper = {src} (valid, not tight: the operator norm is "
-                        "<= the Frobenius norm); lower = best local maximum of sampled "
-                        "multilinear forms (floating point)",
-                    )
-                else:
-                    tight = make_result(
-                        "max",
-                        est,
-                        None,
-                        UNITS[name],
-                        "sampled",
-                        False,
-                        time.perf_counter() - t0,
-                        "sampled estimate",
-                    )
-            elif tight.certified and book.certified and tight.value > book.value:
-                tight = _copy(
-                    tight.with_(value=book.value, upper=book.value),
-                    "upper capped by the certified book value",
-                )
-            res[name] = {"book": book, "tight": tight}
-        else:
-            res[name] = {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
+        say(f"{name}: bounding ({', '.join(methods)})")
+        out.results[name] = _robot_constant(
+            name, robot, polys, methods, rel_tol, budget_s, make_work
+        )
+        r = out.results[name]["tight"]
+        say(f"{name}: {r.method}, [{r.lower}, {r.upper}] {r.unit}, gap {r.rel_gap:.3g}")
     if trajectory is not None:
         for name, order in (("qd_dot_max", 1), ("qd_ddot_max", 2)):
-            t0 = time.perf_counter()
-            if "interval" in methods:
-                nb = trajectory_sup_norm(trajectory, order, rel_tol, budget_s)
-                r = make_result(
-                    "max",
-                    nb.lower,
-                    nb.upper,
-                    UNITS[name],
-                    "interval",
-                    True,
-                    time.perf_counter() - t0,
-                    nb.note + ("" if nb.converged else "; budget exhausted"),
-                )
-            else:
-                ts = np.linspace(0, 200 * trajectory.slow_down, 400001)
-                vals = np.linalg.norm(trajectory(ts)[order], axis=0)
-                r = make_result(
-                    "max",
-                    float(vals.max()),
-                    None,
-                    UNITS[name],
-                    "sampled",
-                    False,
-                    time.perf_counter() - t0,
-                    "sampled on t in [0, 200 kappa] s",
-                )
-            res[name] = {"book": _copy(r, "book = tight (one definition)"), "tight": r}
-        for variant in VARIANTS:
-            g = {k: res[k][variant] for k in _ROBOT + ("qd_dot_max", "qd_ddot_max")}
-            res.setdefault("k_h1", {})[variant] = _mul(
-                g["k_C1"], g["qd_dot_max"], UNITS["k_h1"], f"k_C1 ({variant}) * ||dq_d||_M"
+            say(f"{name}: bounding")
+            out.results[name] = _trajectory_constant(
+                name, order, trajectory, methods, rel_tol, budget_s
             )
-            cert = all(r.certified for r in g.values())
-            parts = {}
-            for k, r in g.items():
-                lo = r.lower if r.lower is not None else r.value
-                hi = r.upper if r.upper is not None else r.value
-                parts[k] = (
-                    (lo, hi) if k != "lambda_min_M" else (hi, lo)
-                )  # lambda_min enters B negatively
-            t_b = time.perf_counter()
-            if variant == "tight":
-                extra, extra_note = _tight_B_parts(
-                    polys, res, rel_tol, budget_s, "interval" in methods
-                )
-                parts.update(extra)
-            res.setdefault("k_h2", {})[variant] = _kh2(parts, variant, UNITS["k_h2"], cert)
-            out.kh2_parts[variant] = dict(parts)
-            if variant == "tight":
-                nec, t_n, q_n = k_h2_necessary_sampled(robot, trajectory)
-                extra_note += (
-                    f"; any valid k_h2 >= {nec:.5g} N m (||h0||/||tanh q~|| at t = {t_n:.4g} s, "
-                    f"q~ = {np.array2string(q_n, precision=3)} rad; sampled, floating point)"
-                )
-                res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
-                    seconds=time.perf_counter() - t_b
-                )
-        nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
-        res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
-        out.results = {name: res[name] for name in NAMES if name in res}
+        say("k_h1, k_h2: derived (tight B: D_M search)")
+        _residual_constants(out, robot, polys, trajectory, methods, rel_tol, budget_s, make_work)
+        out.results = {name: out.results[name] for name in NAMES if name in out.results}
     out.seconds = time.perf_counter() - t_all
     return out

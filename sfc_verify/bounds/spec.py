@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from flint import arb
 
@@ -45,6 +46,12 @@ class ConstantSpec:
     entries: list[TrigPoly] | None = None
     multiplier: int = 1
     domain: dict[int, tuple[float, float]] = field(default_factory=dict)
+    #: work budget (:class:`sfc_verify.bounds.search.Work`): boxes, outer deadline, client, progress
+    work: Any = None
+
+    @property
+    def max_boxes(self) -> int:
+        return int(self.work.max_boxes) if self.work is not None else 5_000_000
 
     @property
     def unit(self) -> str:
