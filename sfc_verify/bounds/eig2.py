@@ -194,7 +194,7 @@ class EigenMaxObjective:
                 QV = _up(np.einsum("npij,np->nij", np.abs(PH) + errPH, rr) * (1 + (P + 2) * _EPS))
             else:
                 R2e = _up(np.einsum("ken,nk->en", grad_rad, r) * (1 + (d + 2) * _EPS))
-                QV = 0.0
+                QV = np.zeros((N, n, n))
             # D_k = V'G_k V (N, d, n, n) and its float / midpoint-ball error
             Gs = self._sym(Gm)  # (N, d, n, n)
             D = VT[:, None] @ Gs @ V[:, None]

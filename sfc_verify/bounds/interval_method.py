@@ -47,10 +47,10 @@ def interval(
         )
     if spec.problem is not None:
         pr = spec.problem
-        obj = PolyObjective(pr.f, pr.domain)
-        L, w = sample_witness(obj, 4096)
+        pobj = PolyObjective(pr.f, pr.domain)
+        L, w = sample_witness(pobj, 4096)
         res = maximize_batch(
-            obj,
+            pobj,
             gap_ok_for(pr.transform, rel_tol),
             budget_s=budget_s,
             lower=L,
@@ -58,7 +58,7 @@ def interval(
             max_boxes=spec.max_boxes,
         )
         lo, hi = transform_enclosure(pr.transform, res.lower, res.upper)
-        dims = len(obj.variables)
+        dims = len(pobj.variables)
     elif spec.entries is not None:
         res = maximize_abs_family(
             spec.entries, spec.domain, rel_tol, budget_s, max_boxes=spec.max_boxes

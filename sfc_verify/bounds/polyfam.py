@@ -114,7 +114,7 @@ class PolyFamily:
                 cols.append(monos[t])
                 mids.append(mid)
                 rads.append(math.nextafter(max(hi_c - mid, mid - lo_c), math.inf))
-        self.keys = sorted(keys, key=keys.get)
+        self.keys = sorted(keys, key=lambda k: keys[k])
         self.key_cols = np.array([col[v] for v, _, _ in self.keys], dtype=int)
         # prefix tree: node = (parent node, factor); node 0 is the constant 1
         nodes: dict[tuple[int, ...], int] = {(): 0}
@@ -135,7 +135,8 @@ class PolyFamily:
             idx = np.where(lv == L)[0]
             self.levels.append((idx, par[idx], fac[idx]))
         self.node_level = lv
-        self.mono_node = np.array([nodes[m] for m in sorted(monos, key=monos.get)], dtype=int)
+        ordered = sorted(monos, key=lambda m: monos[m])
+        self.mono_node = np.array([nodes[m] for m in ordered], dtype=np.int64)
         self.nmonos = len(monos)
         shape = (self.npolys, self.nmonos)
         mids_a = np.array(mids, dtype=float)

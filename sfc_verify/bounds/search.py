@@ -7,11 +7,11 @@ requested one, L being the best attained value. How the work is cut, and when it
 only on the input and on the work budget (boxes), never on the clock or on the number of workers:
 
 1. the domain is cut into :data:`PARTS` sub-boxes (bisecting the widest side, in a fixed order);
-2. rounds: every unfinished part gets an equal share (in boxes) of the budget left and is
-   searched best-first on its own (``_run_part``, a pure function of its state, the target and
-   its share), serially or as one Dask task per part (``client.map``); the results are combined in
-   part order, the target is updated from the best lower bound, and the next round continues the
-   unfinished parts from their returned state;
+2. rounds: a slice of the budget (1/ROUNDS of it) is shared equally by the half of the unfinished
+   parts with the largest upper bounds, each searched best-first on its own (``_run_part``, a pure
+   function of its state, the target and its share), serially or as one Dask task per part
+   (``client.map``); the results are combined in part order, the target is updated from the best
+   lower bound, and the next round continues the unfinished parts from their returned state;
 3. the result is the largest upper bound over the parts and the best attained value.
 
 ``budget_s`` (wall clock) is only an outer stop: when it ends a search, the result says so
@@ -32,6 +32,8 @@ import numpy as np
 PARTS = 8
 #: Boxes split at a time inside a part (one vectorised evaluation of 2 * BATCH children).
 BATCH = 1024
+#: The work budget is handed out in about this many slices (rounds), best parts first.
+ROUNDS = 16
 #: Largest number of live boxes a part keeps (memory guard; a part stops, unconverged, beyond).
 MAX_LIVE = 400_000
 
@@ -240,7 +242,12 @@ def prove_max(
         if work.deadline is not None and time.monotonic() > work.deadline:
             timed_out = True
             break
-        share = max(2, left // len(todo))
+        # best first across parts: this round's work goes to the half of the unfinished parts
+        # with the largest upper bounds (ties by index), in slices of the budget
+        todo.sort(key=lambda i: (-_upper(states[i]), i))
+        todo = todo[: max(1, (len(todo) + 1) // 2)]
+        todo.sort()
+        share = max(2, min(left, max(work.max_boxes // ROUNDS, 2 * batch)) // len(todo))
         rounds += 1
         if fut is not None:
             res = client.gather(
