@@ -49,9 +49,15 @@ from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.load import LoadedScenario, load_scenario
 from sfc_verify.simulation.metrics import KOmega
 from sfc_verify.stability import whatif
-from sfc_verify.stability.conditions import Quantity, Verdict, evaluate, feasible_gamma
+from sfc_verify.stability.conditions import (
+    LooseBound,
+    Quantity,
+    Verdict,
+    evaluate,
+    feasible_gamma,
+)
 from sfc_verify.stability.conditions import overall_verdict as _overall
-from sfc_verify.stability.inputs import condition_inputs, robust_failures
+from sfc_verify.stability.inputs import attained_inputs, condition_inputs, robust_failures
 
 #: Distributions whose versions the record lists (volatile: ignored when records are compared).
 VERSIONED = (
@@ -68,12 +74,41 @@ VERSIONED = (
 )
 
 
+def scenario_constants(
+    sc: LoadedScenario,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    max_boxes: int,
+    progress: Callable[[str], None] | None = None,
+    label: str | None = None,
+) -> RobotConstants:
+    """The robot constants of a scenario; the searches of an arm with 3 or more joints run on a
+    Dask client (:func:`sfc_verify.parallel.dask_client`), the 2-joint arm's in-process."""
+    kw = dict(
+        rel_tol=sc.analysis.rel_tol,
+        budget_s=sc.analysis.budget_s,
+        trajectory_label=label or f"scenario {sc.name}",
+        max_boxes=max_boxes,
+        progress=progress,
+    )
+    if sc.robot.n < 3 and scheduler is None:
+        return robot_constants(sc.robot, sc.trajectory, **kw)  # type: ignore[arg-type]
+    from sfc_verify.parallel import dask_client
+
+    with dask_client(workers, scheduler) as client:
+        return robot_constants(sc.robot, sc.trajectory, client=client, **kw)  # type: ignore[arg-type]
+
+
 def verify(
     scenario: str | Path | LoadedScenario | None = None,
     *,
     allow_non_sectorial: bool = False,
     simulate: bool | None = None,
     progress: Callable[[str], None] | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    max_boxes: int | None = None,
 ) -> Verification:
     """Run the pipeline on a scenario (a path, a bundled name, a loaded scenario; ``None``: the
     bundled default).
@@ -82,7 +117,8 @@ def verify(
         allow_non_sectorial: analyse an SFC that breaks a design guideline (marked in every output)
             instead of raising :class:`~sfc_verify.fuzzy.guidelines.NotSectorialError`.
         simulate: override ``[analysis].simulate``.
-        progress: optional callable(str) told about each stage.
+        progress: optional callable(str) told about each stage (and about the bounds' searches).
+        workers, scheduler, max_boxes: override ``[analysis].workers / scheduler / max_boxes``.
     """
     say = progress or (lambda _msg: None)
     sc = load_scenario(scenario)
@@ -91,12 +127,12 @@ def verify(
     say("SFC constants")
     sfc_consts = spec_constants(sc.sfc, sectorial=guidelines.sectorial)
     say("robot constants")
-    constants = robot_constants(
-        sc.robot,
-        sc.trajectory,
-        rel_tol=sc.analysis.rel_tol,
-        budget_s=sc.analysis.budget_s,
-        trajectory_label=f"scenario {sc.name}",
+    constants = scenario_constants(
+        sc,
+        workers=sc.analysis.workers if workers is None else workers,
+        scheduler=sc.analysis.scheduler if scheduler is None else scheduler,
+        max_boxes=sc.analysis.max_boxes if max_boxes is None else max_boxes,
+        progress=progress,
     )
     say("conditions")
     viscous = sc.robot.viscous
@@ -120,7 +156,14 @@ def verify(
         condition_inputs=inputs,
         conditions=conds,
         gamma_set={v: feasible_gamma(inputs[v]) for v in VARIANTS},
-        verdict=overall_verdict(conds, guidelines.sectorial),
+        verdict=overall_verdict(
+            conds,
+            guidelines.sectorial,
+            attained=evaluate(attained_inputs(constants, sfc_consts, viscous, gamma)),
+            loose=loose_bounds(
+                constants, sc.analysis.max_boxes if max_boxes is None else max_boxes
+            ),
+        ),
         robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),
         whatif=what,
         delta_condition=None if sim is None else delta_condition(sc, sim.k_omega),
@@ -131,9 +174,34 @@ def verify(
     return Verification(record, sc, sc.robot, sc.sfc, constants, sim)
 
 
-def overall_verdict(conds: dict, sectorial: bool) -> Verdict:
+def loose_bounds(constants: RobotConstants, max_boxes: int) -> dict[str, LooseBound]:
+    """For each condition input that is a robot constant: its tight gap and what would tighten
+    it (a larger work budget for searched constants, a slower trajectory for the trajectory
+    norms)."""
+    out = {}
+    for name in ("lambda_min_M", "lambda_max_M", "k_C1", "qd_dot_max", "k_h1", "k_h2"):
+        r = constants.get(name, "tight")
+        if name == "qd_dot_max":
+            setting = "tighten [analysis].rel_tol"
+        elif name in ("k_h1", "k_h2"):
+            setting = (
+                "derived from k_C1, k_M, k_C2, k_g, g_max, lambda{M}: tighten those (larger "
+                f"[analysis].max_boxes, now {max_boxes}, or --max-boxes)"
+            )
+        else:
+            setting = f"raise [analysis].max_boxes (now {max_boxes}) or pass --max-boxes"
+        out[name] = LooseBound(name, r.rel_gap, setting)
+    return out
+
+
+def overall_verdict(
+    conds: dict,
+    sectorial: bool,
+    attained: list | None = None,
+    loose: dict[str, LooseBound] | None = None,
+) -> Verdict:
     """The verdict over both variants; a non-sectorial controller is never "proven"."""
-    verdict = _overall(conds)
+    verdict = _overall(conds, attained, loose)
     if sectorial:
         return verdict
     return replace(

@@ -30,7 +30,7 @@ from sfc_verify.bounds.eig2 import EigenMaxObjective
 from sfc_verify.bounds.forms import PI, joint_domain, sphere
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import BoundResult, make_result
-from sfc_verify.bounds.search import SearchResult, Work, prove_max, sample_lower
+from sfc_verify.bounds.search import SearchResult, Work, prove_max, sample_lower, target_for
 from sfc_verify.bounds.spec import UNITS
 from sfc_verify.bounds.trigpoly import TrigPoly, down, up
 
@@ -208,3 +208,47 @@ def _check_finite(*xs: float) -> bool:
 
 
 __all__ = ["EIGEN_CONSTANTS", "diameter", "eigen_constant", "problems", "search_sup", "down", "up"]
+
+
+def book_maximum(
+    entries: list[TrigPoly], domain: dict[int, tuple[float, float]], rel_tol: float, work: Work
+) -> SearchResult:
+    """max over the entries of sup |p| (the book formulas' maxima), each sup of p and of -p by the
+    second-order search on a 1 x 1 matrix (a scalar Taylor model), sharing the best attained
+    value as the lower bound; serial (the searches are small), budget shared by the entries."""
+    objs = []
+    for p in entries:
+        for sign in (1, -1):
+            objs.append(EigenMaxObjective([[p * sign]], domain))
+    sampled = [sample_lower(o, count=1024, refine_rounds=3) for o in objs]
+    order = sorted(range(len(objs)), key=lambda i: (-sampled[i][0], i))
+    lower, wit = sampled[order[0]]
+    # pass 1: a small equal share each (most entries end at their first boxes); pass 2: what is
+    # left, shared by the entries that did not reach the target (searched again from scratch)
+    first = max(64, work.max_boxes // (4 * max(1, len(objs))))
+    results: dict[int, SearchResult] = {}
+    boxes, timed_out = 0, False
+    todo = list(order)
+    for rnd in range(2):
+        per = first if rnd == 0 else max(64, (work.max_boxes - boxes) // max(1, len(todo)))
+        serial = Work(max_boxes=per, deadline=work.deadline, client=None, progress=None)
+        for i in todo:
+            res = prove_max(objs[i], rel_tol, serial, lower=lower, witness=wit, parts=2, batch=256)
+            boxes += res.boxes
+            timed_out |= res.timed_out
+            if res.lower > lower:
+                lower, wit = res.lower, res.witness
+            results[i] = res
+        todo = [i for i in order if results[i].upper > target_for(lower, rel_tol)]
+        if not todo or boxes >= work.max_boxes:
+            break
+    upper = max(max(r.upper for r in results.values()), lower)
+    converged = upper <= target_for(lower, rel_tol)
+    return SearchResult(
+        lower=lower,
+        upper=max(upper, lower),
+        witness=wit,
+        boxes=boxes,
+        converged=converged,
+        timed_out=timed_out,
+    )

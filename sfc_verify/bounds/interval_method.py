@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 
 from sfc_verify.bounds.eig_interval import EigObjective
-from sfc_verify.bounds.eigen_method import EIGEN_CONSTANTS, eigen_constant
+from sfc_verify.bounds.eigen_method import EIGEN_CONSTANTS, book_maximum, eigen_constant
 from sfc_verify.bounds.interval import (
     PolyObjective,
     maximize_abs_family,
@@ -59,6 +59,23 @@ def interval(
         )
         lo, hi = transform_enclosure(pr.transform, res.lower, res.upper)
         dims = len(pobj.variables)
+    elif spec.entries is not None and spec.polys.n >= 3:
+        from sfc_verify.bounds.search import Work
+
+        sr = book_maximum(spec.entries, spec.domain, rel_tol, spec.work or Work())
+        lo, hi = scale_enclosure(sr.lower, sr.upper, spec.multiplier)
+        dims = len({v for p in spec.entries for v in p.variables()})
+        note = (
+            f"second-order branch and bound (scalar Taylor model) of every entry and its "
+            f"negative, {sr.boxes} boxes in {dims} dims"
+        )
+        if not sr.converged:
+            note += f"; work budget spent before the requested gap {rel_tol:g}"
+        if sr.timed_out:
+            note += "; stopped by the wall-clock budget_s (the enclosure depends on machine load)"
+        return make_result(
+            spec.sense, lo, hi, spec.unit, "interval", True, time.perf_counter() - t0, note
+        )
     elif spec.entries is not None:
         res = maximize_abs_family(
             spec.entries, spec.domain, rel_tol, budget_s, max_boxes=spec.max_boxes

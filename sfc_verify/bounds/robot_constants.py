@@ -64,6 +64,13 @@ MAX_DOF = 7
 DEFAULT_MAX_BOXES = 100_000
 #: Relative threshold of the pruning of the polynomial lift for n >= 3 (see trigpoly.pruning).
 PRUNE_REL = 1e-14
+#: Largest arm whose tight k_M, k_C1, k_C2 are searched over (torus x unit spheres) by the
+#: second-order eigenvalue branch and bound (2n - 3 to 3n - 4 dimensions: at n = 6 about 4 ms per
+#: box and a 67 % gap after 50 000 boxes); beyond, the certified Frobenius-norm relaxation.
+MAX_SPHERE_SEARCH_DOF = 3
+#: Largest arm whose D_M = sup ||M(x) - M(y)|| is searched (2(n - 1) dimensions); beyond, the
+#: valid cap lambda_max - lambda_min.
+MAX_DIAMETER_SEARCH_DOF = 3
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
 MAX_TIGHT_POLY_DOF = 3
 #: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and
@@ -321,11 +328,15 @@ def _tight_B_parts(
             "(interval search not requested)",
         )
     if polys.n >= 3:
-        # D_M by the second-order eigenvalue search over two copies of the torus; k_Cd is the
-        # tight k_C1 exactly (Banach: c_ijk is symmetric in i, j; see eigen_method)
+        # D_M by the second-order eigenvalue search over two copies of the torus (small arms) or
+        # its valid cap; k_Cd is the tight k_C1 exactly (Banach: c_ijk is symmetric in i, j)
         from sfc_verify.bounds.eigen_method import diameter
 
-        d_lo, d_hi, how = diameter(polys, rel_tol, work or Work(), cap_dm)
+        if polys.n <= MAX_DIAMETER_SEARCH_DOF:
+            d_lo, d_hi, how = diameter(polys, rel_tol, work or Work(), cap_dm)
+        else:
+            d_lo, d_hi = 0.0, cap_dm
+            how = f"not searched for n > {MAX_DIAMETER_SEARCH_DOF}: the valid cap"
         dm = (d_lo, d_hi)
         kd = (kc1.lower if kc1.lower is not None else 0.0, kc1.upper)
         note = (
@@ -402,7 +413,12 @@ def k_h2_necessary_sampled(
 
 
 def _frobenius_upper(
-    polys: RobotPolys, name: str, n: int, rel_tol: float, budget_s: float
+    polys: RobotPolys,
+    name: str,
+    n: int,
+    rel_tol: float,
+    budget_s: float,
+    max_boxes: int = DEFAULT_MAX_BOXES,
 ) -> tuple[float, str]:
     """Certified upper bound of sup_q ||T(q)||_F for the tensor behind ``name`` (a valid bound of
     the tight constant): branch and bound on sum_e T_e^2 for n <= 3, otherwise sqrt(sum_e (sum
@@ -428,7 +444,12 @@ def _frobenius_upper(
         obj = PolyObjective(f, joint_domain(n))
         L, w = sample_witness(obj, 2048)
         res = maximize_batch(
-            obj, gap_ok_for("sqrt", rel_tol), budget_s=budget_s, lower=L, witness=w
+            obj,
+            gap_ok_for("sqrt", rel_tol),
+            budget_s=budget_s,
+            lower=L,
+            witness=w,
+            max_boxes=max_boxes,
         )
         return up(arb(res.upper).sqrt()), "(branch and bound on its square)"
     total = arb(0)
@@ -534,6 +555,10 @@ def _tighter(a: BoundResult, b: BoundResult) -> BoundResult:
     base = a if (a.upper or math.inf) <= (b.upper or math.inf) else b
     other = b if base is a else a
     note = base.note
+    if other.note and other is b:
+        note += "; also searched: " + other.note
+    elif other.note:
+        note += "; intersected with: " + other.note.split(";")[0]
     if other.lower is not None and base.lower is not None and other.lower > base.lower:
         note += "; lower end from " + other.method + " (" + other.note.split(";")[0] + ")"
     return base.with_(lower=lo, upper=max(hi, lo), value=max(hi, lo), note=note)
@@ -554,13 +579,15 @@ def _robot_constant(
     dom = joint_domain(n)
     large = n >= 3
     tight: BoundResult | None
-    if large and "interval" in methods:
+    sphere_search = name not in ("k_M", "k_C1", "k_C2") or n <= MAX_SPHERE_SEARCH_DOF
+    if large and "interval" in methods and sphere_search:
         # the second-order eigenvalue search (sos for lambda{M} of small arms when it is tighter)
         spec = ConstantSpec(name, "tight", polys, work=make_work(), problem=None)
         if name in ("lambda_min_M", "lambda_max_M", "g_max", "k_g") and n <= MAX_TIGHT_POLY_DOF:
             spec.problem = tight_problem(polys, name)
         tight = _run(spec, methods, rel_tol, budget_s)
     elif name in BOOK and n > MAX_SPHERE_DOF and not (name == "k_g" and n <= MAX_TIGHT_POLY_DOF):
+        # (k_M, k_C1, k_C2 of n > MAX_SPHERE_SEARCH_DOF: 2n - 3 to 3n - 4 search dimensions)
         tight = None  # relaxation below, once the book value is known
     elif n <= MAX_TIGHT_POLY_DOF or name in ("lambda_min_M", "lambda_max_M"):
         spec = ConstantSpec(

@@ -97,6 +97,9 @@ def _maximize_1d(
             lower, wit = v, m
         heapq.heappush(heap, (-fbox(a, b), a, b))
     converged = False
+    if not (math.isfinite(lower) and all(math.isfinite(-u) for u, _, _ in heap)):
+        # non-finite values (a huge or NaN trajectory parameter): no search can bound them
+        return math.nan, math.inf, wit, False
     while heap:
         upper = -heap[0][0]
         if (

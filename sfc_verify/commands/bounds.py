@@ -7,7 +7,12 @@ import argparse
 import math
 
 from sfc_verify import jsonout
-from sfc_verify.commands.common import add_scenario
+from sfc_verify.commands.common import (
+    add_scenario,
+    add_work_options,
+    check_work_options,
+    progress_printer,
+)
 from sfc_verify.errors import InputError
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
@@ -24,7 +29,15 @@ variants (book: the element-wise formulas of Kelly et al.; tight: the supremum i
 inequality), each with an enclosure [lower, upper], its unit, the method that produced it
 (closed_form, interval, sos, sampled, derived) and whether it is certified. Without --scenario or
 --urdf: the bundled paper scenario. With --urdf only, the trajectory is the paper's (section 6.5)
-with joint i using the paper's joint ((i - 1) mod 2) + 1 parameters, and the output says so."""
+with joint i using the paper's joint ((i - 1) mod 2) + 1 parameters, and the output says so.
+
+The searches are bounded by work (--max-boxes boxes per branch-and-bound search), so the same input
+gives the same enclosures on an idle or a loaded machine; --budget is only an outer wall-clock stop,
+and a result it stopped says so in its note. For arms with three or more joints the searches run on
+Dask workers (--workers, default the machine's cores, or an existing cluster with --scheduler); the
+results are identical to the serial run. Progress (which constant, method, current gap) goes to
+stderr. Arms of at most 7 joints are accepted (the polynomial lift of M(q) grows as 5^(n-1) terms
+per entry)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,14 +59,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="SECONDS",
-        help="time budget per constant and method, s (default: the scenario's [analysis].budget_s, "
-        "else 10)",
+        help="outer wall-clock stop per constant and method, s (default: the scenario's "
+        "[analysis].budget_s, else 600); the work budget is --max-boxes",
     )
     p.add_argument(
         "--methods",
         default=None,
-        help="comma-separated subset of closed_form,interval,sos,sampled (default: all)",
+        help="comma-separated subset of closed_form,interval,sos,sampled (default: all; it must "
+        "include interval or sampled, the only methods for k_M, k_C1, k_C2 and the book maxima)",
     )
+    add_work_options(p)
     p.set_defaults(func=run)
 
 
@@ -63,6 +78,7 @@ def _fmt(x: float | None) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.bounds import METHODS, robot_constants
+    from sfc_verify.bounds.robot_constants import MAX_DOF, check_methods
 
     if args.rel_tol is not None and not (math.isfinite(args.rel_tol) and 0 < args.rel_tol < 1):
         raise InputError("--rel-tol", "", f"must be in (0, 1), got {args.rel_tol}")
@@ -79,21 +95,51 @@ def run(args: argparse.Namespace) -> int:
                 (f"unknown method(s) {bad}" if bad else "no method given")
                 + f" (choose from {', '.join(METHODS)})",
             )
+    check_work_options(args)
+    if methods is not None:
+        try:
+            check_methods(methods)
+        except ValueError as exc:
+            raise InputError("--methods", "", str(exc)) from None
     if args.urdf is not None:
-        robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
+        source = resolve_urdf(args.urdf)
+        robot = RobotModel.from_urdf(source)
         analysis = AnalysisSpec()
         traj = paper_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
     else:
         sc = load_scenario(args.scenario)
         robot, analysis = sc.robot, sc.analysis
+        source = sc.urdf
         traj = sc.trajectory
         label = f"scenario {sc.name} ({sc.path.name})"
+    if robot.n > MAX_DOF:
+        raise InputError(
+            source,
+            "joints",
+            f"{robot.n} joints: certified bounds are computed for arms of at most {MAX_DOF} joints "
+            "(the polynomial lift of M(q) grows as 5^(n-1) terms per entry; 7 joints take minutes)",
+        )
     rel_tol = analysis.rel_tol if args.rel_tol is None else args.rel_tol
     budget = analysis.budget_s if args.budget is None else args.budget
-    rc = robot_constants(
-        robot, traj, rel_tol=rel_tol, methods=methods, budget_s=budget, trajectory_label=label
+    boxes = analysis.max_boxes if args.max_boxes is None else args.max_boxes
+    workers = analysis.workers if args.workers is None else args.workers
+    scheduler = analysis.scheduler if args.scheduler is None else args.scheduler
+    kw = dict(
+        rel_tol=rel_tol,
+        methods=methods,
+        budget_s=budget,
+        trajectory_label=label,
+        max_boxes=boxes,
+        progress=progress_printer(),
     )
+    if robot.n < 3 and scheduler is None:
+        rc = robot_constants(robot, traj, **kw)
+    else:
+        from sfc_verify.parallel import dask_client
+
+        with dask_client(workers, scheduler) as client:
+            rc = robot_constants(robot, traj, client=client, **kw)
     if args.json:
         print(jsonout.dumps(rc.to_dict(), indent=2))
         return 0

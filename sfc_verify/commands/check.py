@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 
 from sfc_verify import jsonout
-from sfc_verify.commands.common import add_scenario
+from sfc_verify.commands.common import (
+    add_scenario,
+    add_work_options,
+    check_work_options,
+    progress_printer,
+)
 from sfc_verify.report.format import num
 
 HELP = (
@@ -49,6 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)",
     )
+    add_work_options(p)
     p.set_defaults(func=run)
 
 
@@ -59,7 +65,16 @@ def exit_code(status: str) -> int:
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.pipeline import verify
 
-    v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial, simulate=args.simulate)
+    check_work_options(args)
+    v = verify(
+        args.scenario,
+        allow_non_sectorial=args.allow_non_sectorial,
+        simulate=args.simulate,
+        progress=progress_printer(),
+        workers=args.workers,
+        scheduler=args.scheduler,
+        max_boxes=args.max_boxes,
+    )
     rec = v.record
     if args.json:
         print(jsonout.dumps(rec.to_dict(), indent=1))

@@ -6,7 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from sfc_verify.commands.common import add_scenario
+from sfc_verify.commands.common import (
+    add_scenario,
+    add_work_options,
+    check_work_options,
+)
 from sfc_verify.outdir import check_output_dir
 
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
@@ -48,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)",
     )
+    add_work_options(p)
     p.set_defaults(func=run)
 
 
@@ -56,11 +61,15 @@ def run(args: argparse.Namespace) -> int:
     from sfc_verify.report.render import write_report
 
     check_output_dir(args.out, "--out")
+    check_work_options(args)
     v = verify(
         args.scenario,
         allow_non_sectorial=args.allow_non_sectorial,
         simulate=False if args.no_simulate else None,
         progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr),
+        workers=args.workers,
+        scheduler=args.scheduler,
+        max_boxes=args.max_boxes,
     )
     try:
         written = write_report(v, args.out, pdf=args.pdf)

@@ -15,6 +15,7 @@ STATUS_WORD = {
     "proven": "PROVEN",
     "fails": "FAILS",
     "unproven": "UNPROVEN (holds only on uncertified constants)",
+    "undecided": "UNDECIDED (bound too loose)",
 }
 COND_HEADER = ["id", "condition", "lhs", "", "rhs", "margin", "rel. margin", "status"]
 

@@ -369,7 +369,7 @@ def feasible_gamma(q: dict[str, Quantity]) -> GammaSet:
 class Verdict:
     """Overall outcome over the evaluated variants."""
 
-    status: str  # proven | fails | unproven
+    status: str  # proven | fails | unproven | undecided (bound too loose)
     reason: str
     per_variant: dict[str, str] = field(default_factory=dict)
 
@@ -384,9 +384,29 @@ def variant_status(conds: list[Condition]) -> str:
     return "fails"
 
 
-def overall_verdict(per_variant: dict[str, list[Condition]]) -> Verdict:
+@dataclass(frozen=True)
+class LooseBound:
+    """A certified constant whose enclosure is wide: its name, relative gap (upper - lower) /
+    upper, and the setting that would tighten it."""
+
+    name: str
+    gap: float
+    setting: str
+
+
+def overall_verdict(
+    per_variant: dict[str, list[Condition]],
+    attained: list[Condition] | None = None,
+    loose: dict[str, LooseBound] | None = None,
+) -> Verdict:
     """Proven if some variant proves all conditions (any valid set of constants gives a valid
-    proof); unproven if some variant holds on uncertified constants only; otherwise fails."""
+    proof); unproven if some variant holds on uncertified constants only; otherwise fails, unless
+    the bounds rather than the design decide it: ``attained`` are the conditions evaluated on the
+    attained ends of the tight enclosures (values some configuration reaches; see
+    :func:`sfc_verify.stability.inputs.attained_inputs`). When every condition that fails with the
+    computed bounds holds on the attained ends, the verdict is "undecided" (bound too loose),
+    naming the widest enclosure among the constants those conditions use (``loose``) and the
+    setting that would tighten it."""
     statuses = {k: variant_status(v) for k, v in per_variant.items()}
     if "proven" in statuses.values():
         k = next(k for k, s in statuses.items() if s == "proven")
@@ -400,6 +420,36 @@ def overall_verdict(per_variant: dict[str, list[Condition]]) -> Verdict:
             statuses,
         )
     failing = sorted({c.id for v in per_variant.values() for c in v if c.status != "holds"})
+    undecided = _bound_too_loose(per_variant.get("tight", []), attained, loose or {})
+    if undecided is not None:
+        return Verdict("undecided", undecided, statuses)
     return Verdict(
         "fails", "condition(s) " + ", ".join(f"({i})" for i in failing) + " do not hold", statuses
     )
+
+
+def _bound_too_loose(
+    tight: list[Condition], attained: list[Condition] | None, loose: dict[str, LooseBound]
+) -> str | None:
+    """The reason of an "undecided" verdict, or None when some failure does not depend on the
+    bounds (it also fails on the attained ends) or nothing is known about attained values."""
+    if not tight or attained is None:
+        return None
+    att = {c.id: c for c in attained}
+    fails = [c for c in tight if c.status != "holds"]
+    if not fails or any(c.id not in att or att[c.id].status != "holds" for c in fails):
+        return None
+    parts = []
+    for c in fails:
+        cands = [loose[u] for u in c.uses if u in loose]
+        if cands:
+            w = max(cands, key=lambda x: x.gap)
+            parts.append(
+                f"({c.id}) fails with the computed bounds but holds on their attained ends; "
+                f"{w.name} has a relative gap of {100 * w.gap:.3g} % ({w.setting})"
+            )
+        else:
+            parts.append(
+                f"({c.id}) fails with the computed bounds but holds on their attained ends"
+            )
+    return "bound too loose: " + "; ".join(parts)

@@ -97,6 +97,39 @@ class RobustFailures(JsonRecord):
     explanation: str
 
 
+def attained_inputs(
+    constants: RobotConstants, sfc_consts: SpecConstants, viscous: np.ndarray, gamma: float
+) -> dict[str, Quantity]:
+    """The condition inputs with every robot constant at the attained end of its tight enclosure
+    (lambda_min{M}: the upper end; the others: the lower end; k_h1: the necessary lower bound),
+    i.e. what the conditions would use if the bounds were exact. Used for the "undecided: bound
+    too loose" verdict (:func:`sfc_verify.stability.conditions.overall_verdict`)."""
+    att = dict(condition_inputs(constants, sfc_consts, viscous, gamma, "tight"))
+    for name in ("lambda_min_M", "lambda_max_M", "k_C1", "qd_dot_max", "k_h2"):
+        r = constants.get(name, "tight")
+        end = r.upper if r.sense == "min" else r.lower
+        att[name] = Quantity(
+            name,
+            float(end if end is not None else r.value),
+            r.unit,
+            r.method + " (attained)",
+            end is not None,
+            "tight",
+            "attained end of the enclosure",
+        )
+    nec = constants.get("k_h1_necessary", "tight")
+    att["k_h1"] = Quantity(
+        "k_h1",
+        float(nec.lower if nec.lower is not None else nec.value),
+        nec.unit,
+        nec.method,
+        bool(nec.certified),
+        "necessary",
+        "necessary lower bound (q~ = 0 in (10))",
+    )
+    return att
+
+
 def robust_failures(
     constants: RobotConstants, sfc_consts: SpecConstants, viscous: np.ndarray, gamma: float
 ) -> RobustFailures:
