@@ -7,6 +7,7 @@ depend on the budget)."""
 from __future__ import annotations
 
 import importlib.metadata
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -83,7 +84,7 @@ def _tensor_sup(T_of_q, robot: RobotModel, rng, count: int = 300) -> float:
         spec = f"{letters}," + ",".join(letters) + "->"
 
         def val(v, T=T, cuts=cuts, spec=spec):
-            xs = [v[a:b] / max(np.linalg.norm(v[a:b]), 1e-300) for a, b in zip(cuts, cuts[1:])]
+            xs = [v[a:b] / max(np.linalg.norm(v[a:b]), 1e-300) for a, b in pairwise(cuts)]
             return -abs(float(np.einsum(spec, T, *xs)))
 
         for _ in range(2):
