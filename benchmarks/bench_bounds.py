@@ -1,34 +1,61 @@
-"""Speed of the robot-constant bounds (issue 4). Run: PYTHONPATH=. python benchmarks/bench_bounds.py
-[--six]
+"""Speed and tightness of the robot-constant bounds (issues 4 and 10).
 
-1. Per-box cost of the two rigorous evaluators on the same objective (CICESE tight k_C1):
-   python-flint Arb per box (``PolyObjective.upper``) vs the vectorised NumPy interval code
-   (``batch_upper``), as a ratio measured in this process — the reason the branch and bound uses the
-   latter.
-2. All certified constants of the 2-DOF arm (target: < 5 s on the 2-core machine).
-3. How the time grows with n: the 3-DOF arm (default budget) and, with --six, the 6-DOF arm, per
-   constant with method, certification and gap.
+Run: ``PYTHONPATH=. python benchmarks/bench_bounds.py [--arms cicese_2dof,ur5_3dof,ur5_6dof,...]
+[--boxes N] [--rel-tol X] [--workers] [--json FILE]``
+
+1. Per-box cost of the evaluators on the same objective, as ratios measured in this process: Arb
+   per box vs the vectorised NumPy intervals (issue 4), and the second-order eigenvalue bound per
+   box (issue 10) for each arm's lambda_max{M}.
+2. Per arm: time, gap and method of every constant (work budget ``--boxes`` per search), and the
+   growth of the total time with n relative to the 2-DOF arm measured here.
+3. ``--workers``: the same arm (the largest one given) with 1 and with 2 Dask workers, the
+   speed-up 1 -> 2 and a check that both give the same enclosures.
+
+The machine is shared (other processes load the cores): the load average is printed with every
+timing, and comparisons are ratios measured in the same process. Arm names: bundled ones
+(cicese_2dof, ur5_3dof, ur5_6dof) or example-robot-data ones (so100, z1, xarm7).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
+import json
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 
 from sfc_verify.bounds import robot_constants
+from sfc_verify.bounds.eig2 import EigenMaxObjective
 from sfc_verify.bounds.forms import tight_problem
 from sfc_verify.bounds.interval import PolyObjective, batch_upper
 from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.trigpoly import pruning
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.scenario import load_scenario
 from sfc_verify.trajectory import paper_trajectory
 
+ERD = {"so100": "so100.urdf", "z1": "z1.urdf", "xarm7": "xarm7.urdf"}
 
-def per_box() -> None:
-    robot = RobotModel.from_urdf(resolve_urdf("cicese_2dof"))
+
+def load(name: str) -> RobotModel:
+    if name in ERD:
+        dist = importlib.metadata.distribution("example-robot-data")
+        for f in dist.files or []:
+            if str(f).endswith("/" + ERD[name]):
+                return RobotModel.from_urdf(Path(str(dist.locate_file(f))))
+        raise SystemExit(f"{name}: not found in example-robot-data")
+    return RobotModel.from_urdf(resolve_urdf(name))
+
+
+def load_avg() -> str:
+    return "load %.1f" % os.getloadavg()[0]
+
+
+def per_box(arms: list[str]) -> None:
+    robot = load("cicese_2dof")
     P = RobotPolys.from_tree(robot.tree)
     pr = tight_problem(P, "k_C1")
     obj = PolyObjective(pr.f, pr.domain)
@@ -44,48 +71,113 @@ def per_box() -> None:
     batch_upper(obj, lo, hi)
     np_box = (time.perf_counter() - t) / len(lo)
     print(
-        f"per-box bound (CICESE tight k_C1, {len(obj.variables)} dims, {len(pr.f.terms)} terms): "
-        f"Arb {arb_box * 1e6:.0f} us, NumPy intervals {np_box * 1e6:.1f} us, ratio "
-        f"{arb_box / np_box:.0f}x"
+        f"per-box bound (CICESE tight k_C1): Arb {arb_box * 1e6:.0f} us, NumPy intervals "
+        f"{np_box * 1e6:.1f} us, ratio {arb_box / np_box:.0f}x ({load_avg()})"
     )
+    for name in arms:
+        r = load(name)
+        with pruning(1e-14):
+            Pn = RobotPolys.from_tree(r.tree)
+        e = EigenMaxObjective(Pn.M, {v: (-np.pi, np.pi) for v in range(r.n)})
+        d = len(e.variables)
+        c = rng.uniform(-3, 3, (2048, d))
+        t = time.perf_counter()
+        e.batch(c - 0.05, c + 0.05)
+        dt = (time.perf_counter() - t) / 2048
+        print(
+            f"  second-order eigenvalue bound, {name} lambda_max{{M}} ({d} dims, "
+            f"{e.fam.nterms} terms with derivatives): {dt * 1e6:.0f} us per box "
+            f"= {dt / np_box:.0f}x the CICESE interval box ({load_avg()})"
+        )
 
 
-def table(rc) -> None:
-    for name, variants in rc.results.items():
+def table(name: str, rc) -> list[dict]:
+    rows = []
+    print(f"{name} ({rc.dof} DOF): total {rc.seconds:.1f} s ({load_avg()})")
+    print(f"  {'constant':<15}{'var':<6}{'lower':>12} {'upper':>12} {'gap':>9}  method     cert      s")
+    for cname, variants in rc.results.items():
         for v, r in variants.items():
-            gap = "-" if r.lower is None or r.upper is None else f"{r.rel_gap:.1e}"
+            lo = "-" if r.lower is None else f"{r.lower:.6g}"
+            hi = "-" if r.upper is None else f"{r.upper:.6g}"
+            gap = "-" if r.lower is None or r.upper is None else f"{r.rel_gap:.2%}"
             print(
-                f"  {name:<15}{v:<7}{r.method:<12}{'cert' if r.certified else 'NOT':<6}gap "
-                f"{gap:<9}{r.seconds:7.2f} s"
+                f"  {cname:<15}{v:<6}{lo:>12} {hi:>12} {gap:>9}  {r.method:<10} "
+                f"{'yes' if r.certified else 'NO':<4}{r.seconds:7.1f}"
             )
-    print(f"  total {rc.seconds:.2f} s")
+            rows.append(
+                {
+                    "arm": name,
+                    "constant": cname,
+                    "variant": v,
+                    "lower": r.lower,
+                    "upper": r.upper,
+                    "gap": r.rel_gap,
+                    "method": r.method,
+                    "certified": r.certified,
+                    "seconds": r.seconds,
+                }
+            )
+    return rows
+
+
+def _strip(d):
+    if isinstance(d, dict):
+        return {k: _strip(v) for k, v in d.items() if k != "seconds"}
+    return d
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--six", action="store_true", help="also the 6-DOF arm (minutes)")
-    ap.add_argument("--budget", type=float, default=10.0)
+    ap.add_argument("--arms", default="cicese_2dof,ur5_3dof")
+    ap.add_argument("--boxes", type=int, default=100_000, help="work budget per search")
+    ap.add_argument("--rel-tol", type=float, default=0.01)
+    ap.add_argument("--workers", action="store_true", help="1 -> 2 worker speed-up (last arm)")
+    ap.add_argument("--json", default=None, help="write the tables as JSON")
     args = ap.parse_args()
-    per_box()
-    sc = load_scenario()
-    robot = RobotModel.from_urdf(sc.urdf)
-    rc2 = robot_constants(robot, sc.trajectory)
-    cert = all(r.certified for vs in rc2.results.values() for r in vs.values())
-    print(
-        f"CICESE 2-DOF: all constants {'certified' if cert else 'NOT all certified'} in "
-        f"{rc2.seconds:.2f} s "
-        f"(target < 5 s: {'met' if rc2.seconds < 5 else 'MISSED'})"
-    )
-    table(rc2)
-    arms = ["ur5_3dof"] + (["ur5_6dof"] if args.six else [])
-    for arm in arms:
-        r = RobotModel.from_urdf(resolve_urdf(arm))
-        rc = robot_constants(r, paper_trajectory(r.n), budget_s=args.budget)
-        print(
-            f"{arm} ({r.n} DOF): {rc.seconds:.1f} s = {rc.seconds / rc2.seconds:.0f}x the 2-DOF "
-            f"time"
+    arms = [a.strip() for a in args.arms.split(",") if a.strip()]
+    per_box(arms)
+    rows: list[dict] = []
+    base = None
+    for name in arms:
+        r = load(name)
+        rc = robot_constants(
+            r, paper_trajectory(r.n), rel_tol=args.rel_tol, max_boxes=args.boxes, budget_s=3600
         )
-        table(rc)
+        rows += table(name, rc)
+        if base is None:
+            base = rc.seconds
+        else:
+            print(f"  growth: {rc.seconds / base:.0f}x the time of {arms[0]}")
+    if args.workers:
+        from sfc_verify.parallel import dask_client
+
+        name = arms[-1]
+        r = load(name)
+        t = time.perf_counter()
+        serial = robot_constants(
+            r, paper_trajectory(r.n), rel_tol=args.rel_tol, max_boxes=args.boxes, budget_s=3600
+        )
+        t1 = time.perf_counter() - t
+        with dask_client(2, None) as client:
+            t = time.perf_counter()
+            par = robot_constants(
+                r,
+                paper_trajectory(r.n),
+                rel_tol=args.rel_tol,
+                max_boxes=args.boxes,
+                budget_s=3600,
+                client=client,
+            )
+            t2 = time.perf_counter() - t
+        same = json.dumps(_strip(serial.to_dict()), default=str) == json.dumps(
+            _strip(par.to_dict()), default=str
+        )
+        print(
+            f"{name}: 1 worker {t1:.1f} s, 2 workers {t2:.1f} s, speed-up {t1 / t2:.2f}x; "
+            f"same enclosures: {same} ({load_avg()})"
+        )
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1, default=str))
 
 
 if __name__ == "__main__":
