@@ -74,7 +74,7 @@ def tensors(robot, P, name, Q):
 @pytest.fixture(scope="module", params=["ur5_3dof", "ur5_6dof"])
 def arm(request):
     robot = RobotModel.from_urdf(resolve_urdf(request.param))
-    rc = robot_constants(robot, paper_trajectory(robot.n), budget_s=2.0)
+    rc = robot_constants(robot, paper_trajectory(robot.n), max_boxes=5000, budget_s=900.0)
     return robot, RobotPolys.from_tree(robot.tree), rc
 
 
