@@ -220,7 +220,7 @@ def book_maximum(
     for p in entries:
         for sign in (1, -1):
             objs.append(EigenMaxObjective([[p * sign]], domain))
-    sampled = [sample_lower(o, count=1024, refine_rounds=3) for o in objs]
+    sampled = [sample_lower(o, count=256, refine_rounds=2) for o in objs]
     order = sorted(range(len(objs)), key=lambda i: (-sampled[i][0], i))
     lower, wit = sampled[order[0]]
     # pass 1: a small equal share each (most entries end at their first boxes); pass 2: what is
