@@ -94,7 +94,8 @@ def per_box(arms: list[str]) -> None:
 def table(name: str, rc) -> list[dict]:
     rows = []
     print(f"{name} ({rc.dof} DOF): total {rc.seconds:.1f} s ({load_avg()})")
-    print(f"  {'constant':<15}{'var':<6}{'lower':>12} {'upper':>12} {'gap':>9}  method     cert      s")
+    head = f"  {'constant':<15}{'var':<6}{'lower':>12} {'upper':>12} {'gap':>9}"
+    print(head + "  method     cert      s")
     for cname, variants in rc.results.items():
         for v, r in variants.items():
             lo = "-" if r.lower is None else f"{r.lower:.6g}"
