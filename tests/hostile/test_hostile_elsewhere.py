@@ -132,7 +132,6 @@ def test_a_disconnected_link_is_refused(tmp_path):
 
 # -- bounds
 # ---------------------------------------------------------------------------------
-@BOUNDS
 @pytest.mark.parametrize("methods", ["sos", "closed_form", "sos,closed_form"])
 def test_bounds_with_a_restricted_method_list(methods):
     run = run_cli(["bounds", "--methods", methods])
@@ -141,7 +140,6 @@ def test_bounds_with_a_restricted_method_list(methods):
         assert_one_line_error(run, "--methods")
 
 
-@BOUNDS
 @pytest.mark.slow
 @pytest.mark.parametrize("n", [8, 30])
 def test_bounds_on_a_large_arm_stops_cleanly(tmp_path, n):
@@ -176,9 +174,15 @@ def _robot_and_trajectory(**changes):
     return robot, PaperTrajectory(**base)
 
 
-@BOUNDS
 @pytest.mark.slow
-@pytest.mark.parametrize("change", [{"c": [1e300, 2.18]}, {"w": [1e200, 3.5]}])
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"c": [1e300, 2.18]},
+        # OverflowError (math range error) in bounds/trajectory_norms.py (trajectory_sup_norm)
+        pytest.param({"w": [1e200, 3.5]}, marks=BOUNDS),
+    ],
+)
 def test_nothing_non_finite_is_certified(change):
     """Issue 13: trajectory.c = [1e300, 125] gave k_h2 "nan" certified (the scenario loader now
     refuses such magnitudes; the bounds themselves must stay sound through the Python API)."""
