@@ -11,7 +11,6 @@ from sfc_verify.commands.common import (
     add_work_options,
     check_work_options,
 )
-from sfc_verify.outdir import check_output_dir
 
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
 DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE
@@ -36,8 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out",
         default="reports",
-        help="output folder, created if needed; existing report files in it are replaced "
-        "(default: %(default)s)",
+        help="output folder, created if needed; a previous report there is replaced as a whole and "
+        "atomically (a folder holding anything else is refused) (default: %(default)s)",
     )
     p.add_argument("--pdf", action="store_true", help="also compile the LaTeX to PDF with pdflatex")
     p.add_argument(
@@ -58,9 +57,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.pipeline import verify
-    from sfc_verify.report.render import write_report
+    from sfc_verify.report.render import check_report_dir, write_report
 
-    check_output_dir(args.out, "--out")
+    check_report_dir(args.out, "--out")
     check_work_options(args)
     v = verify(
         args.scenario,

@@ -8,10 +8,16 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 from sfc_verify import jsonout
+from sfc_verify.errors import InputError, one_line
+from sfc_verify.outdir import (
+    check_replaceable_dir,
+    only_entries,
+    recheck_entries,
+    replacing_dir,
+)
 from sfc_verify.record import Verification
 from sfc_verify.report.blocks import Document, Figure, Math, Para, Table
 from sfc_verify.report.document import build_document
@@ -22,28 +28,36 @@ REPORT_STEM = "sfc-verify-report"
 
 # -- Markdown
 # ---------------------------------------------------------------------------------------
+def _md_line(s: str) -> str:
+    """Text that must stay on one Markdown line (a heading, a caption, a cell): line breaks
+    become spaces, other control characters are escaped (:func:`~sfc_verify.errors.one_line`)."""
+    return one_line(" ".join(str(s).splitlines()))
+
+
 def _md_cell(s: str) -> str:
-    return str(s).replace("|", "\\|").replace("\n", " ")
+    return _md_line(s).replace("|", "\\|")
 
 
 def to_markdown(doc: Document) -> str:
-    out = [f"# {doc.title}", "", f"_{doc.subtitle}_", ""]
+    out = [f"# {_md_line(doc.title)}", "", f"_{_md_line(doc.subtitle)}_", ""]
     for sec in doc.sections:
-        out += [f"## {sec.title}", ""]
+        out += [f"## {_md_line(sec.title)}", ""]
         for b in sec.blocks:
             if isinstance(b, Para):
-                out += [f"**{b.text}**" if b.strong else b.text, ""]
+                text = "\n".join(one_line(x) for x in b.text.splitlines())
+                out += [f"**{_md_line(b.text)}**" if b.strong else text, ""]
             elif isinstance(b, Math):
                 out += ["$$", b.latex, "$$", ""]
             elif isinstance(b, Table):
                 if b.caption:
-                    out += [f"*{b.caption}*", ""]
+                    out += [f"*{_md_line(b.caption)}*", ""]
                 out.append("| " + " | ".join(_md_cell(h) for h in b.header) + " |")
                 out.append("|" + "|".join("---" for _ in b.header) + "|")
                 out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in b.rows]
                 out.append("")
             elif isinstance(b, Figure):
-                out += [f"![{b.caption}]({b.path})", "", f"*{b.caption}*", ""]
+                cap = _md_line(b.caption)
+                out += [f"![{cap}]({b.path})", "", f"*{cap}*", ""]
     return "\n".join(out).rstrip() + "\n"
 
 
@@ -113,25 +127,50 @@ def to_latex(doc: Document) -> str:
     return "\n".join(out) + "\n"
 
 
+#: Longest a pdflatex pass may take (s).
+PDFLATEX_TIMEOUT_S = 300
+
+
+def _latex_error(log: str) -> str:
+    """The first error of a pdflatex transcript (``! ...`` and its ``l.N`` context) on one line."""
+    lines = log.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("!"):
+            where = next((x.strip() for x in lines[i + 1 : i + 12] if x.startswith("l.")), "")
+            return one_line(line[1:].strip() + (f" (at {where})" if where else ""))
+    rest = [x.strip() for x in lines if x.strip()]
+    return one_line(rest[-1] if rest else "no output")
+
+
 def compile_pdf(tex_path: Path) -> Path:
-    """Run pdflatex twice on ``tex_path`` (in its folder); returns the PDF path. Raises
-    RuntimeError."""
+    """Run pdflatex twice on ``tex_path`` (in its folder); returns the PDF path.
+
+    Raises:
+        RuntimeError: pdflatex is missing, fails (the message holds its first error, on one line)
+            or takes longer than :data:`PDFLATEX_TIMEOUT_S`.
+    """
     exe = shutil.which("pdflatex")
     if exe is None:
         raise RuntimeError(
             "pdflatex not found: install texlive-latex-base and texlive-latex-recommended"
         )
     for _ in range(2):
-        proc = subprocess.run(
-            [exe, "-interaction=nonstopmode", "-halt-on-error", tex_path.name],
-            cwd=tex_path.parent,
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
+        try:
+            proc = subprocess.run(
+                [exe, "-interaction=nonstopmode", "-halt-on-error", tex_path.name],
+                cwd=tex_path.parent,
+                stdin=subprocess.DEVNULL,
+                capture_output=True,
+                text=True,
+                errors="replace",
+                timeout=PDFLATEX_TIMEOUT_S,
+            )
+        except subprocess.TimeoutExpired:
+            raise RuntimeError(
+                f"pdflatex did not finish {tex_path.name} within {PDFLATEX_TIMEOUT_S} s"
+            ) from None
         if proc.returncode != 0:
-            tail = "\n".join(proc.stdout.splitlines()[-30:])
-            raise RuntimeError(f"pdflatex failed on {tex_path}:\n{tail}")
+            raise RuntimeError(f"pdflatex failed on {tex_path.name}: {_latex_error(proc.stdout)}")
     for ext in (".aux", ".log", ".out"):
         tex_path.with_suffix(ext).unlink(missing_ok=True)
     return tex_path.with_suffix(".pdf")
@@ -146,19 +185,39 @@ def make_figures(verification: Verification, folder: Path) -> dict[str, str]:
     return draw_all(verification, folder)
 
 
+#: The entries a report folder holds (what :func:`write_report` writes; nothing else).
+REPORT_FILES = tuple(f"{REPORT_STEM}{ext}" for ext in (".md", ".tex", ".json", ".pdf"))
+FIGURES_DIR = "figures"
+#: Why the existing folder may not be replaced by a report (None when it may).
+foreign_entry = only_entries(REPORT_FILES, FIGURES_DIR, "a report")
+
+
+def check_report_dir(out_dir: str | Path, option: str = "--out") -> Path:
+    """``out_dir`` if a report can be written there (see :func:`foreign_entry` and
+    :func:`sfc_verify.outdir.check_replaceable_dir`); creates nothing. Raises InputError."""
+    return check_replaceable_dir(out_dir, option, foreign_entry)
+
+
 def write_report(verification: Verification, out_dir: str | Path, pdf: bool = False) -> list[Path]:
-    """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) into ``out_dir``.
+    """Write Markdown, LaTeX, JSON (and figures; the PDF when ``pdf``) as the folder ``out_dir``.
 
-    Everything is first written into a temporary folder in the nearest existing ancestor of
-    ``out_dir`` and moved into place only when complete, so a failure leaves no half-written report
-    and creates no folder."""
-    from sfc_verify.outdir import check_output_dir, nearest_existing
+    The complete report is built in a hidden folder beside ``out_dir`` and swapped in atomically
+    (:func:`sfc_verify.outdir.replacing_dir`): after a failure or a kill at any moment,
+    ``out_dir`` holds the previous complete report or the new one, never a mix, and no file of a
+    previous report survives a new one. Returns the files written (under ``out_dir`` as given)."""
+    out_dir = check_report_dir(out_dir, "--out")
+    try:
+        return _write(verification, out_dir, pdf)
+    except OSError as exc:  # a full disk, a quota, an I/O error: the previous report is intact
+        raise InputError(
+            out_dir,
+            "--out",
+            f"writing the report failed: {exc.strerror or exc}; the folder was left as it was",
+        ) from None
 
-    out_dir = check_output_dir(out_dir, "--out")
-    with tempfile.TemporaryDirectory(
-        dir=nearest_existing(out_dir.parent), prefix=".sfc-verify-"
-    ) as tmp:
-        tmpd = Path(tmp)
+
+def _write(verification: Verification, out_dir: Path, pdf: bool) -> list[Path]:
+    with replacing_dir(out_dir, recheck=recheck_entries(foreign_entry)) as tmpd:
         figures = make_figures(verification, tmpd)
         rec = verification.record
         doc = build_document(rec, figures)
@@ -169,13 +228,5 @@ def write_report(verification: Verification, out_dir: str | Path, pdf: bool = Fa
         )
         if pdf:
             compile_pdf(tmpd / f"{REPORT_STEM}.tex")
-        out_dir.mkdir(parents=True, exist_ok=True)
-        written = []
-        for p in sorted(tmpd.rglob("*")):
-            if p.is_dir():
-                continue
-            dest = out_dir / p.relative_to(tmpd)
-            dest.parent.mkdir(parents=True, exist_ok=True)
-            shutil.move(str(p), dest)
-            written.append(dest)
-    return written
+        written = sorted(p.relative_to(tmpd) for p in tmpd.rglob("*") if not p.is_dir())
+    return [out_dir / p for p in written]
