@@ -75,7 +75,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except InputError as exc:
-        print(f"sfc-verify: error: {exc}", file=sys.stderr)
+        for error in getattr(exc, "errors", (exc,)):
+            print(f"sfc-verify: error: {error}", file=sys.stderr)
         return 2
 
 

@@ -6,6 +6,7 @@ the element or key, and the problem. The CLI prints it without a traceback and e
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 
@@ -25,3 +26,23 @@ class InputError(ValueError):
         self.problem = problem
         where = f"{self.source}: {element}: " if element else f"{self.source}: "
         super().__init__(where + problem)
+
+
+class InputErrors(InputError):
+    """Several problems of one input, reported together (each an :class:`InputError`).
+
+    ``str()`` is the first problem followed by how many more there are; ``errors`` holds all of
+    them, and the CLI prints each as its own ``sfc-verify: error:`` line.
+    """
+
+    def __init__(self, errors: Sequence[InputError]) -> None:
+        if not errors:
+            raise ValueError("InputErrors needs at least one error")
+        self.errors = tuple(errors)
+        first = self.errors[0]
+        more = len(self.errors) - 1
+        super().__init__(
+            first.source,
+            first.element,
+            first.problem + (f" (and {more} more problem{'s' * (more > 1)})" if more else ""),
+        )

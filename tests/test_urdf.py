@@ -41,9 +41,9 @@ CASES = {
         GOOD.replace('name="joint2" type="continuous"', 'name="joint2" type="planar"'),
         ["joint 'joint2'", "planar"],
     ),
-    "zero mass": (
+    "zero mass": (  # massless links are accepted, but here joint2 then moves nothing
         GOOD.replace('<mass value="3.88"/>', '<mass value="0"/>'),
-        ["link 'link2'", "mass 0 kg"],
+        ["joint 'joint2'", "moves no link with mass"],
     ),
     "negative mass": (
         GOOD.replace('<mass value="23.902"/>', '<mass value="-1.5"/>'),
@@ -51,14 +51,7 @@ CASES = {
     ),
     "non-PD inertia": (
         GOOD.replace('iyy="0.093"', 'iyy="-0.093"'),
-        ["link 'link2'", "not positive definite"],
-    ),
-    "triangle inequality": (
-        GOOD.replace(
-            'ixx="0.093" ixy="0" ixz="0" iyy="0.093" iyz="0" izz="0.093"',
-            'ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.093"',
-        ),
-        ["link 'link2'", "triangle inequality"],
+        ["link 'link2'", "not positive semi-definite"],
     ),
     "branching": (
         GOOD.replace(
@@ -71,10 +64,12 @@ CASES = {
     <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
 </robot>""",
         ),
-        ["link 'link1'", "branching"],
+        ["link 'link1'", "not one serial chain", "--tip LINK"],
     ),
     "missing limit": (
-        GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"'),
+        GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"').replace(
+            '<limit effort="150" velocity="6.283185307179586"/>', ""
+        ),
         ["joint 'joint1'", "<limit"],
     ),
     "undefined link": (
@@ -144,11 +139,17 @@ CASES = {
         GOOD.replace(
             '<dynamics damping="0.175"', '<mimic joint="joint1"/><dynamics damping="0.175"'
         ),
-        ["joint 'joint2' <mimic>", "not supported"],
+        ["joint 'joint2' <mimic>", "accepted only when locked", "--lock NAME=VALUE"],
     ),
-    "revolute without bounds": (
-        GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"'),
-        ["joint 'joint1' <limit>", "absent: 0 by the URDF specification"],
+    "lower above upper": (
+        GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"').replace(
+            '<limit effort="150"', '<limit lower="1" upper="-1" effort="150"'
+        ),
+        ["joint 'joint1' <limit>", "lower 1 rad is above upper -1 rad"],
+    ),
+    "negative effort": (
+        GOOD.replace('<limit effort="150"', '<limit effort="-150"'),
+        ["joint 'joint1' <limit>", "effort -150 N m is negative"],
     ),
 }
 

@@ -24,7 +24,8 @@ def _col(xs: list) -> ca.SX:
 def inverse_dynamics_expr(
     tree: KinematicTree, q: ca.SX, dq: ca.SX, ddq: ca.SX, gravity: bool = True
 ) -> ca.SX:
-    """tau = M(q) ddq + C(q, dq) dq + g(q) as an SX column, for SX columns q, dq, ddq of length n."""
+    """tau = M(q) ddq + C(q, dq) dq + g(q) as an SX column, for SX columns q, dq, ddq of length
+    n."""
     n = tree.n
     return _col(
         rnea(

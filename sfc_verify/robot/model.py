@@ -8,6 +8,7 @@ Units: q in rad, dq in rad/s, M in kg m^2, C in kg m^2/s, g and tau in N m.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from functools import cached_property
 from pathlib import Path
 
@@ -15,11 +16,12 @@ import numpy as np
 import pinocchio as pin
 
 from sfc_verify.robot.tree import KinematicTree, tree_from_pinocchio
-from sfc_verify.robot.urdf import JointSpec, UrdfArm, load_urdf
+from sfc_verify.robot.urdf import JointSpec, Selection, UrdfArm, load_urdf
+from sfc_verify.warn import InputWarning
 
 
 class RobotModel:
-    """A validated serial revolute arm loaded from URDF."""
+    """A validated serial revolute arm loaded from URDF (reduced to the arm: locked joints held)."""
 
     def __init__(self, arm: UrdfArm) -> None:
         self.arm = arm
@@ -28,9 +30,18 @@ class RobotModel:
         self.n = self.model.nv
 
     @classmethod
-    def from_urdf(cls, path: str | Path) -> RobotModel:
-        """Load and validate ``path`` (see :func:`sfc_verify.robot.urdf.load_urdf`)."""
-        return cls(load_urdf(path))
+    def from_urdf(
+        cls,
+        path: str | Path,
+        lock: Mapping[str, float] | None = None,
+        tip: str | None = None,
+        *,
+        selection: Selection | None = None,
+    ) -> RobotModel:
+        """Load and validate ``path``, reduced to the arm: ``lock`` holds joints at values (rad,
+        or m for prismatic joints), ``tip`` ends the arm at a link (see
+        :func:`sfc_verify.robot.urdf.load_urdf`)."""
+        return cls(load_urdf(path, lock, tip, selection=selection))
 
     # -- description -------------------------------------------------------------------------
     @property
@@ -62,9 +73,26 @@ class RobotModel:
         return np.array([j.effort for j in self.joints])
 
     @property
-    def masses(self) -> np.ndarray:
-        """Mass moved by each joint's body, after Pinocchio merged fixed links (kg)."""
+    def warnings(self) -> tuple[InputWarning, ...]:
+        """What the intake found legal but suspicious (placeholder limits, odd inertias, ...)."""
+        return self.arm.warnings
+
+    @property
+    def body_masses(self) -> np.ndarray:
+        """Mass of each joint's body (kg): its child link plus every link fixed to it or carried by
+        a locked joint before the next movable joint (Pinocchio merges them)."""
         return np.array([float(self.model.inertias[i].mass) for i in range(1, self.model.njoints)])
+
+    @property
+    def moved_masses(self) -> np.ndarray:
+        """Total mass each joint moves (kg): its body and every body beyond it."""
+        body = self.body_masses
+        moved = body.copy()
+        for i in range(self.n - 1, -1, -1):
+            parent = int(self.model.parents[i + 1]) - 1
+            if parent >= 0:
+                moved[parent] += moved[i]
+        return moved
 
     # -- numeric dynamics (Pinocchio) ------------------------------------------------------------
     def _q(self, q: np.ndarray) -> np.ndarray:
@@ -97,7 +125,8 @@ class RobotModel:
         return out
 
     def dM_dq(self, q: np.ndarray) -> np.ndarray:
-        """Partial derivatives D[k, i, j] = dM_ij/dq_k (kg m^2/rad), exact (Pinocchio derivatives)."""
+        """Partial derivatives D[k, i, j] = dM_ij/dq_k (kg m^2/rad), exact (Pinocchio
+        derivatives)."""
         q = self._q(q)
         zero = np.zeros(self.n)
         dg = np.array(pin.computeGeneralizedGravityDerivatives(self.model, self.data, q))
@@ -123,7 +152,8 @@ class RobotModel:
         return self.viscous * dq + self.coulomb * np.sign(dq)
 
     def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Joint accelerations (rad/s^2) of the plant with URDF friction under torque ``tau`` (N m)."""
+        """Joint accelerations (rad/s^2) of the plant with URDF friction under torque ``tau``
+        (N m)."""
         q, dq = self._q(q), self._q(dq)
         return np.array(pin.aba(self.model, self.data, q, dq, self._q(tau) - self.friction(dq)))
 
@@ -141,10 +171,13 @@ class RobotModel:
             "robot": self.name,
             "dof": self.n,
             "gravity_m_s2": [float(x) for x in self.model.gravity.linear],
+            "tip": self.arm.tip,
+            "locked": [lj.to_dict() for lj in self.arm.locked],
             "joints": [
                 {
                     "name": j.name,
                     "type": j.type,
+                    "body_mass_kg": float(mb),
                     "moved_mass_kg": float(m),
                     "viscous_N_m_s_per_rad": j.damping,
                     "coulomb_N_m": j.friction,
@@ -152,9 +185,10 @@ class RobotModel:
                     "velocity_limit_rad_s": f(j.velocity),
                     "position_limits_rad": None if j.lower is None else [j.lower, j.upper],
                 }
-                for j, m in zip(self.joints, self.masses, strict=True)
+                for j, mb, m in zip(self.joints, self.body_masses, self.moved_masses, strict=True)
             ],
             "q_rad": q.tolist(),
             "M_kg_m2": self.M(q).tolist(),
             "g_N_m": self.g(q).tolist(),
+            "warnings": [w.to_dict() for w in self.warnings],
         }

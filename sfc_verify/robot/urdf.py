@@ -1,10 +1,19 @@
-"""Load and validate a URDF of a serial revolute arm.
+"""Load a URDF as Pinocchio reads it, reduced to a fixed-base serial revolute arm.
 
-The XML is checked first, with errors that name the file, the element and the problem (a missing
-file, malformed XML, a joint that is not revolute/continuous/fixed, a link with non-positive mass or
-an inertia that is not positive definite, a branching tree, missing limits). Only then is it handed
-to Pinocchio. Continuous joints are loaded as revolute joints without position limits, so that
-q is always a vector of n angles (rad) — Pinocchio's own continuous joint uses (cos q, sin q).
+Three stages, each collecting every problem it finds before reporting them together (a list of
+``FILE: ELEMENT: problem``):
+
+1. :mod:`sfc_verify.robot.urdf_read`: the XML, size limits, every link and joint (masses, inertias,
+   origins, axes, limits, friction);
+2. :mod:`sfc_verify.robot.urdf_select`: the tree, the locked joints (``lock``, ``tip``) and the
+   serial chain of the joints that stay movable;
+3. Pinocchio builds the model of the whole file (fixed joints merged into their parent body,
+   massless links as zero inertia) and ``buildReducedModel`` holds the locked joints; M(q) must
+   be finite and positive definite at q = 0 and at seeded random configurations (a guard against a
+   singular arm; the certified lambda_min{M} is computed by the bounds).
+
+Continuous joints are loaded as revolute joints without position limits, so that q is always a
+vector of n angles (rad) — Pinocchio's own continuous joint uses (cos q, sin q).
 """
 
 from __future__ import annotations
@@ -17,6 +26,7 @@ import os
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,34 +34,50 @@ import numpy as np
 import pinocchio as pin
 
 from sfc_verify.errors import InputError
+from sfc_verify.robot.findings import Findings
+from sfc_verify.robot.urdf_read import (
+    MAX_INERTIA_KG_M2,
+    MAX_JOINTS,
+    MAX_LENGTH_M,
+    MAX_LINKS,
+    MAX_MASS_KG,
+    MAX_URDF_BYTES,
+    MAX_XML_DEPTH,
+    MIN_MASS_KG,
+    MOVABLE,
+    JointRecord,
+    UrdfDocument,
+    parse_xml,
+    read_document,
+)
+from sfc_verify.robot.urdf_select import (
+    Chain,
+    LockedJoint,
+    Selection,
+    Tree,
+    build_tree,
+    select_chain,
+)
+from sfc_verify.warn import InputWarning, unique
 
-_MOVABLE = ("revolute", "continuous")
-_REJECTED = {
-    "prismatic": "prismatic joints are not supported (the stability analysis is for revolute arms)",
-    "floating": "floating joints are not supported (fixed-base serial arms only)",
-    "planar": "planar joints are not supported (fixed-base serial arms only)",
-}
+__all__ = [
+    "MAX_INERTIA_KG_M2",
+    "MAX_JOINTS",
+    "MAX_LENGTH_M",
+    "MAX_LINKS",
+    "MAX_MASS_KG",
+    "MAX_URDF_BYTES",
+    "MAX_XML_DEPTH",
+    "MIN_MASS_KG",
+    "JointSpec",
+    "LockedJoint",
+    "Selection",
+    "UrdfArm",
+    "load_urdf",
+]
 
-
-#: Plausibility limits: far beyond any arm, but below the magnitudes at which M(q), g(q) and their
-#: interval enclosures under- or overflow double precision (products like m l^2 dq^2 must stay
-#: finite).
-MIN_MASS_KG = 1e-9
-MAX_MASS_KG = 1e9
-MAX_INERTIA_KG_M2 = 1e9
-MAX_LENGTH_M = 1e3
-
-
-def _origin(source: Path, el: ET.Element | None, what: str, max_xyz: float) -> None:
-    """``<origin xyz rpy>``: three finite numbers each (urdfdom would otherwise drop the element)."""
-    if el is None:
-        return
-    xyz = _vec(source, el, "xyz", what, "0 0 0")
-    _vec(source, el, "rpy", what, "0 0 0")
-    if np.max(np.abs(xyz)) > max_xyz:
-        raise InputError(
-            source, what, f"xyz offset {np.max(np.abs(xyz)):g} m exceeds {max_xyz:g} m"
-        )
+#: Configurations (besides q = 0) at which M(q) is checked at load time, seeded.
+DYNAMICS_SAMPLES = 8
 
 
 @dataclass(frozen=True)
@@ -62,9 +88,9 @@ class JointSpec:
     type: str  # "revolute" or "continuous"
     parent: str
     child: str
-    lower: float | None  # rad; None for continuous
+    lower: float | None  # rad; None for continuous joints and when not given
     upper: float | None
-    effort: float  # N m; inf when the URDF gives none (continuous joint without <limit>)
+    effort: float  # N m; inf when not given (absent, or the placeholder 0)
     velocity: float  # rad/s; inf when not given
     damping: float  # viscous friction f_v, N m s/rad
     friction: float  # Coulomb friction f_c, N m
@@ -72,301 +98,149 @@ class JointSpec:
 
 @dataclass(frozen=True)
 class UrdfArm:
-    """A validated URDF: the robot name, its movable joints in chain order, the Pinocchio model."""
+    """A validated URDF reduced to the arm: its movable joints in chain order, the Pinocchio model
+    of the arm (locked joints held, fixed bodies merged), the joints held, the warnings."""
 
     path: Path
     name: str
     joints: tuple[JointSpec, ...]
     model: pin.Model
     sha256: str
+    locked: tuple[LockedJoint, ...] = ()
+    tip: str | None = None
+    warnings: tuple[InputWarning, ...] = ()
 
 
-def _num(source: Path, el: ET.Element, attr: str, what: str, default: float | None = None) -> float:
-    raw = el.get(attr)
-    if raw is None:
-        if default is not None:
-            return default
-        raise InputError(source, what, f"attribute '{attr}' is missing")
-    try:
-        value = float(raw)
-    except ValueError:
-        raise InputError(source, what, f"attribute '{attr}'='{raw}' is not a number") from None
-    if not math.isfinite(value):
-        raise InputError(source, what, f"attribute '{attr}'='{raw}' is not finite")
-    return value
+def load_urdf(
+    path: str | Path,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
+    *,
+    selection: Selection | None = None,
+) -> UrdfArm:
+    """Validate the URDF at ``path`` and build the Pinocchio model of the arm it describes.
 
-
-def _vec(source: Path, el: ET.Element | None, attr: str, what: str, default: str) -> np.ndarray:
-    raw = default if el is None or el.get(attr) is None else el.get(attr)
-    try:
-        v = np.array([float(x) for x in raw.split()])
-    except ValueError:
-        raise InputError(source, what, f"attribute '{attr}'='{raw}' is not three numbers") from None
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
-        raise InputError(source, what, f"attribute '{attr}'='{raw}' is not three finite numbers")
-    return v
-
-
-def _check_inertial(source: Path, link: ET.Element) -> None:
-    name = link.get("name")
-    inertial = link.find("inertial")
-    if inertial is None:
-        return
-    what = f"link '{name}' <inertial>"
-    mass_el = inertial.find("mass")
-    if mass_el is None:
-        raise InputError(source, what, "has no <mass>")
-    mass = _num(source, mass_el, "value", what + " <mass>")
-    if mass <= 0.0:
-        raise InputError(source, what, f"mass {mass:g} kg is not positive")
-    if not MIN_MASS_KG <= mass <= MAX_MASS_KG:
-        raise InputError(
-            source,
-            what,
-            f"mass {mass:g} kg is outside [{MIN_MASS_KG:g}, {MAX_MASS_KG:g}] kg "
-            "(the certified bounds would under- or overflow double precision)",
-        )
-    _origin(source, inertial.find("origin"), what + " <origin>", MAX_LENGTH_M)
-    inertia_el = inertial.find("inertia")
-    if inertia_el is None:
-        raise InputError(source, what, "has no <inertia>")
-    # All six are required by the URDF specification; urdfdom (Pinocchio's parser) silently drops
-    # the rotational inertia when an off-diagonal one is missing, so a default of 0 here would hide
-    # that.
-    names = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-    absent = [k for k in names if inertia_el.get(k) is None]
-    if absent:
-        raise InputError(
-            source,
-            what + " <inertia>",
-            f"attribute '{absent[0]}' is missing (the URDF "
-            "specification requires all six: ixx ixy ixz iyy iyz izz)",
-        )
-    vals = {k: _num(source, inertia_el, k, what + " <inertia>") for k in names}
-    I = np.array(
-        [
-            [vals["ixx"], vals["ixy"], vals["ixz"]],
-            [vals["ixy"], vals["iyy"], vals["iyz"]],
-            [vals["ixz"], vals["iyz"], vals["izz"]],
-        ]
-    )
-    eig = np.linalg.eigvalsh(I)
-    if eig[-1] > MAX_INERTIA_KG_M2:
-        raise InputError(
-            source,
-            what,
-            f"inertia {eig[-1]:g} kg m^2 exceeds {MAX_INERTIA_KG_M2:g} kg m^2 "
-            "(the certified bounds would overflow double precision)",
-        )
-    if eig[0] <= 0.0:
-        raise InputError(
-            source,
-            what,
-            f"inertia tensor is not positive definite "
-            f"(eigenvalues {', '.join(f'{e:.6g}' for e in eig)} kg m^2)",
-        )
-    if eig[0] + eig[1] < eig[2] * (1 - 1e-12):
-        raise InputError(
-            source,
-            what,
-            "inertia tensor violates the triangle inequality "
-            f"(principal moments {', '.join(f'{e:.6g}' for e in eig)} kg m^2): "
-            "no rigid body has it",
-        )
-
-
-def load_urdf(path: str | Path) -> UrdfArm:
-    """Validate the URDF at ``path`` and build its Pinocchio model.
+    Args:
+        path: the URDF file.
+        lock: joint name -> value (rad, or m for a prismatic joint) at which the joint is held and
+            removed from q.
+        tip: the link that ends the arm: the chain root -> tip is the arm, every other movable
+            joint is held (at 0 unless ``lock`` gives its value).
+        selection: ``lock`` and ``tip`` with their origin, for error messages naming a scenario's
+            keys (overrides ``lock`` and ``tip``).
 
     Raises:
-        InputError: for every problem listed in the module docstring.
+        InputError: one problem (or :class:`~sfc_verify.errors.InputErrors` for several): see the
+            module docstring.
     """
     source = Path(path)
     if not source.is_file():
         raise InputError(source, "", "file not found" if not source.exists() else "not a file")
-    data = source.read_bytes()
     try:
-        root = ET.fromstring(data)
-    except ET.ParseError as exc:
-        raise InputError(
-            source, f"line {exc.position[0]}, column {exc.position[1]}", f"malformed XML ({exc})"
-        ) from None
-    if root.tag != "robot":
-        raise InputError(source, f"<{root.tag}>", "the root element must be <robot>")
-    links = {}
-    for link in root.findall("link"):
-        name = link.get("name")
-        if not name:
-            raise InputError(source, "<link>", "a link has no name")
-        if name in links:
-            raise InputError(source, f"link '{name}'", "defined twice")
-        links[name] = link
-        _check_inertial(source, link)
-    if not links:
-        raise InputError(source, "<robot>", "has no <link>")
-
-    joints = root.findall("joint")
-    children_of: dict[str, list[ET.Element]] = {}
-    parent_of: dict[str, str] = {}
-    joint_names: set[str] = set()
-    for j in joints:
-        jname = j.get("name")
-        if not jname:
-            raise InputError(source, "<joint>", "a joint has no name")
-        what = f"joint '{jname}'"
-        if jname in joint_names:
-            raise InputError(source, what, "defined twice")
-        joint_names.add(jname)
-        if j.find("mimic") is not None:
+        if source.stat().st_size > MAX_URDF_BYTES:
             raise InputError(
                 source,
-                what + " <mimic>",
-                "mimic joints are not supported (every joint is an "
-                "independent degree of freedom in the analysis)",
+                "",
+                f"{source.stat().st_size} bytes exceeds the largest URDF accepted "
+                f"({MAX_URDF_BYTES} bytes)",
             )
-        _origin(source, j.find("origin"), what + " <origin>", MAX_LENGTH_M)
-        jtype = j.get("type")
-        if jtype in _REJECTED:
-            raise InputError(source, what, f"type '{jtype}': {_REJECTED[jtype]}")
-        if jtype not in (*_MOVABLE, "fixed"):
-            raise InputError(
-                source,
-                what,
-                f"unknown joint type '{jtype}' (expected revolute, continuous or fixed)",
-            )
-        p_el, c_el = j.find("parent"), j.find("child")
-        if p_el is None or c_el is None:
-            raise InputError(source, what, "needs both <parent link=...> and <child link=...>")
-        parent, child = p_el.get("link"), c_el.get("link")
-        for role, ln in (("parent", parent), ("child", child)):
-            if ln not in links:
-                raise InputError(source, what, f"{role} link '{ln}' is not defined")
-        if child in parent_of:
-            raise InputError(source, what, f"link '{child}' already has a parent joint: not a tree")
-        parent_of[child] = jname
-        children_of.setdefault(parent, []).append(j)
-    roots = [ln for ln in links if ln not in parent_of]
-    if len(roots) != 1:
-        raise InputError(source, "<robot>", f"expected one root link, found {len(roots)}: {roots}")
-    for parent, js in children_of.items():
-        if len(js) > 1:
-            names = ", ".join(f"'{j.get('name')}'" for j in js)
-            raise InputError(
-                source,
-                f"link '{parent}'",
-                f"is the parent of {len(js)} joints ({names}): branching trees are not "
-                "supported, the arm must be a serial chain",
-            )
+        data = source.read_bytes()
+    except OSError as exc:
+        raise InputError(source, "", f"cannot be read ({exc.strerror})") from None
+    root = parse_xml(source, data)
+    sel = selection if selection is not None else Selection(dict(lock or {}), tip)
+    found = Findings(source)
+    doc = read_document(source, root, found)
+    tree = build_tree(doc, found)
+    chain = select_chain(doc, tree, sel, found) if tree is not None else None
+    _judge_physical(doc, tree, chain, found)
+    found.raise_errors()
+    assert chain is not None
+    full = _build_pinocchio(source, root)
+    model = _reduce(source, full, chain)
+    _check_dynamics(source, model, chain)
+    return UrdfArm(
+        path=source,
+        name=doc.name,
+        joints=tuple(_spec(j) for j in chain.joints),
+        model=model,
+        sha256=hashlib.sha256(data).hexdigest(),
+        locked=tuple(chain.locked),
+        tip=sel.tip,
+        warnings=unique(found.warnings),
+    )
 
-    # Walk the chain from the root; collect the movable joints in order.
-    specs: list[JointSpec] = []
-    link, seen = roots[0], {roots[0]}
-    while link in children_of:
-        j = children_of[link][0]
-        jname = j.get("name")
-        child = j.find("child").get("link")
-        if child in seen:  # pragma: no cover - excluded by the single-parent check
-            raise InputError(source, f"joint '{jname}'", "closes a cycle")
-        seen.add(child)
-        if j.get("type") in _MOVABLE:
-            specs.append(_joint_spec(source, j))
-        link = child
-    if not specs:
-        raise InputError(source, "<robot>", "has no revolute or continuous joint")
-    for spec in specs:  # a joint that moves no mass makes M(q) singular
-        if not _subtree_has_mass(links, children_of, spec.child):
-            raise InputError(
-                source, f"joint '{spec.name}'", "moves no link with mass (M(q) would be singular)"
-            )
 
-    model = _build_pinocchio(source, root)
-    if model.nq != len(specs) or model.nv != len(specs):
+def _judge_physical(doc: UrdfDocument, tree: Tree | None, chain: Chain | None, found: Findings):
+    """Impossible masses and inertias are errors on links the arm carries, warnings on links of the
+    fixed base (no movable joint between them and the root: their inertia never enters M, C, g).
+    Without a chain, every link below a joint that could move counts as carried."""
+    if tree is None:
+        carried = set(doc.links)
+    else:
+        held = {lj.name for lj in chain.locked} if chain is not None else set()
+        movers = (
+            chain.joints
+            if chain is not None
+            else [j for j in doc.joints if j.type in MOVABLE and j.name not in held]
+        )
+        carried = {ln for j in movers for ln in tree.subtree_links(j.child)}
+    for link in doc.links.values():
+        for element, problem in link.physical:
+            if link.name in carried:
+                found.error(element, problem)
+            else:
+                found.warn(
+                    element,
+                    problem
+                    + f"; ignored: link '{link.name}' is part of the fixed base (no movable "
+                    "joint carries it, so it does not enter the dynamics)",
+                    "urdf.base-link-ignored",
+                )
+
+
+def _spec(j: JointRecord) -> JointSpec:
+    return JointSpec(
+        name=j.name,
+        type=j.type,
+        parent=j.parent,
+        child=j.child,
+        lower=j.lower,
+        upper=j.upper,
+        effort=j.effort,
+        velocity=j.velocity,
+        damping=j.damping,
+        friction=j.friction,
+    )
+
+
+def _reduce(source: Path, model: pin.Model, chain: Chain) -> pin.Model:
+    """Pinocchio's reduced model: the locked joints held at their values."""
+    names = [j.name for j in chain.joints]
+    if chain.locked:
+        q_ref = pin.neutral(model)
+        ids = []
+        for lj in chain.locked:
+            jid = model.getJointId(lj.name)
+            ids.append(jid)
+            q_ref[model.idx_qs[jid]] = lj.value
+        model = pin.buildReducedModel(model, sorted(ids), q_ref)
+    if model.nq != len(names) or model.nv != len(names):
         raise InputError(
             source,
             "<robot>",
-            f"Pinocchio built nq={model.nq}, nv={model.nv} for {len(specs)} revolute joints",
+            f"Pinocchio built nq={model.nq}, nv={model.nv} for {len(names)} revolute joints",
         )
-    names = list(model.names)[1:]
-    if names != [s.name for s in specs]:
-        raise InputError(source, "<robot>", f"Pinocchio joint order {names} differs from the chain")
-    _check_dynamics(source, model)
-    return UrdfArm(
-        path=source,
-        name=root.get("name") or source.stem,
-        joints=tuple(specs),
-        model=model,
-        sha256=hashlib.sha256(data).hexdigest(),
-    )
-
-
-def _subtree_has_mass(links: dict, children_of: dict, link: str) -> bool:
-    while True:
-        inertial = links[link].find("inertial")
-        if inertial is not None:
-            return True
-        if link not in children_of:
-            return False
-        link = children_of[link][0].find("child").get("link")
-
-
-def _joint_spec(source: Path, j: ET.Element) -> JointSpec:
-    jname = j.get("name")
-    what = f"joint '{jname}'"
-    jtype = j.get("type")
-    axis = _vec(source, j.find("axis"), "xyz", what + " <axis>", "1 0 0")
-    if np.linalg.norm(axis) < 1e-12:
-        raise InputError(source, what + " <axis>", "axis is the zero vector")
-    lim = j.find("limit")
-    if jtype == "revolute" and lim is None:
-        raise InputError(source, what, "a revolute joint needs <limit lower upper effort velocity>")
-    lower = upper = None
-    effort = velocity = math.inf
-    if lim is not None:
-        effort = _num(source, lim, "effort", what + " <limit>")
-        velocity = _num(source, lim, "velocity", what + " <limit>")
-        if effort <= 0.0:
-            raise InputError(source, what + " <limit>", f"effort {effort:g} N m is not positive")
-        if velocity <= 0.0:
-            raise InputError(
-                source, what + " <limit>", f"velocity {velocity:g} rad/s is not positive"
-            )
-        if jtype == "revolute":
-            lower = _num(source, lim, "lower", what + " <limit>", 0.0)
-            upper = _num(source, lim, "upper", what + " <limit>", 0.0)
-            if not lower < upper:
-                absent = [a for a in ("lower", "upper") if lim.get(a) is None]
-                raise InputError(
-                    source,
-                    what + " <limit>",
-                    f"lower {lower:g} rad is not below upper {upper:g} rad"
-                    + (
-                        f" ({' and '.join(absent)} absent: 0 by the URDF specification)"
-                        if absent
-                        else ""
-                    ),
-                )
-    dyn = j.find("dynamics")
-    damping = _num(source, dyn, "damping", what + " <dynamics>", 0.0) if dyn is not None else 0.0
-    friction = _num(source, dyn, "friction", what + " <dynamics>", 0.0) if dyn is not None else 0.0
-    if damping < 0.0 or friction < 0.0:
-        raise InputError(source, what + " <dynamics>", "damping and friction must be >= 0")
-    return JointSpec(
-        name=jname,
-        type=jtype,
-        parent=j.find("parent").get("link"),
-        child=j.find("child").get("link"),
-        lower=lower,
-        upper=upper,
-        effort=effort,
-        velocity=velocity,
-        damping=damping,
-        friction=friction,
-    )
+    built = list(model.names)[1:]
+    if built != names:
+        raise InputError(source, "<robot>", f"Pinocchio joint order {built} differs from the chain")
+    return model
 
 
 def _build_pinocchio(source: Path, root: ET.Element) -> pin.Model:
     """Pinocchio model with continuous joints turned into unlimited revolute joints."""
     root = copy.deepcopy(root)
+    _rename_clashing_links(root)
     for j in root.findall("joint"):
         if j.get("type") == "continuous":
             j.set("type", "revolute")
@@ -406,7 +280,8 @@ class _Log:
 
 @contextlib.contextmanager
 def _captured_stderr():
-    """Capture what C++ code writes on file descriptor 2 (urdfdom's console bridge) into ``.text``."""
+    """Capture what C++ code writes on file descriptor 2 (urdfdom's console bridge) into
+    ``.text``."""
     log = _Log()
     sys.stderr.flush()
     saved = os.dup(2)
@@ -421,26 +296,55 @@ def _captured_stderr():
             log.text = tmp.read().decode("utf-8", "replace")
 
 
-def _check_dynamics(source: Path, model: pin.Model) -> None:
-    """M(0) finite and positive definite, g(0) finite: a last guard against magnitudes that
-    overflow."""
+def _rename_clashing_links(root: ET.Element) -> None:
+    """Give links named like a joint another name (in place): Pinocchio names a frame after each
+    link and each joint, and ``buildReducedModel`` refuses a model where two frames share a name."""
+    joints = {j.get("name") for j in root.findall("joint")}
+    taken = joints | {ln.get("name") for ln in root.findall("link")}
+    renamed = {}
+    for link in root.findall("link"):
+        name = link.get("name")
+        if name in joints:
+            new, k = f"{name}_link", 1
+            while new in taken:
+                new, k = f"{name}_link{k}", k + 1
+            taken.add(new)
+            renamed[name] = new
+            link.set("name", new)
+    for j in root.findall("joint"):
+        for tag in ("parent", "child"):
+            el = j.find(tag)
+            if el is not None and el.get("link") in renamed:
+                el.set("link", renamed[el.get("link")])
+
+
+def _check_dynamics(source: Path, model: pin.Model, chain: Chain) -> None:
+    """M(q) finite and positive definite, g(q) finite, at q = 0 and at seeded random q inside the
+    position limits (a guard against magnitudes that overflow and against a joint that moves no
+    inertia about its axis; sampled, so not a proof: the certified lambda_min{M} is the bounds')."""
     data = model.createData()
-    q = np.zeros(model.nq)
-    M = pin.crba(model, data, q)
-    M = np.triu(M) + np.triu(M, 1).T
-    g = pin.computeGeneralizedGravity(model, data, q)
-    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(g))):
-        raise InputError(
-            source,
-            "<robot>",
-            "M(q) or g(q) at q = 0 is not finite: masses, inertias or lengths "
-            "are too large for double precision",
-        )
-    lam = np.linalg.eigvalsh(M)
-    if not lam[0] > 1e-12 * lam[-1]:
-        raise InputError(
-            source,
-            "<robot>",
-            f"M(q) at q = 0 is singular (eigenvalues {lam[0]:.3g} .. {lam[-1]:.3g} "
-            "kg m^2): a joint moves no inertia about its axis",
-        )
+    rng = np.random.default_rng(0)
+    lo = np.array([-math.pi if j.lower is None else j.lower for j in chain.joints])
+    hi = np.array([math.pi if j.upper is None else j.upper for j in chain.joints])
+    for k in range(DYNAMICS_SAMPLES + 1):
+        q = np.zeros(model.nq) if k == 0 else rng.uniform(lo, hi)
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        g = pin.computeGeneralizedGravity(model, data, q)
+        at = "q = 0" if k == 0 else f"q = {np.array2string(q, precision=3)} rad"
+        if not (np.all(np.isfinite(M)) and np.all(np.isfinite(g))):
+            raise InputError(
+                source,
+                "<robot>",
+                f"M(q) or g(q) at {at} is not finite: masses, inertias or lengths are too large "
+                "for double precision",
+            )
+        lam, vec = np.linalg.eigh(M)
+        if not lam[0] > 1e-12 * lam[-1]:
+            joint = chain.joints[int(np.argmax(np.abs(vec[:, 0])))].name
+            raise InputError(
+                source,
+                f"joint '{joint}'",
+                f"M(q) at {at} is singular (eigenvalues {lam[0]:.3g} .. {lam[-1]:.3g} kg m^2): "
+                "the joint moves no inertia about its axis (its links' masses lie on the axis)",
+            )
