@@ -253,7 +253,9 @@ def select_chain(doc: UrdfDocument, tree: Tree, sel: Selection, found: Findings)
         return None
     chain = [j for j in path if j.name in {m.name for m in movable}]
     for j in chain:
-        if not any(doc.links[ln].mass > 0.0 for ln in tree.subtree_links(j.child)):
+        carried = [doc.links[ln] for ln in tree.subtree_links(j.child)]
+        # a link whose mass could not be read is reported on its own; no consequence here
+        if not any(lk.mass > 0.0 or lk.physical for lk in carried):
             found.error(f"joint '{j.name}'", "moves no link with mass (M(q) would be singular)")
     if len(found.errors) > errors_before:
         return None
