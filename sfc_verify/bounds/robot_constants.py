@@ -51,8 +51,10 @@ from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_prob
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
-from sfc_verify.bounds.trajectory_norms import trajectory_sup_norm
+from sfc_verify.bounds.trajectory_adapter import enclose_q_dq, sample_window_s
+from sfc_verify.bounds.trajectory_adapter import sup_norm as trajectory_sup_norm
 from sfc_verify.bounds.trigpoly import down, up
+from sfc_verify.trajectory import PaperTrajectory
 
 SCHEMA = "sfc-verify/bounds/1"
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
@@ -207,8 +209,11 @@ def _necessary_kh1(
     t0 = time.perf_counter()
     n = polys.n
     k = float(traj.slow_down)
-    S = max(max((math.log(1e12) / float(d)) ** (1 / 3), 1.0) for d in traj.d) * k
-    ts = np.linspace(0.0, 3.0 * S + 4.0 * math.pi * k, samples)
+    if isinstance(traj, PaperTrajectory):
+        S = max(max((math.log(1e12) / float(d)) ** (1 / 3), 1.0) for d in traj.d) * k
+        ts = np.linspace(0.0, 3.0 * S + 4.0 * math.pi * k, samples)
+    else:
+        ts = np.linspace(0.0, sample_window_s(traj), samples)
     q, dq, _ = traj(ts)
     c = np.array(
         [[[polys.c[i][j][kk].eval_np(q.T) for kk in range(n)] for j in range(n)] for i in range(n)]
@@ -217,9 +222,7 @@ def _necessary_kh1(
     norms = np.linalg.norm(N, 2, axis=(1, 2))
     t_best = float(ts[int(np.argmax(norms))])
     # rigorous value at t_best: q_d, dq_d in balls, then y' N x for the top singular pair
-    from sfc_verify.bounds.trajectory_norms import _joint_q_dq
-
-    qa, dqa = _joint_q_dq(traj, arb(t_best))
+    qa, dqa = enclose_q_dq(traj, arb(t_best))
     cs = {v: (qa[v].cos(), qa[v].sin()) for v in range(n)}
     Na = [
         [sum((polys.c[i][j][kk].eval_arb(cs) * dqa[j] for j in range(n)), arb(0)) for i in range(n)]
@@ -320,10 +323,15 @@ def k_h2_necessary_sampled(
 
     rng = np.random.default_rng(seed)
     n = robot.n
-    T = (
-        3.0 * float(traj.slow_down) * max((math.log(1e12) / float(d)) ** (1 / 3) for d in traj.d)
-        + 4 * math.pi
-    )
+    if isinstance(traj, PaperTrajectory):
+        T = (
+            3.0
+            * float(traj.slow_down)
+            * max((math.log(1e12) / float(d)) ** (1 / 3) for d in traj.d)
+            + 4 * math.pi
+        )
+    else:
+        T = sample_window_s(traj)
 
     def ratio(t: float, qt: np.ndarray) -> float:
         qd, dqd, ddqd = traj(t)
