@@ -247,3 +247,22 @@ def test_robot_constants_certify_every_kind(cicese, kind):
     for name in ("qd_dot_max", "qd_ddot_max", "k_h1", "k_h2"):
         assert rc.get(name).certified, name
     assert rc.get("qd_dot_max").upper == pytest.approx(tr.sup_norm(1).upper)
+
+
+def test_limit_checks_say_inside_outside_and_not_given():
+    from sfc_verify.trajectory.limits import check_limits
+
+    tr = QuinticTrajectory(np.array([0.0, 1.0]), np.array([[0.0, 0.0], [1.0, -2.0]]))
+    ex = tr.extents()
+    checks = check_limits(ex, ["a", "b"], [-0.5, None], [1.5, None], [1.0, math.inf])
+    by = {(c.joint, c.quantity): c for c in checks}
+    assert by["a", "position"].status == "inside"
+    assert by["b", "position"].status == "not given"
+    assert by["a", "velocity"].status == "outside"  # 15/8 rad/s > 1 rad/s
+    assert by["a", "velocity"].excess == pytest.approx(0.875, rel=1e-12)
+    assert by["b", "velocity"].status == "not given"
+    tight = check_limits(ex, ["a", "b"], [0.2, -3], [0.9, 0], [2.0, 4.0])
+    by = {(c.joint, c.quantity): c for c in tight}
+    assert by["a", "position"].status == "outside"
+    assert by["a", "position"].excess == pytest.approx(0.2, abs=1e-12)
+    assert by["b", "velocity"].status == "inside"
