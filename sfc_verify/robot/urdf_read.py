@@ -24,6 +24,7 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -116,12 +117,13 @@ def parse_xml(source: Path, data: bytes) -> ET.Element:
             "",
             f"{len(data)} bytes exceeds the largest URDF accepted ({MAX_URDF_BYTES} bytes)",
         )
-    parser = ET.XMLPullParser(events=("start", "end"))
+    parser: ET.XMLPullParser = ET.XMLPullParser(events=("start", "end"))
     depth, root = 0, None
     try:
         parser.feed(data)
         parser.close()
-        for event, el in parser.read_events():
+        events: Any = parser.read_events()  # (event, Element) pairs for start/end events
+        for event, el in events:
             depth += 1 if event == "start" else -1
             if depth == 0:
                 root = el

@@ -154,25 +154,25 @@ def select_chain(doc: UrdfDocument, tree: Tree, sel: Selection, found: Findings)
     locks: dict[str, float] = {}
     for name, value in sel.lock.items():
         key = sel.lock_key.format(name=name)
-        j = by_name.get(name)
-        if j is None:
-            movable = [x.name for x in doc.joints if x.type in MOVABLE]
-            shown = ", ".join(movable[:12]) + (" ..." if len(movable) > 12 else "")
+        jr = by_name.get(name)
+        if jr is None:
+            known = [x.name for x in doc.joints if x.type in MOVABLE]
+            shown = ", ".join(known[:12]) + (" ..." if len(known) > 12 else "")
             found.error(
                 key, f"no joint named '{name}' in {found.source} (movable: {shown})", origin
             )
             continue
-        if j.type not in MOVABLE:
-            found.error(key, f"joint '{name}' is {j.type or 'untyped'}: nothing to lock", origin)
+        if jr.type not in MOVABLE:
+            found.error(key, f"joint '{name}' is {jr.type or 'untyped'}: nothing to lock", origin)
             continue
         if not isinstance(value, (int, float)) or not math.isfinite(value):
-            found.error(key, f"lock value {value!r} is not a finite number ({j.unit})", origin)
+            found.error(key, f"lock value {value!r} is not a finite number ({jr.unit})", origin)
             continue
-        if j.lower is not None and not j.lower <= value <= j.upper:
+        if jr.lower is not None and jr.upper is not None and not jr.lower <= value <= jr.upper:
             found.error(
                 key,
-                f"{value:g} {j.unit} is outside the joint's limits [{j.lower:g}, {j.upper:g}] "
-                f"{j.unit}",
+                f"{value:g} {jr.unit} is outside the joint's limits [{jr.lower:g}, {jr.upper:g}] "
+                f"{jr.unit}",
                 origin,
             )
             continue
@@ -189,7 +189,7 @@ def select_chain(doc: UrdfDocument, tree: Tree, sel: Selection, found: Findings)
         for j in doc.joints:
             if j.type in MOVABLE and j.name not in on_path and j.name not in locks:
                 locked.append(LockedJoint(j.name, j.type, 0.0, j.unit, "tip"))
-                if j.lower is not None and not j.lower <= 0.0 <= j.upper:
+                if j.lower is not None and j.upper is not None and not j.lower <= 0.0 <= j.upper:
                     found.warn(
                         f"joint '{j.name}'",
                         f"off the chain to the tip '{sel.tip}', so held at 0 {j.unit}, outside "

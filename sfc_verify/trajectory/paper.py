@@ -20,7 +20,7 @@ import numpy as np
 from flint import arb
 
 from sfc_verify.trajectory.base import Enclosure, JointExtent
-from sfc_verify.trajectory.certify import box, down, maximize, up
+from sfc_verify.trajectory.certify import Maximum, box, down, maximize, up
 
 _NUMPY = SimpleNamespace(exp=np.exp, sin=np.sin, cos=np.cos)
 
@@ -103,17 +103,7 @@ class PaperTrajectory:
             hi_q = up(arb(a) + arb(max(0.0, b + cc)))
             lo_q = down(arb(a) + arb(min(0.0, b - cc)))
             j_hi, j_lo = int(np.argmax(q_grid[i])), int(np.argmin(q_grid[i]))
-            speed = [
-                maximize(
-                    lambda lo, hi, sg=sign, par=par: up(sg * par.dq(box(lo, hi))),
-                    lambda x, sg=sign, par=par: down(sg * par.dq(arb(x))),
-                    0.0,
-                    S,
-                    rel_tol,
-                    gap=lambda lo, hi: (hi - lo) / max(abs(hi), 1e-300),
-                )
-                for sign in (1.0, -1.0)
-            ]
+            speed = [par.speed_max(sign, S, rel_tol) for sign in (1.0, -1.0)]
             best = max(speed, key=lambda m: m.lower)
             sp_lo, sp_wit = best.lower, best.witness * float(self.slow_down)
             j_v = int(np.argmax(np.abs(dq_grid[i])))  # the grid also sees the tail
@@ -166,6 +156,20 @@ class _Joint:
         ws = arb(self.w) * s
         return arb(self.b) * du + arb(self.c) * (du * ws.sin() + u * arb(self.w) * ws.cos())
 
+    def speed_max(self, sign: float, S: float, rel_tol: float) -> Maximum:
+        """Enclosure of max_{s in [0, S]} sign * dq_i/ds (branch and bound)."""
+
+        def fbox(lo: float, hi: float) -> float:
+            return up(sign * self.dq(box(lo, hi)))
+
+        def fpoint(x: float) -> float:
+            return down(sign * self.dq(arb(x)))
+
+        def gap(lo: float, hi: float) -> float:
+            return (hi - lo) / max(abs(hi), 1e-300)
+
+        return maximize(fbox, fpoint, 0.0, S, rel_tol, gap=gap)
+
     def tail_speed(self, S: float) -> float:
         """sup_{s >= S} |dq_i/ds| <= |c| w + (|b| + |c|) 3 d S^2 e(S) + |c| w e(S) (S beyond the
         peak of s^2 e^{-d s^3})."""
@@ -185,4 +189,5 @@ def paper_trajectory(n: int = 2) -> PaperTrajectory:
     )
     d, w = [2.0, 1.8], [15.0, 3.5]
     pick = [i % 2 for i in range(n)]
-    return PaperTrajectory(*(np.array([v[k] for k in pick]) for v in (a, b, c, d, w)))
+    arrays = [np.array([v[k] for k in pick]) for v in (a, b, c, d, w)]
+    return PaperTrajectory(arrays[0], arrays[1], arrays[2], arrays[3], arrays[4])

@@ -163,7 +163,8 @@ def _exact_segment_max(poly: fmpq_poly, h: float) -> tuple[float, float, float]:
     cands: list[tuple[arb, float]] = [(arb(0), 0.0), (ha, h)]
     dpoly = poly.derivative()
     if dpoly.degree() >= 1:
-        for root, _mult in dpoly.complex_roots():
+        roots: Any = dpoly.complex_roots()  # [(acb ball, multiplicity), ...]
+        for root, _mult in roots:
             re, im = root.real, root.imag
             if not im.contains(0):
                 continue

@@ -18,6 +18,7 @@ class PiecewiseKind:
     """Mixin: the subclass (a frozen dataclass) provides ``piecewise`` (q_d on its own time scale,
     at rest outside its range) and ``slow_down``."""
 
+    kind: str
     slow_down: float
     piecewise: PiecewisePolynomial
 
