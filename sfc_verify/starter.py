@@ -1,0 +1,236 @@
+"""Starting values of a scenario for an arm nobody has tuned yet (``sfc-verify init``).
+
+Everything is derived from the arm itself — its limits, its inertia and gravity torques at seeded
+random configurations inside the position limits — with simple, stated rules; the scenario written
+from it comments every value with its rule. These are a starting point for the engineer, not a
+design: the checks (``sfc-verify check``) say whether the conditions hold with them.
+
+Rules (per joint i; r_i = half the position range, or pi/2 without position limits; v_i = the
+velocity limit, or 2 rad/s without one; M_i = the median of M_ii(q); G_i = max_q |g_i(q)|; sampled):
+
+- trajectory: centred in the position range, spanning at most 40 % of it (at most 0.9 rad), slowed
+  down until its certified peak speed is at most 60 % of v_i (``--trajectory`` paper | fourier |
+  quintic | samples);
+- initial state: at rest, 0.1 r_i (at most 0.1 rad) away from q_d(0), towards the middle of the
+  range (a zero initial error with the plant equal to the model would make the simulation trivial);
+- SFC: the paper's table shape (five sets per input, three singletons). Outputs: Y2 = twice the
+  torque the joint needs (G_i + M_i 20 rad/s^2 + its URDF Coulomb friction + viscous friction at
+  v_i), at most the effort limit; Y1 = 1.5 G_i kept within [0.2, 0.5] Y2. Partitions: P1 such that
+  the slopes at the origin, Y1 / P1, give a 20 rad/s critically damped loop on M_i (error P1 in
+  [0.005, 0.5] rad, rate P1 in [0.05, 5] rad/s), then the paper's proportions (error 1 : 5 : 15,
+  rate 1 : 2 : 7);
+- PD+FF: K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth);
+- SFC+ANN: the paper's L = 20, gamma = 0.4 1/s, R = 2.6, F = 2.2; Delta_i = 0.005 Y2 (the paper's
+  0.69 N m on a 150 N m joint);
+- step: the largest of 1, 2, 2.5, 5 x 10^k s at most 0.5 / |lambda|_max, lambda the eigenvalues of
+  the linearised closed loop [[0, I], [-M^-1 K_e, -M^-1 (K_de + F_v)]] over the sampled q, with K_e,
+  K_de the larger of the PD gains and the SFC slopes at the origin (Y1 / P1 in each input); at most
+  1 ms.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sfc_verify.trajectory import (
+    FourierTrajectory,
+    PaperTrajectory,
+    QuinticTrajectory,
+    SampledTrajectory,
+)
+
+KINDS = ("paper", "fourier", "quintic", "samples")
+SAMPLES = 400  #: configurations sampled for M(q), g(q) (seeded)
+PD_BANDWIDTH = 10.0  #: rad/s
+SFC_BANDWIDTH = 20.0  #: rad/s
+DESIGN_ACCELERATION = 20.0  #: rad/s^2, the acceleration the SFC outputs are sized for
+SPEED_SHARE = 0.6  #: largest share of the velocity limit the trajectory may use
+SPAN_SHARE = 0.4  #: largest share of the position range the trajectory may span
+DEFAULT_SPEED = 2.0  #: rad/s, the speed scale of a joint without a velocity limit
+MAX_STEP_S = 1e-3
+SAMPLES_RATE_HZ = 100.0  #: rate of the CSV written for ``--trajectory samples``
+
+
+@dataclass(frozen=True)
+class ArmScales:
+    """What the rules read from the arm (SI units, rad)."""
+
+    lower: np.ndarray  #: position range used (rad): the limits, or +-pi/2 around 0
+    upper: np.ndarray
+    limited: np.ndarray  #: bool, position limits given
+    velocity: np.ndarray  #: rad/s used (the limit, or DEFAULT_SPEED)
+    velocity_given: np.ndarray
+    effort: np.ndarray  #: N m, inf when not given
+    inertia: np.ndarray  #: M_i = the median of M_ii(q) over the samples (kg m^2)
+    gravity: np.ndarray  #: G_i = max_q |g_i(q)| (N m), sampled
+    M_samples: np.ndarray = field(repr=False)  #: (SAMPLES + 1, n, n)
+
+
+def arm_scales(robot: Any, seed: int = 0) -> ArmScales:
+    """Limits, and M(q), g(q) at q = 0 and at seeded random q inside the position range."""
+    n = robot.n
+    limited = np.array([j.lower is not None for j in robot.joints])
+    lo = np.array([j.lower if j.lower is not None else -math.pi / 2 for j in robot.joints])
+    hi = np.array([j.upper if j.upper is not None else math.pi / 2 for j in robot.joints])
+    vel = np.array([j.velocity for j in robot.joints])
+    vgiven = np.isfinite(vel)
+    rng = np.random.default_rng(seed)
+    # sample over the full reachable range: the limits, or a full turn for unlimited joints
+    slo = np.where(limited, lo, -math.pi)
+    shi = np.where(limited, hi, math.pi)
+    Q = np.vstack([np.clip(np.zeros(n), slo, shi), rng.uniform(slo, shi, (SAMPLES, n))])
+    Ms = np.array([robot.M(q) for q in Q])
+    gs = np.array([robot.g(q) for q in Q])
+    return ArmScales(
+        lower=lo,
+        upper=hi,
+        limited=limited,
+        velocity=np.where(vgiven, vel, DEFAULT_SPEED),
+        velocity_given=vgiven,
+        effort=np.array([j.effort for j in robot.joints]),
+        inertia=np.median(np.diagonal(Ms, axis1=1, axis2=2), axis=0),
+        gravity=np.max(np.abs(gs), axis=0),
+        M_samples=Ms,
+    )
+
+
+@dataclass(frozen=True)
+class Starter:
+    """The designed values (SI, rad), with the rule each follows (``notes``)."""
+
+    scales: ArmScales
+    trajectory: Any
+    q0: np.ndarray
+    error_partition: np.ndarray  #: (n, 4) rad
+    rate_partition: np.ndarray  #: (n, 4) rad/s
+    output: np.ndarray  #: (n, 3) N m
+    kp: np.ndarray
+    kv: np.ndarray
+    delta: np.ndarray
+    step_s: float
+    horizon_s: float
+    fastest_rate: float  #: |lambda|_max of the linearised closed loop (1/s)
+    viscous: np.ndarray
+    coulomb: np.ndarray
+    notes: dict[str, str]
+    samples_csv: np.ndarray | None = None  #: (rows, 1 + n) for kind "samples"
+
+
+def _nice_step(limit: float) -> float:
+    """The largest of 1, 2, 2.5, 5 x 10^k not above ``limit``."""
+    k = math.floor(math.log10(limit))
+    for m in (5.0, 2.5, 2.0, 1.0):
+        if m * 10.0**k <= limit:
+            return m * 10.0**k
+    return 10.0 ** (k - 1) * 5.0  # pragma: no cover - 1 x 10^k always fits
+
+
+def _trajectory(kind: str, sc: ArmScales) -> tuple[Any, float, np.ndarray | None]:
+    """(trajectory, motion duration (s) or 0, samples array or None) inside the limits."""
+    centre = 0.5 * (sc.lower + sc.upper)
+    half = 0.5 * (sc.upper - sc.lower)
+    span = np.minimum(SPAN_SHARE * 2 * half, 0.9)  # total excursion of q_d
+    n = len(centre)
+    if kind == "paper":
+        b, c = 0.5 * span, 0.5 * span * 0.5  # q in [a, a + b + c]
+        a = centre - 0.5 * (b + c)
+        d = np.full(n, 2.0)
+        w = np.full(n, 3.0)
+        traj: Any = PaperTrajectory(a, b, c, d, w)
+        duration = 0.0
+    elif kind == "fourier":
+        A = 0.5 * span
+        traj = FourierTrajectory(
+            centre, np.zeros((n, 2)), np.c_[-0.75 * A, -0.25 * A], 1.0
+        )  # q(0) = centre - A, at rest
+        duration = 0.0
+    else:
+        A = 0.5 * span
+        times = np.array([0.0, 1.0, 2.0, 3.0])
+        wp = np.vstack([centre, centre + A, centre - A, centre])
+        traj = QuinticTrajectory(times, wp)
+        duration = 3.0
+    # slow down (exactly: q_d(t / kappa)) until the certified peak speed fits every joint
+    speed = np.array([e.speed.upper for e in traj.extents()])
+    kappa = max(1.0, float(np.max(speed / (SPEED_SHARE * sc.velocity))))
+    if kind == "paper":
+        traj = PaperTrajectory(traj.a, traj.b, traj.c, traj.d / kappa**3, traj.w / kappa)
+    elif kind == "fourier":
+        traj = FourierTrajectory(traj.q0, traj.a, traj.b, traj.w / kappa)
+    else:
+        traj = QuinticTrajectory(traj.times * kappa, traj.waypoints)
+        duration *= kappa
+    samples = None
+    if kind == "samples":
+        t = np.arange(0.0, duration + 0.5 / SAMPLES_RATE_HZ, 1.0 / SAMPLES_RATE_HZ)
+        t[-1] = duration
+        q, _, _ = traj(t)
+        samples = np.c_[t, q.T]
+        traj = SampledTrajectory(t, q.T)
+    return traj, duration, samples
+
+
+def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
+    """The starting values for ``robot`` (a RobotModel) with a trajectory of ``kind``."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {', '.join(KINDS)}")
+    sc = arm_scales(robot, seed)
+    n = robot.n
+    traj, duration, samples = _trajectory(kind, sc)
+    half = 0.5 * (sc.upper - sc.lower)
+    qd0 = traj(0.0)[0]
+    e0 = np.minimum(0.1 * half, 0.1)
+    centre = 0.5 * (sc.lower + sc.upper)
+    towards = np.where(qd0 >= centre, -1.0, 1.0)  # start on the side of the middle
+    q0 = qd0 + towards * e0
+    viscous = np.array([j.damping for j in robot.joints])
+    coulomb = np.array([j.friction for j in robot.joints])
+    # torque the joint needs: gravity, the design acceleration, friction at the velocity scale
+    need = sc.gravity + sc.inertia * DESIGN_ACCELERATION + coulomb + viscous * sc.velocity
+    has_effort = np.isfinite(sc.effort)
+    Y2 = np.where(has_effort, np.minimum(sc.effort, 2.0 * need), 2.0 * need)
+    Y1 = np.clip(1.5 * sc.gravity, 0.2 * Y2, 0.5 * Y2)
+    out = np.c_[np.zeros(n), Y1, Y2]
+    # partitions: the SFC's slopes at the origin (Y1 / P1) give the bandwidth SFC_BANDWIDTH
+    p1e = np.clip(Y1 / (sc.inertia * SFC_BANDWIDTH**2), 0.005, 0.5)
+    p1r = np.clip(Y1 / (2.0 * sc.inertia * SFC_BANDWIDTH), 0.05, 5.0)
+    err = p1e[:, None] * np.array([0.0, 1.0, 5.0, 15.0])
+    rate = p1r[:, None] * np.array([0.0, 1.0, 2.0, 7.0])
+    kp = sc.inertia * PD_BANDWIDTH**2
+    kv = 2.0 * sc.inertia * PD_BANDWIDTH
+    delta = 0.005 * Y2
+    Ke = np.maximum(kp, Y1 / err[:, 1])
+    Kde = np.maximum(kv, Y1 / rate[:, 1]) + viscous
+    lam = 0.0
+    for M in sc.M_samples[:: max(1, len(sc.M_samples) // 50)]:
+        Mi = np.linalg.inv(M)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ np.diag(Ke), -Mi @ np.diag(Kde)]])
+        lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(A)))))
+    step = min(MAX_STEP_S, _nice_step(0.5 / lam))
+    horizon = max(10.0, math.ceil(duration + 5.0))
+    notes = {
+        "step": f"0.5 / |lambda|_max = {0.5 / lam:.3g} s, |lambda|_max = {lam:.4g} 1/s",
+        "sampled": f"M_ii and |g_i| maxima over {SAMPLES + 1} seeded configurations (sampled)",
+    }
+    return Starter(
+        scales=sc,
+        trajectory=traj,
+        q0=q0,
+        error_partition=err,
+        rate_partition=rate,
+        output=out,
+        kp=kp,
+        kv=kv,
+        delta=delta,
+        step_s=step,
+        horizon_s=float(horizon),
+        fastest_rate=lam,
+        viscous=viscous,
+        coulomb=coulomb,
+        notes=notes,
+        samples_csv=samples,
+    )
