@@ -54,3 +54,18 @@ def unique(warnings: Iterable[InputWarning]) -> tuple[InputWarning, ...]:
     for w in warnings:
         seen.setdefault(w, None)
     return tuple(seen)
+
+
+def emit(warnings: Iterable[InputWarning], stream: Any = None) -> None:
+    """Print each warning as ``sfc-verify: warning: SOURCE: ELEMENT: problem`` on ``stream``
+    (default: standard error)."""
+    import sys
+
+    out = sys.stderr if stream is None else stream
+    for w in unique(warnings):
+        print(f"sfc-verify: warning: {w}", file=out)
+
+
+def to_json(warnings: Iterable[InputWarning]) -> list[dict[str, Any]]:
+    """The ``warnings`` list of a ``--json`` record."""
+    return [w.to_dict() for w in unique(warnings)]
