@@ -99,8 +99,9 @@ class RobotConstants:
         s1 = 0.0 if math.isinf(kappa) else 1.0 / kappa
         s2 = s1 * s1
         parts = dict(self.kh2_parts[variant])
-        parts["qd_dot_max"] = tuple(x * s1 for x in parts["qd_dot_max"])
-        parts["qd_ddot_max"] = tuple(x * s2 for x in parts["qd_ddot_max"])
+        (v_lo, v_hi), (a_lo, a_hi) = parts["qd_dot_max"], parts["qd_ddot_max"]
+        parts["qd_dot_max"] = (v_lo * s1, v_hi * s1)
+        parts["qd_ddot_max"] = (a_lo * s2, a_hi * s2)
         k_h1 = self.results["k_h1"][variant]
         k_h2 = self.results["k_h2"][variant]
         r = _kh2(parts, variant, UNITS["k_h2"], k_h2.certified)
@@ -148,6 +149,7 @@ def _run(spec: ConstantSpec, methods: list[str], rel_tol: float, budget_s: float
         spent += res.seconds
         if _better(best, res):
             best = res
+        assert best is not None  # _better(None, res) is True
         if best.certified and best.rel_gap <= rel_tol:
             break
     if best is None:
@@ -175,7 +177,8 @@ def _mul(a: BoundResult, b: BoundResult, unit: str, what: str) -> BoundResult:
 def _kh2(
     parts: dict[str, tuple[float, float]], variant: str, unit: str, certified: bool
 ) -> BoundResult:
-    """k_h2 = B / tanh(B / L) from enclosures (lower, upper) of the inputs (see module docstring)."""
+    """k_h2 = B / tanh(B / L) from enclosures (lower, upper) of the inputs (see module
+    docstring)."""
 
     def ev(end: int) -> tuple[arb, arb, arb]:
         x = {k: arb(v[end]) for k, v in parts.items()}
@@ -532,6 +535,7 @@ def robot_constants(
                 )
             res[name] = {"book": book, "tight": tight}
         else:
+            assert tight is not None  # constants without a book formula are always solved
             res[name] = {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
     if trajectory is not None:
         for name, order in (("qd_dot_max", 1), ("qd_ddot_max", 2)):
@@ -592,8 +596,11 @@ def robot_constants(
                 res["k_h2"][variant] = _copy(res["k_h2"][variant], extra_note).with_(
                     seconds=time.perf_counter() - t_b
                 )
-        nec = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
-        res["k_h1_necessary"] = {"book": _copy(nec, "book = tight (one definition)"), "tight": nec}
+        nec_kh1 = _necessary_kh1(polys, trajectory, res["k_h1"]["tight"])
+        res["k_h1_necessary"] = {
+            "book": _copy(nec_kh1, "book = tight (one definition)"),
+            "tight": nec_kh1,
+        }
         out.results = {name: res[name] for name in NAMES if name in res}
     out.seconds = time.perf_counter() - t_all
     return out

@@ -12,7 +12,7 @@ from typing import Any
 
 from flint import arb
 
-from sfc_verify.bounds.trajectory_norms import NormBound, _joint_q_dq, trajectory_sup_norm
+from sfc_verify.bounds.trajectory_norms import NormBound, joint_q_dq, trajectory_sup_norm
 from sfc_verify.trajectory import PaperTrajectory
 
 
@@ -27,7 +27,7 @@ def sup_norm(traj: Any, order: int, rel_tol: float = 1e-3, budget_s: float = 10.
 def enclose_q_dq(traj: Any, t: arb) -> tuple[list[arb], list[arb]]:
     """(q_d(t), dq_d(t)) as Arb balls at the ball t (s)."""
     if isinstance(traj, PaperTrajectory):
-        return _joint_q_dq(traj, t)
+        return joint_q_dq(traj, t)
     return traj.enclose(t)
 
 

@@ -189,5 +189,5 @@ def paper_trajectory(n: int = 2) -> PaperTrajectory:
     )
     d, w = [2.0, 1.8], [15.0, 3.5]
     pick = [i % 2 for i in range(n)]
-    arrays = [np.array([v[k] for k in pick]) for v in (a, b, c, d, w)]
-    return PaperTrajectory(arrays[0], arrays[1], arrays[2], arrays[3], arrays[4])
+    a_, b_, c_, d_, w_ = (np.array([v[k] for k in pick]) for v in (a, b, c, d, w))
+    return PaperTrajectory(a_, b_, c_, d_, w_)
