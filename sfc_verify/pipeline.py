@@ -24,6 +24,7 @@ from sfc_verify.bounds.robot_constants import RobotConstants, robot_constants
 from sfc_verify.fuzzy.constants import SpecConstants, spec_constants
 from sfc_verify.fuzzy.guidelines import require_sectorial
 from sfc_verify.record import (
+    RESOLVED_TRAJECTORIES,
     SCHEMA,
     VARIANTS,
     ArmInfo,
@@ -37,7 +38,6 @@ from sfc_verify.record import (
     Reproducibility,
     Resolved,
     ResolvedSFCJoint,
-    ResolvedTrajectory,
     ScenarioInfo,
     SFCNNRecord,
     SFCRecord,
@@ -193,15 +193,7 @@ def scenario_info(sc: LoadedScenario) -> ScenarioInfo:
     tr, c, plant = sc.trajectory, sc.controllers, sc.plant
     resolved = Resolved(
         urdf=display_path(sc.urdf),
-        trajectory=ResolvedTrajectory(
-            kind=tr.kind,
-            a_rad=tr.a.tolist(),
-            b_rad=tr.b.tolist(),
-            c_rad=tr.c.tolist(),
-            d_per_s3=tr.d.tolist(),
-            w_rad_s=tr.w.tolist(),
-            slow_down=tr.slow_down,
-        ),
+        trajectory=RESOLVED_TRAJECTORIES[tr.kind](**tr.to_dict()),
         sfc=[
             ResolvedSFCJoint(None, None, None)
             if j.partition is None

@@ -36,6 +36,8 @@ VARIANTS = ("book", "tight")
 
 @dataclass(frozen=True)
 class ResolvedTrajectory(JsonRecord):
+    """``kind = "paper"``."""
+
     kind: str
     a_rad: list[float]
     b_rad: list[float]
@@ -43,6 +45,50 @@ class ResolvedTrajectory(JsonRecord):
     d_per_s3: list[float]
     w_rad_s: list[float]
     slow_down: float
+
+
+@dataclass(frozen=True)
+class ResolvedFourier(JsonRecord):
+    """``kind = "fourier"``: q0 + sum_k a_k sin(k w t) + b_k cos(k w t) per joint."""
+
+    kind: str
+    q0_rad: list[float]
+    a_rad: list[list[float]]
+    b_rad: list[list[float]]
+    w_rad_s: float
+    slow_down: float
+
+
+@dataclass(frozen=True)
+class ResolvedQuintic(JsonRecord):
+    """``kind = "quintic"``: rest-to-rest quintics through the waypoints."""
+
+    kind: str
+    times_s: list[float]
+    waypoints_rad: list[list[float]]
+    slow_down: float
+
+
+@dataclass(frozen=True)
+class ResolvedSamples(JsonRecord):
+    """``kind = "samples"``: a spline through the samples of a CSV file."""
+
+    kind: str
+    file: str
+    samples: int
+    t_range_s: list[float]
+    interpolation: str
+    samples_sha256: str
+    slow_down: float
+
+
+AnyResolvedTrajectory = ResolvedTrajectory | ResolvedFourier | ResolvedQuintic | ResolvedSamples
+RESOLVED_TRAJECTORIES: dict[str, type] = {
+    "paper": ResolvedTrajectory,
+    "fourier": ResolvedFourier,
+    "quintic": ResolvedQuintic,
+    "samples": ResolvedSamples,
+}
 
 
 @dataclass(frozen=True)
@@ -86,7 +132,7 @@ class FrictionRecord(JsonRecord):
 @dataclass(frozen=True)
 class Resolved(JsonRecord):
     urdf: str
-    trajectory: ResolvedTrajectory
+    trajectory: AnyResolvedTrajectory
     sfc: list[ResolvedSFCJoint]
     gains: GainsRecord
     friction: FrictionRecord

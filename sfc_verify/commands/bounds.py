@@ -14,6 +14,7 @@ from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.analysis import AnalysisSpec
 from sfc_verify.scenario.load import load_scenario
 from sfc_verify.trajectory import paper_trajectory
+from sfc_verify.trajectory.base import Trajectory
 
 HELP = (
     "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, "
@@ -82,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     if args.urdf is not None:
         robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
         analysis = AnalysisSpec()
-        traj = paper_trajectory(robot.n)
+        traj: Trajectory = paper_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
     else:
         sc = load_scenario(args.scenario)

@@ -6,7 +6,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from sfc_verify.record import Record
+from sfc_verify.record import (
+    AnyResolvedTrajectory,
+    Record,
+    ResolvedFourier,
+    ResolvedQuintic,
+    ResolvedTrajectory,
+)
 from sfc_verify.report.blocks import Figure, Math, Para, Section, Table
 from sfc_verify.report.format import VOLATILE_KEYS, enclosure, num
 from sfc_verify.stability.conditions import Condition
@@ -135,24 +141,7 @@ def inputs(rec: Record) -> Section:
             "Arm (from the URDF)",
         )
     )
-    tr = res.trajectory
-    s.blocks.append(
-        Table(
-            ["joint", "a (rad)", "b (rad)", "c (rad)", "d (1/s^3)", "w (rad/s)"],
-            [
-                [
-                    str(i + 1),
-                    num(tr.a_rad[i]),
-                    num(tr.b_rad[i]),
-                    num(tr.c_rad[i]),
-                    num(tr.d_per_s3[i]),
-                    num(tr.w_rad_s[i]),
-                ]
-                for i in range(arm.dof)
-            ],
-            "Trajectory q_d(t) = a + b(1 − e^(−d t³)) + c(1 − e^(−d t³)) sin(w t)",
-        )
-    )
+    s.blocks.append(trajectory_table(res.trajectory, arm.dof))
     s.blocks.append(
         Table(
             ["joint", "P1 (rad)", "P2 (rad/s)", "Y (N m)"],
@@ -179,6 +168,51 @@ def inputs(rec: Record) -> Section:
         )
     )
     return s
+
+
+def trajectory_table(tr: AnyResolvedTrajectory, n: int) -> Table:
+    """The desired trajectory's parameters, one row per joint (per waypoint for ``quintic``)."""
+    if isinstance(tr, ResolvedTrajectory):
+        return Table(
+            ["joint", "a (rad)", "b (rad)", "c (rad)", "d (1/s^3)", "w (rad/s)"],
+            [
+                [
+                    str(i + 1),
+                    num(tr.a_rad[i]),
+                    num(tr.b_rad[i]),
+                    num(tr.c_rad[i]),
+                    num(tr.d_per_s3[i]),
+                    num(tr.w_rad_s[i]),
+                ]
+                for i in range(n)
+            ],
+            "Trajectory q_d(t) = a + b(1 − e^(−d t³)) + c(1 − e^(−d t³)) sin(w t)",
+        )
+    if isinstance(tr, ResolvedFourier):
+        N = len(tr.a_rad[0])
+        return Table(
+            ["joint", "q0 (rad)", "a_k (rad), k = 1.." + str(N), "b_k (rad)"],
+            [
+                [str(i + 1), num(tr.q0_rad[i]), _joined(tr.a_rad[i], 4), _joined(tr.b_rad[i], 4)]
+                for i in range(n)
+            ],
+            f"Trajectory q_d(t) = q0 + Σ_k a_k sin(k w t) + b_k cos(k w t), w = {num(tr.w_rad_s)} "
+            "rad/s",
+        )
+    if isinstance(tr, ResolvedQuintic):
+        return Table(
+            ["waypoint", "t (s)", "q (rad), joints 1.." + str(n)],
+            [
+                [str(k), num(t), _joined(q, 4)]
+                for k, (t, q) in enumerate(zip(tr.times_s, tr.waypoints_rad, strict=True))
+            ],
+            "Trajectory: rest-to-rest quintic segments through the waypoints",
+        )
+    return Table(
+        ["file", "samples", "t range (s)", "interpolation"],
+        [[tr.file, str(tr.samples), _joined(tr.t_range_s, 4), tr.interpolation]],
+        "Trajectory: samples",
+    )
 
 
 def fuzzy_guidelines(rec: Record, figures: dict[str, str]) -> Section:

@@ -9,8 +9,10 @@ Units: q in rad, dq in rad/s, M in kg m^2, C in kg m^2/s, g and tau in N m.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -42,6 +44,42 @@ class RobotModel:
         or m for prismatic joints), ``tip`` ends the arm at a link (see
         :func:`sfc_verify.robot.urdf.load_urdf`)."""
         return cls(load_urdf(path, lock, tip, selection=selection))
+
+    def with_joint_overrides(
+        self, overrides: Mapping[str, Mapping[str, Any]], source: str | Path = "<overrides>"
+    ) -> RobotModel:
+        """The same arm with per-joint values replacing the URDF's (``[robot.joints.NAME]``).
+
+        ``overrides``: joint name -> {field: value} with fields of :class:`JointSpec`: ``effort``
+        (N m), ``velocity`` (rad/s), ``lower``/``upper`` (rad), ``damping`` (viscous friction,
+        N m s/rad), ``friction`` (Coulomb friction, N m); the caller has checked the values. The
+        URDF's placeholder warnings about a value given here are dropped. ``source`` names where
+        the overrides come from (for the record of what changed)."""
+        by_name = {j.name: j for j in self.joints}
+        unknown = [n for n in overrides if n not in by_name]
+        if unknown:
+            raise KeyError(f"not a joint of the arm: {', '.join(unknown)}")
+        joints = tuple(replace(j, **dict(overrides.get(j.name, {}))) for j in self.joints)
+        given = {
+            (name, key) for name, changes in overrides.items() for key in changes
+        }  # placeholder warnings are about effort, velocity, position
+        drop = {("effort", "urdf.placeholder-effort"), ("velocity", "urdf.placeholder-velocity")}
+        kept = []
+        for w in self.arm.warnings:
+            name = w.element.split("'")[1] if w.element.startswith("joint '") else None
+            if name is not None and any(
+                (name, key) in given and w.code == code for key, code in drop
+            ):
+                continue
+            if (
+                name is not None
+                and w.code == "urdf.placeholder-position"
+                and (name, "lower") in given
+            ):
+                continue
+            kept.append(w)
+        arm = replace(self.arm, joints=joints, warnings=tuple(kept), overrides_from=str(source))
+        return RobotModel(arm)
 
     # -- description -------------------------------------------------------------------------
     @property

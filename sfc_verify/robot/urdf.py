@@ -109,6 +109,8 @@ class UrdfArm:
     locked: tuple[LockedJoint, ...] = ()
     tip: str | None = None
     warnings: tuple[InputWarning, ...] = ()
+    #: where per-joint values replacing the URDF's came from (a scenario), or None
+    overrides_from: str | None = None
 
 
 def load_urdf(

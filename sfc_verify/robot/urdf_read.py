@@ -109,6 +109,14 @@ class UrdfDocument:
     joints: list[JointRecord]
 
 
+def scenario_joint_table(name: str) -> str:
+    """The scenario table of per-joint values of joint ``name``: ``[robot.joints.NAME]`` (the
+    name quoted when it is not a bare TOML key)."""
+    bare = name and all(c.isascii() and (c.isalnum() or c in "_-") for c in name)
+    quoted = name if bare else '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return f"[robot.joints.{quoted}]"
+
+
 def parse_xml(source: Path, data: bytes) -> ET.Element:
     """Parse ``data`` after the size and nesting limits; the root must be ``<robot>``."""
     if len(data) > MAX_URDF_BYTES:
@@ -394,10 +402,15 @@ def _read_limits(source: Path, rec: JointRecord, j: ET.Element, found: Findings)
             found.error(what, f"{attr} {value:g} {u} is negative")
         elif value == 0.0:
             rec.placeholders.append(key)
+            needs = {
+                "effort": "torque saturation and the torque-limit checks need it",
+                "velocity": "the velocity-limit check of the trajectory needs it",
+            }[key]
+            field_name = {"effort": "effort_N_m", "velocity": "velocity"}[key]
             found.warn(
                 what,
-                f"{attr} 0 {u} read as 'not given' (an exporter placeholder); what needs it says "
-                "which scenario key supplies it",
+                f"{attr} 0 {u} read as 'not given' (an exporter placeholder): {needs}; give it "
+                f"in a scenario as {scenario_joint_table(rec.name)} {field_name} = ...",
                 f"urdf.placeholder-{key}",
             )
         else:
@@ -417,7 +430,8 @@ def _read_limits(source: Path, rec: JointRecord, j: ET.Element, found: Findings)
         found.warn(
             what,
             f"lower = upper = {lower:g} {rec.unit}{note} read as 'no position limits given' (an "
-            "exporter placeholder); the trajectory is then not checked against position limits",
+            "exporter placeholder): the trajectory is not checked against position limits unless "
+            f"a scenario gives {scenario_joint_table(rec.name)} position_limits = [lower, upper]",
             "urdf.placeholder-position",
         )
     else:

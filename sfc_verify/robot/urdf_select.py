@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from sfc_verify.robot.findings import Findings
 from sfc_verify.robot.urdf_read import HOW_TO_LOCK, MOVABLE, JointRecord, UrdfDocument
@@ -28,25 +27,26 @@ HOW_TO_TIP = '--tip LINK on the command line, or [robot] tip = "LINK" in a scena
 
 @dataclass(frozen=True)
 class Selection:
-    """What the user asked for, and where it came from (for error messages).
+    """What the user asked for, and where each part was given (for error messages).
 
     Args:
         lock: joint name -> value held (rad, or m for prismatic joints).
         tip: the link that ends the arm, or None.
-        source: where ``lock`` and ``tip`` were given (a scenario file), or None for the command
-            line / the Python API.
-        lock_key: element naming a lock entry, ``{name}`` replaced by the joint name.
-        tip_key: element naming the tip.
+        lock_origin: joint name -> (source, element) naming where its lock was given; default
+            ``("--lock", NAME)`` (the command line, or the Python API).
+        tip_origin: (source, element) of the tip; default ``("--tip", "")``.
     """
 
     lock: Mapping[str, float] = field(default_factory=dict)
     tip: str | None = None
-    source: str | Path | None = None
-    lock_key: str = "--lock {name}"
-    tip_key: str = "--tip"
+    lock_origin: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    tip_origin: tuple[str, str] = ("--tip", "")
+    #: joint name -> rad per unit of its lock value when the joint is revolute or continuous (a
+    #: scenario's angle_unit); prismatic lock values are always m
+    angle_scale: Mapping[str, float] = field(default_factory=dict)
 
-    def origin(self) -> str:
-        return "<options>" if self.source is None else str(self.source)
+    def where_lock(self, name: str) -> tuple[str, str]:
+        return self.lock_origin.get(name, ("--lock", name))
 
 
 @dataclass(frozen=True)
@@ -149,11 +149,10 @@ class Chain:
 def select_chain(doc: UrdfDocument, tree: Tree, sel: Selection, found: Findings) -> Chain | None:
     """Apply ``sel`` (locks, tip) and check that the movable joints form a serial revolute chain."""
     by_name = {j.name: j for j in doc.joints}
-    origin = sel.origin()
     errors_before = len(found.errors)
     locks: dict[str, float] = {}
     for name, value in sel.lock.items():
-        key = sel.lock_key.format(name=name)
+        origin, key = sel.where_lock(name)
         jr = by_name.get(name)
         if jr is None:
             known = [x.name for x in doc.joints if x.type in MOVABLE]
@@ -168,6 +167,8 @@ def select_chain(doc: UrdfDocument, tree: Tree, sel: Selection, found: Findings)
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             found.error(key, f"lock value {value!r} is not a finite number ({jr.unit})", origin)
             continue
+        if jr.type != "prismatic":
+            value = value * sel.angle_scale.get(name, 1.0)
         if jr.lower is not None and jr.upper is not None and not jr.lower <= value <= jr.upper:
             found.error(
                 key,
@@ -179,11 +180,12 @@ def select_chain(doc: UrdfDocument, tree: Tree, sel: Selection, found: Findings)
         locks[name] = float(value)
     locked = [LockedJoint(n, by_name[n].type, v, by_name[n].unit, "lock") for n, v in locks.items()]
     if sel.tip is not None:
+        origin, key = sel.tip_origin
         if sel.tip not in doc.links:
-            found.error(sel.tip_key, f"no link named '{sel.tip}' in {found.source}", origin)
+            found.error(key, f"no link named '{sel.tip}' in {found.source}", origin)
             return None
         if sel.tip == tree.root:
-            found.error(sel.tip_key, f"'{sel.tip}' is the root link: no joint leads to it", origin)
+            found.error(key, f"'{sel.tip}' is the root link: no joint leads to it", origin)
             return None
         on_path = {j.name for j in tree.path_to_root(sel.tip)}
         for j in doc.joints:

@@ -13,22 +13,23 @@ from __future__ import annotations
 
 import hashlib
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
 from sfc_verify.errors import InputError
 from sfc_verify.fuzzy.spec import SFCSpec
-from sfc_verify.resources import bundled_urdfs, resolve_scenario, resolve_urdf
+from sfc_verify.resources import resolve_scenario
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.analysis import AnalysisSpec, parse_analysis
 from sfc_verify.scenario.experiment import parse_controllers, parse_plant, parse_simulation
 from sfc_verify.scenario.fields import check_keys, text
+from sfc_verify.scenario.robot import load_robot, parse_robot
 from sfc_verify.scenario.sfc import parse_sfc
 from sfc_verify.scenario.trajectory import parse_trajectory
 from sfc_verify.simulation.spec import ControllerSpec, Experiment, PlantSpec, SimulationSpec
-from sfc_verify.trajectory import PaperTrajectory
+from sfc_verify.trajectory.base import Trajectory
 
 SCHEMA = "sfc-verify/scenario/1"
 #: Top-level keys a scenario may have.
@@ -63,7 +64,7 @@ class LoadedScenario:
     description: str
     urdf: Path
     robot: RobotModel
-    trajectory: PaperTrajectory
+    trajectory: Trajectory
     analysis: AnalysisSpec
     raw: dict[str, Any] = field(repr=False)
     # a section absent from the file holds the error its parser gives for an empty section
@@ -143,27 +144,14 @@ def _read(source: Path) -> dict[str, Any]:
         raise InputError(source, "", f"cannot be read ({exc.strerror})") from None
 
 
-def _urdf(raw: dict[str, Any], source: Path) -> Path:
-    robot = raw["robot"]
-    check_keys(robot, {"urdf"}, source, "robot", {"urdf"})
-    urdf = resolve_urdf(
-        text(robot["urdf"], source, "robot.urdf", nonempty=True), relative_to=source.parent
-    )
-    if not urdf.is_file():
-        where = (
-            "is not a file"
-            if urdf.exists()
-            else "not found (a path relative to the scenario, or a bundled arm: "
-            + ", ".join(p.stem for p in bundled_urdfs())
-            + ")"
-        )
-        raise InputError(source, "robot.urdf", f"URDF {str(urdf)!r} {where}")
-    return urdf
-
-
-def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
+def scenario_from_table(
+    raw: dict[str, Any],
+    source: Path,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
+) -> LoadedScenario:
     """Parse a scenario already read from TOML (``source``: its file, for messages and relative
-    paths)."""
+    paths); ``lock`` and ``tip`` (the command line's) take precedence over ``[robot]``'s."""
     if not raw:
         raise InputError(
             source, "", "the scenario is empty (needs schema, [robot] and [trajectory])"
@@ -174,11 +162,12 @@ def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
     for key in ("robot", "trajectory"):
         if not isinstance(raw[key], dict):
             raise InputError(source, key, f"must be a table [{key}], got {raw[key]!r}")
-    urdf = _urdf(raw, source)
+    robot_spec = parse_robot(raw["robot"], source, lock, tip)
+    urdf = robot_spec.urdf
     traj = parse_trajectory(raw["trajectory"], source)
     name = text(raw.get("name", source.stem), source, "name", nonempty=True)
     description = text(raw.get("description", ""), source, "description")
-    robot = RobotModel.from_urdf(urdf)
+    robot = load_robot(robot_spec, source)
     if traj.n != robot.n:
         raise InputError(
             source,
@@ -212,10 +201,18 @@ def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
     )
 
 
-def load_scenario(scenario: str | Path | LoadedScenario | None = None) -> LoadedScenario:
+def load_scenario(
+    scenario: str | Path | LoadedScenario | None = None,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
+) -> LoadedScenario:
     """Load and validate a scenario: a path, the name of a bundled scenario, ``None`` for the
-    bundled default (the paper's experiment), or an already loaded one (returned as it is)."""
+    bundled default (the paper's experiment), or an already loaded one (returned as it is).
+    ``lock`` (joint -> rad or m) and ``tip`` (a link) select the arm as ``--lock`` / ``--tip`` do,
+    over the scenario's ``[robot] lock`` and ``tip``."""
     if isinstance(scenario, LoadedScenario):
+        if lock or tip:
+            raise ValueError("lock and tip apply to a scenario being loaded, not a loaded one")
         return scenario
     source = resolve_scenario(scenario)
-    return scenario_from_table(_read(source), source)
+    return scenario_from_table(_read(source), source, lock, tip)

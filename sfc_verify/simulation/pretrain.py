@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from sfc_verify.simulation.spec import PretrainSpec
-from sfc_verify.trajectory import PaperTrajectory
+from sfc_verify.trajectory.base import Trajectory
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,7 @@ class Pretrained:
 
 
 def sample_inputs(
-    traj: PaperTrajectory, horizon_s: float, samples: int
+    traj: Trajectory, horizon_s: float, samples: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """(t, X): t (samples,) uniform in [0, horizon_s]; X (samples, 3n+1) rows x_d(t_j)^T."""
     t = np.linspace(0.0, horizon_s, samples)
@@ -88,7 +88,7 @@ def _residual_and_jac(theta: np.ndarray, X: np.ndarray, T: np.ndarray, L: int):
 
 
 def pretrain(
-    spec: PretrainSpec, hidden: int, traj: PaperTrajectory, dyn, viscous: np.ndarray
+    spec: PretrainSpec, hidden: int, traj: Trajectory, dyn, viscous: np.ndarray
 ) -> Pretrained:
     """Run the procedure of the module docstring; returns initial and reference weights and the
     record."""

@@ -86,11 +86,16 @@ class JointExtent:
 class Trajectory(Protocol):
     """What the analysis, the simulation and the report use of a desired trajectory."""
 
-    kind: str
-    slow_down: float
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def slow_down(self) -> float: ...
 
     @property
     def n(self) -> int: ...
+
+    def extents(self, rel_tol: float = 1e-3, budget_s: float = 10.0) -> list[JointExtent]: ...
 
     def scaled(self, kappa: float) -> Trajectory: ...
 

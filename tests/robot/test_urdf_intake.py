@@ -179,11 +179,11 @@ def test_tip_in_the_middle_of_a_chain_holds_the_joints_beyond_it(tmp_path):
 @pytest.mark.parametrize(
     ("lock", "tip", "fragments"),
     [
-        ({"nope": 0.0}, None, ["--lock nope", "no joint named 'nope'", "j1"]),
-        ({"j1": 5.0}, None, ["--lock j1", "outside the joint's limits [-3, 3] rad"]),
-        ({"j1": float("nan")}, None, ["--lock j1", "not a finite number"]),
-        ({}, "nowhere", ["--tip", "no link named 'nowhere'"]),
-        ({}, "base", ["--tip", "is the root link"]),
+        ({"nope": 0.0}, None, ["--lock: nope: no joint named 'nope'", "j1"]),
+        ({"j1": 5.0}, None, ["--lock: j1: 5 rad is outside the joint's limits [-3, 3] rad"]),
+        ({"j1": float("nan")}, None, ["--lock: j1: lock value nan is not a finite number"]),
+        ({}, "nowhere", ["--tip: no link named 'nowhere'"]),
+        ({}, "base", ["--tip: 'base' is the root link"]),
         ({"j1": 0.0, "j2": 0.0}, None, ["no movable (revolute or continuous) joint left"]),
     ],
 )
@@ -204,7 +204,7 @@ def test_locking_a_fixed_joint_is_an_error(tmp_path):
 def test_lock_errors_name_the_scenario_keys_when_given_by_a_scenario(tmp_path):
     from sfc_verify.robot.urdf import Selection
 
-    sel = Selection({"nope": 1.0}, None, tmp_path / "s.toml", "robot.lock.{name}", "robot.tip")
+    sel = Selection({"nope": 1.0}, None, {"nope": (str(tmp_path / "s.toml"), "robot.lock.nope")})
     with pytest.raises(InputError) as info:
         load_urdf(write(tmp_path, *ARM), selection=sel)
     assert str(info.value).startswith(f"{tmp_path / 's.toml'}: robot.lock.nope: ")
