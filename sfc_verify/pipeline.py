@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import platform
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from datetime import datetime, timezone
 from importlib import metadata
@@ -42,6 +42,7 @@ from sfc_verify.record import (
     SFCNNRecord,
     SFCRecord,
     Verification,
+    WarningInfo,
     WhatIfRecord,
 )
 from sfc_verify.resources import display_path
@@ -52,6 +53,7 @@ from sfc_verify.stability import whatif
 from sfc_verify.stability.conditions import Quantity, Verdict, evaluate, feasible_gamma
 from sfc_verify.stability.conditions import overall_verdict as _overall
 from sfc_verify.stability.inputs import condition_inputs, robust_failures
+from sfc_verify.warn import InputWarning, unique
 
 #: Distributions whose versions the record lists (volatile: ignored when records are compared).
 VERSIONED = (
@@ -74,6 +76,8 @@ def verify(
     allow_non_sectorial: bool = False,
     simulate: bool | None = None,
     progress: Callable[[str], None] | None = None,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
 ) -> Verification:
     """Run the pipeline on a scenario (a path, a bundled name, a loaded scenario; ``None``: the
     bundled default).
@@ -83,9 +87,10 @@ def verify(
             instead of raising :class:`~sfc_verify.fuzzy.guidelines.NotSectorialError`.
         simulate: override ``[analysis].simulate``.
         progress: optional callable(str) told about each stage.
+        lock, tip: select the arm over the scenario's ``[robot]`` (as ``--lock``/``--tip``).
     """
     say = progress or (lambda _msg: None)
-    sc = load_scenario(scenario)
+    sc = load_scenario(scenario, lock, tip)
     guidelines = require_sectorial(sc.sfc, allow=allow_non_sectorial)
     gamma = sc.experiment.controllers.sfc_nn.gamma
     say("SFC constants")
@@ -121,6 +126,9 @@ def verify(
         conditions=conds,
         gamma_set={v: feasible_gamma(inputs[v]) for v in VARIANTS},
         verdict=overall_verdict(conds, guidelines.sectorial),
+        warnings=[
+            WarningInfo(**w.to_dict()) for w in unique(sc.warnings + whatif_warnings(sc, what))
+        ],
         robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),
         whatif=what,
         delta_condition=None if sim is None else delta_condition(sc, sim.k_omega),
@@ -164,6 +172,40 @@ def what_if(
         whatif.fuzzy_gain_tradeoff(q, residual),
     ]
     return WhatIfRecord("tight", items)
+
+
+def whatif_warnings(sc: LoadedScenario, what: WhatIfRecord) -> tuple[InputWarning, ...]:
+    """What-if answers that would need more torque than the joints have: the SFC output scale s
+    (one factor at a time, and the smallest of the two-factor table) times each joint's largest
+    output."""
+    peaks = [max(abs(v) for _, v in j.outputs) for j in sc.sfc.joints]
+    effort = [j.effort for j in sc.robot.joints]
+    scales: list[tuple[float, str, str]] = []
+    for w in what.items:
+        if w.id == "fuzzy_gain" and w.finite_value is not None:
+            scales.append((w.finite_value, "fuzzy_gain", "the SFC output scale it asks for"))
+    rows = what.tradeoff_rows() or []
+    table = [r.s for r in rows if r.s is not None and np.isfinite(r.s)]
+    if table:
+        scales.append((min(table), "tradeoff", "the smallest SFC output scale of the table"))
+    out = []
+    for s, element, label in scales:
+        over = [
+            f"'{sc.robot.joints[i].name}' ({s * p:.4g} > {e:.4g} N m)"
+            for i, (p, e) in enumerate(zip(peaks, effort, strict=True))
+            if np.isfinite(e) and s * p > e
+        ]
+        if over:
+            out.append(
+                InputWarning.of(
+                    "what-if",
+                    element,
+                    f"{label}, s = {s:.4g}, needs torques above the limits of joint(s) "
+                    + ", ".join(over),
+                    "whatif.above-effort",
+                )
+            )
+    return tuple(out)
 
 
 def delta_condition(sc: LoadedScenario, k_om: KOmega | None) -> DeltaCondition | None:

@@ -287,6 +287,9 @@ class Record(JsonRecord):
     conditions: dict[str, list[Condition]]
     gamma_set: dict[str, GammaSet]
     verdict: Verdict
+    #: what is legal but suspicious (the arm, the trajectory, the SFC, the plant, the simulation
+    #: settings, the what-if answers): :mod:`sfc_verify.warn`
+    warnings: list[WarningInfo]
     robust_failures: RobustFailures
     whatif: WhatIfRecord
     delta_condition: DeltaCondition | None

@@ -7,7 +7,12 @@ import argparse
 import math
 
 from sfc_verify import jsonout
-from sfc_verify.commands.common import add_scenario
+from sfc_verify.commands.common import (
+    add_arm_selection,
+    add_scenario,
+    arm_selection,
+    report_warnings,
+)
 from sfc_verify.errors import InputError
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
@@ -33,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     src = p.add_mutually_exclusive_group()
     add_scenario(src)
     src.add_argument("--urdf", help="URDF file or bundled name (cicese_2dof, ur5_3dof, ur5_6dof)")
+    add_arm_selection(p)
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/bounds/1)")
     p.add_argument(
         "--rel-tol",
@@ -80,23 +86,26 @@ def run(args: argparse.Namespace) -> int:
                 (f"unknown method(s) {bad}" if bad else "no method given")
                 + f" (choose from {', '.join(METHODS)})",
             )
+    lock, tip = arm_selection(args)
     if args.urdf is not None:
-        robot = RobotModel.from_urdf(resolve_urdf(args.urdf))
+        robot = RobotModel.from_urdf(resolve_urdf(args.urdf), lock, tip)
         analysis = AnalysisSpec()
         traj: Trajectory = paper_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
+        warnings = report_warnings(robot.warnings)
     else:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario(args.scenario, lock, tip)
         robot, analysis = sc.robot, sc.analysis
         traj = sc.trajectory
         label = f"scenario {sc.name} ({sc.path.name})"
+        warnings = report_warnings(sc.warnings)
     rel_tol = analysis.rel_tol if args.rel_tol is None else args.rel_tol
     budget = analysis.budget_s if args.budget is None else args.budget
     rc = robot_constants(
         robot, traj, rel_tol=rel_tol, methods=methods, budget_s=budget, trajectory_label=label
     )
     if args.json:
-        print(jsonout.dumps(rc.to_dict(), indent=2))
+        print(jsonout.dumps(dict(rc.to_dict(), warnings=warnings), indent=2))
         return 0
     print(
         f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap "

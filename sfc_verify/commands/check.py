@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from sfc_verify import jsonout
-from sfc_verify.commands.common import add_scenario
+from sfc_verify import jsonout, warn
+from sfc_verify.commands.common import (
+    add_arm_selection,
+    add_scenario,
+    arm_selection,
+    emit_new,
+)
 from sfc_verify.report.format import num
+from sfc_verify.scenario.load import load_scenario
 
 HELP = (
     "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven, "
@@ -31,6 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_scenario(p)
+    add_arm_selection(p)
     p.add_argument(
         "--json",
         action="store_true",
@@ -59,8 +66,12 @@ def exit_code(status: str) -> int:
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.pipeline import verify
 
-    v = verify(args.scenario, allow_non_sectorial=args.allow_non_sectorial, simulate=args.simulate)
+    lock, tip = arm_selection(args)
+    sc = load_scenario(args.scenario, lock, tip)
+    warn.emit(sc.warnings)  # before the computation; what-if warnings follow it
+    v = verify(sc, allow_non_sectorial=args.allow_non_sectorial, simulate=args.simulate)
     rec = v.record
+    emit_new(rec.warnings, sc.warnings)
     if args.json:
         print(jsonout.dumps(rec.to_dict(), indent=1))
         return exit_code(rec.verdict.status)

@@ -8,15 +8,20 @@ import math
 import numpy as np
 
 from sfc_verify import jsonout
+from sfc_verify.commands.common import add_arm_selection, arm_selection, report_warnings
 from sfc_verify.errors import InputError
 from sfc_verify.resources import DEFAULT_URDF, resolve_urdf
 from sfc_verify.robot.model import RobotModel
 
 HELP = "print the joints, masses, friction, limits and M(q), g(q) of a URDF arm"
 DESCRIPTION = """Load a URDF (a path, or the name of a bundled arm: cicese_2dof, ur5_3dof,
-ur5_6dof), validate it, and print what sfc-verify reads from it: joints, the mass each joint moves
-(kg), viscous (N m s/rad) and Coulomb (N m) friction, torque limits (N m), and M(q) (kg m^2) and
-g(q) (N m) at the configuration --q (rad unless --deg; default: all zeros)."""
+ur5_6dof) as Pinocchio reads it, reduced to the arm (--lock holds joints, --tip picks the chain
+from the root to a link), validate it, and print what sfc-verify reads from it: the movable
+joints; per joint the mass of its body (its child link and everything fixed or held to it, kg) and
+the mass it moves (its body and everything beyond it, kg); viscous (N m s/rad) and Coulomb (N m)
+friction; torque (N m), velocity (rad/s) and position (rad) limits ("-": not given); the joints
+held; and M(q) (kg m^2) and g(q) (N m) at the configuration --q (rad unless --deg; default: all
+zeros). Warnings (placeholder limits, odd inertias) go to stderr and into the JSON."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,6 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--urdf", default=DEFAULT_URDF, help="URDF file or bundled name (default: %(default)s)"
     )
+    add_arm_selection(p)
     p.add_argument(
         "--q",
         type=float,
@@ -37,39 +43,51 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _g(x: float | str) -> str:
-    return x if isinstance(x, str) else f"{x:.4g}"
+    return "-" if isinstance(x, str) else f"{x:.4g}"
 
 
 def run(args: argparse.Namespace) -> int:
-    path = resolve_urdf(args.urdf)
-    robot = RobotModel.from_urdf(path)
+    lock, tip = arm_selection(args)
+    robot = RobotModel.from_urdf(resolve_urdf(args.urdf), lock, tip)
     q = np.zeros(robot.n)
     if args.q is not None:
         if len(args.q) != robot.n or not all(math.isfinite(x) for x in args.q):
             raise InputError("--q", "", f"expected {robot.n} finite joint angles, got {args.q}")
         q = np.radians(args.q) if args.deg else np.array(args.q)
     info = robot.summary(q)
+    report_warnings(robot.warnings)
     if args.json:
         print(jsonout.dumps(info, indent=2))
         return 0
     print(f"robot {info['robot']} ({info['dof']} DOF) from {info['urdf']}")
     print(f"  sha256 {info['urdf_sha256']}")
+    if info["locked"]:
+        held = ", ".join(
+            f"{lj['name']} = {lj['value']:g} {lj['unit']}"
+            + (" (off the chain to the tip)" if lj["reason"] == "tip" else "")
+            for lj in info["locked"]
+        )
+        print(f"  held: {held}")
+    if info["tip"]:
+        print(f"  tip: {info['tip']}")
+    w = max(12, max(len(j["name"]) for j in info["joints"]) + 2)
     print(
-        f"  {'joint':<12}{'type':<12}{'mass kg':>10}{'f_v Nms/rad':>13}{'f_c Nm':>9}"
-        f"{'effort Nm':>11}{'vel rad/s':>11}  position limits rad"
+        f"  {'joint':<{w}}{'type':<12}{'body kg':>10}{'moved kg':>10}{'f_v Nms/rad':>13}"
+        f"{'f_c Nm':>9}{'effort Nm':>11}{'vel rad/s':>11}  position limits rad"
     )
     for j in info["joints"]:
         lim = (
-            "none"
+            "-"
             if j["position_limits_rad"] is None
             else "[{:.4g}, {:.4g}]".format(*j["position_limits_rad"])
         )
         print(
-            f"  {j['name']:<12}{j['type']:<12}{j['moved_mass_kg']:>10.4g}"
-            f"{j['viscous_N_m_s_per_rad']:>13.4g}{j['coulomb_N_m']:>9.4g}"
-            f"{_g(j['effort_limit_N_m']):>11}{_g(j['velocity_limit_rad_s']):>11}  {lim}"
+            f"  {j['name']:<{w}}{j['type']:<12}{j['body_mass_kg']:>10.4g}"
+            f"{j['moved_mass_kg']:>10.4g}{j['viscous_N_m_s_per_rad']:>13.4g}"
+            f"{j['coulomb_N_m']:>9.4g}{_g(j['effort_limit_N_m']):>11}"
+            f"{_g(j['velocity_limit_rad_s']):>11}  {lim}"
         )
-    np.set_printoptions(precision=6, suppress=True)
+    np.set_printoptions(precision=6, suppress=True, linewidth=100)
     print(f"at q = {np.array(info['q_rad'])} rad:")
     print("  M(q) [kg m^2] =\n    " + str(np.array(info["M_kg_m2"])).replace("\n", "\n    "))
     print(f"  g(q) [N m]    = {np.array(info['g_N_m'])}")

@@ -6,8 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from sfc_verify.commands.common import add_scenario
+from sfc_verify import warn
+from sfc_verify.commands.common import add_arm_selection, add_scenario, arm_selection, emit_new
 from sfc_verify.outdir import check_output_dir
+from sfc_verify.scenario.load import load_scenario
 
 HELP = "write the gain-condition report (Markdown, LaTeX, JSON, figures) for a scenario"
 DESCRIPTION = """Run the whole analysis on a scenario (default: the paper's experiment on the CICESE
@@ -29,6 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_scenario(p)
+    add_arm_selection(p)
     p.add_argument(
         "--out",
         default="reports",
@@ -56,8 +59,11 @@ def run(args: argparse.Namespace) -> int:
     from sfc_verify.report.render import write_report
 
     check_output_dir(args.out, "--out")
+    lock, tip = arm_selection(args)
+    sc = load_scenario(args.scenario, lock, tip)
+    warn.emit(sc.warnings)
     v = verify(
-        args.scenario,
+        sc,
         allow_non_sectorial=args.allow_non_sectorial,
         simulate=False if args.no_simulate else None,
         progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr),
@@ -67,10 +73,15 @@ def run(args: argparse.Namespace) -> int:
     except RuntimeError as exc:  # pdflatex missing or failing: nothing was written
         print(f"sfc-verify: error: {exc}", file=sys.stderr)
         return 3
+    emit_new(v.record.warnings, sc.warnings)
     out = Path(args.out)
+    top = [str(p.relative_to(out)) for p in written if p.parent == out]
+    deeper = [p for p in written if p.parent != out]
+    folders = sorted({str(p.parent.relative_to(out)) for p in deeper})
     print(
         f"wrote {len(written)} files to {out}/: "
-        + ", ".join(str(p.relative_to(out)) for p in written if p.parent == out)
+        + ", ".join(top)
+        + (f", and {len(deeper)} in {', '.join(f + '/' for f in folders)}" if deeper else "")
     )
     vd = v.record.verdict
     print(f"verdict: {vd.status.upper()} — {vd.reason}")

@@ -7,7 +7,12 @@ import math
 from pathlib import Path
 
 from sfc_verify import jsonout
-from sfc_verify.commands.common import add_scenario
+from sfc_verify.commands.common import (
+    add_arm_selection,
+    add_scenario,
+    arm_selection,
+    report_warnings,
+)
 from sfc_verify.fuzzy.constants import (
     ClosedFormUnavailable,
     SFCConstants,
@@ -46,6 +51,7 @@ ROWS = (
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sfc", help=HELP, description=DESCRIPTION)
     add_scenario(p)
+    add_arm_selection(p)
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/sfc/1)")
     p.add_argument(
         "--allow-non-sectorial",
@@ -69,7 +75,9 @@ def _fmt(v: float) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.plot:
         check_output_dir(args.plot, "--plot")
-    scenario = load_scenario(args.scenario)
+    lock, tip = arm_selection(args)
+    scenario = load_scenario(args.scenario, lock, tip)
+    warnings = report_warnings(scenario.warnings)
     spec = scenario.sfc
     report = require_sectorial(spec, allow=args.allow_non_sectorial)
     sectorial = report.sectorial
@@ -92,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
                 str(plot_control_surface(j, out / f"sfc_surface_joint{j.index + 1}.png", eu, ru))
             )
     if args.json:
-        _print_json(scenario, report, consts, unavailable, written)
+        _print_json(scenario, report, consts, unavailable, written, warnings)
     else:
         _print_text(scenario, report, consts, unavailable, written)
     return 0 if sectorial else 1
@@ -104,6 +112,7 @@ def _print_json(
     consts: list[SFCConstants],
     unavailable: str | None,
     written: list[str],
+    warnings: list,
 ) -> None:
     spec = scenario.sfc
     doc = {
@@ -117,6 +126,7 @@ def _print_json(
         else SpecConstants(tuple(consts), report.sectorial).to_dict(),
         "constants_unavailable": unavailable,
         "plots": written,
+        "warnings": warnings,
     }
     print(jsonout.dumps(doc, indent=2))
 

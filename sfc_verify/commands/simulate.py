@@ -8,7 +8,12 @@ import sys
 from typing import TYPE_CHECKING
 
 from sfc_verify import jsonout
-from sfc_verify.commands.common import add_scenario
+from sfc_verify.commands.common import (
+    add_arm_selection,
+    add_scenario,
+    arm_selection,
+    report_warnings,
+)
 from sfc_verify.fuzzy.guidelines import require_sectorial
 from sfc_verify.outdir import check_output_dir
 from sfc_verify.scenario.load import load_scenario
@@ -28,6 +33,7 @@ the empirical k_omega of eq. (52)."""
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help=HELP, description=DESCRIPTION)
     add_scenario(p)
+    add_arm_selection(p)
     p.add_argument(
         "--controller",
         default="all",
@@ -55,7 +61,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plots is not None:
         check_output_dir(args.plots, "--plots")
-    scenario = load_scenario(args.scenario)
+    lock, tip = arm_selection(args)
+    scenario = load_scenario(args.scenario, lock, tip)
+    warnings = report_warnings(scenario.warnings)
     controllers = CONTROLLERS if args.controller == "all" else (args.controller,)
     sectorial = True
     if any(c != "pd-ff" for c in controllers):
@@ -69,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         d = res.to_dict()
         d["sectorial"] = sectorial
+        d["warnings"] = warnings
         print(jsonout.dumps(d, indent=2))
         return 0
     _print(res)

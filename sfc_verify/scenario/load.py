@@ -15,6 +15,7 @@ import hashlib
 import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -30,6 +31,7 @@ from sfc_verify.scenario.sfc import parse_sfc
 from sfc_verify.scenario.trajectory import parse_trajectory
 from sfc_verify.simulation.spec import ControllerSpec, Experiment, PlantSpec, SimulationSpec
 from sfc_verify.trajectory.base import Trajectory
+from sfc_verify.warn import InputWarning
 
 SCHEMA = "sfc-verify/scenario/1"
 #: Top-level keys a scenario may have.
@@ -103,6 +105,15 @@ class LoadedScenario:
         """The three experiment sections together (errors in the order controllers, plant,
         simulation)."""
         return Experiment(self.controllers, self.plant, self.simulation)
+
+    @cached_property
+    def warnings(self) -> tuple[InputWarning, ...]:
+        """What is legal but suspicious: the arm's (URDF intake), the trajectory against the
+        limits, SFC outputs above the torque limits, plant friction not the model's, a trivial
+        simulation, a step too large (see :mod:`sfc_verify.scenario.warnings`)."""
+        from sfc_verify.scenario.warnings import scenario_warnings
+
+        return scenario_warnings(self)
 
     def sha256(self) -> str:
         """SHA-256 of the scenario file as stored."""
