@@ -11,6 +11,7 @@ Sub-commands (``sfc-verify COMMAND --help`` explains each):
   sfc        the fuzzy controller's design-guideline checks and constants (rho, zeta, alpha, ...)
   bounds     the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, k_h1, k_h2, ...), certified
   simulate   closed-loop simulation of PD+FF, SFC+FF and SFC+ANN: RMS errors, torques, convergence
+  init       a complete, commented starting scenario for a URDF arm (--lock, --tip, --trajectory)
 
 Exit codes: 0 success (for ``check``: proven); 1 ``check``: the verdict is fails or unproven,
 ``sfc``: analysed with --allow-non-sectorial although a guideline fails; 2 bad input (named with its
@@ -29,7 +30,7 @@ from sfc_verify.errors import InputError
 
 #: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
 #: ``register`` sets ``func`` (args -> exit code) on its parser.
-COMMANDS = ["check", "report", "model", "sfc", "bounds", "simulate"]
+COMMANDS = ["check", "report", "model", "sfc", "bounds", "simulate", "init"]
 
 
 class _Parser(argparse.ArgumentParser):

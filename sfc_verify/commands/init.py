@@ -1,0 +1,107 @@
+"""``sfc-verify init``: a complete, commented starting scenario for an arm."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sfc_verify import warn
+from sfc_verify.commands.common import add_arm_selection, arm_selection
+from sfc_verify.errors import InputError
+from sfc_verify.outdir import check_output_dir
+from sfc_verify.resources import resolve_urdf
+from sfc_verify.robot.model import RobotModel
+from sfc_verify.scenario.starter import KINDS, design
+
+HELP = "write a complete, commented starting scenario for a URDF arm"
+DESCRIPTION = """Write a scenario for the arm of --urdf (reduced with --lock / --tip as for the
+other commands) on which `check`, `simulate` and `report` run: a trajectory of --trajectory KIND
+(paper, fourier, quintic, samples) inside the position and velocity limits; one sectorial fuzzy
+controller per joint with the paper's table shape, its outputs scaled to the joint's torque limit
+and gravity torque; PD+FF and SFC+ANN settings scaled the same way; [plant] = the URDF's friction; a
+step size from the arm's fastest closed-loop rate; the [analysis] settings. Every key is commented
+with the rule that set it. Without --out the scenario goes to standard output (kind samples needs
+--out: its CSV is written beside it). An existing file is not replaced unless --force."""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("init", help=HELP, description=DESCRIPTION)
+    p.add_argument("--urdf", required=True, help="URDF file or bundled name")
+    add_arm_selection(p)
+    p.add_argument(
+        "--trajectory",
+        default="paper",
+        choices=KINDS,
+        help="trajectory kind (default: %(default)s)",
+    )
+    p.add_argument("--out", default=None, metavar="FILE", help="scenario file to write (TOML)")
+    p.add_argument("--force", action="store_true", help="replace an existing --out file")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sfc_verify.scenario.write import scenario_toml
+
+    lock, tip = arm_selection(args)
+    out = Path(args.out) if args.out is not None else None
+    if args.trajectory == "samples" and out is None:
+        raise InputError("--trajectory", "samples", "needs --out FILE (its CSV goes beside it)")
+    csv_path = None
+    if out is not None:
+        if out.exists() and not args.force:
+            raise InputError("--out", str(out), "exists (use --force to replace it)")
+        if out.exists() and not out.is_file():
+            raise InputError("--out", str(out), "is not a file")
+        check_output_dir(out.parent if str(out.parent) else Path("."), "--out")
+        if args.trajectory == "samples":
+            csv_path = out.with_name(out.stem + ".samples.csv")
+            if csv_path.exists() and not args.force:
+                raise InputError("--out", str(csv_path), "exists (use --force to replace it)")
+    urdf = resolve_urdf(args.urdf)
+    robot = RobotModel.from_urdf(urdf, lock, tip)
+    warn.emit(robot.warnings)
+    print(f"sfc-verify: designing a starting scenario for {robot.name} ...", file=sys.stderr)
+    st = design(robot, args.trajectory)
+    ref = str(urdf.resolve())
+    if out is not None:
+        rel = os.path.relpath(urdf.resolve(), out.resolve().parent)
+        if not rel.startswith(os.path.join("..", "..")):  # nearby: keep the pair movable
+            ref = rel
+    text = scenario_toml(
+        robot,
+        st,
+        ref,
+        lock,
+        tip,
+        args.trajectory,
+        None if csv_path is None else csv_path.name,
+    )
+    if out is None:
+        sys.stdout.write(text)
+        return 0
+    _write_atomic(out, text)
+    written = [out]
+    if csv_path is not None and st.samples_csv is not None:
+        rows = "\n".join(",".join(f"{x:.9g}" for x in row) for row in st.samples_csv)
+        header = "t," + ",".join(j.name for j in robot.joints)
+        _write_atomic(csv_path, header + "\n" + rows + "\n")
+        written.append(csv_path)
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    lim = np.array([j.effort for j in robot.joints])
+    if not np.all(np.isfinite(lim)):
+        print(
+            "note: joints without an effort limit get SFC outputs from their gravity and inertia "
+            "alone; give [robot.joints.NAME] effort_N_m to bound them",
+            file=sys.stderr,
+        )
+    return 0
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)

@@ -1,0 +1,241 @@
+"""Write a complete scenario (TOML, every key commented) from the starting values of
+:mod:`sfc_verify.scenario.starter` — what ``sfc-verify init`` prints or saves."""
+
+from __future__ import annotations
+
+import json
+import math
+import textwrap
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from sfc_verify.scenario.load import SCHEMA
+from sfc_verify.scenario.starter import (
+    DESIGN_ACCELERATION,
+    PD_BANDWIDTH,
+    SFC_BANDWIDTH,
+    SPAN_SHARE,
+    SPEED_SHARE,
+    Starter,
+)
+
+
+def _num(x: float) -> str:
+    """A TOML float with 6 significant digits (never inf or nan here)."""
+    if not math.isfinite(x):
+        raise ValueError(f"not finite: {x}")
+    if x == 0:
+        return "0.0"
+    s = f"{x:.6g}"
+    return s if any(c in s for c in ".en") else s + ".0"
+
+
+def _vec(xs: Any) -> str:
+    return "[" + ", ".join(_num(float(x)) for x in xs) + "]"
+
+
+def _rows(rows: Any) -> str:
+    return "[\n" + "".join(f"  {_vec(r)},\n" for r in rows) + "]"
+
+
+def _key(name: str) -> str:
+    bare = name and all(c.isascii() and (c.isalnum() or c in "_-") for c in name)
+    return name if bare else json.dumps(name)
+
+
+def _table(name: str, comment: str, width: int = 38) -> str:
+    """A ``[table]`` header line with its comment."""
+    head = f"[{name}]"
+    return f"\n{head}{' ' * max(1, width - len(head))}# {comment}\n"
+
+
+def _line(key: str, value: str, comment: str, width: int = 38) -> str:
+    text = f"{key} = {value}"
+    pad = " " * max(1, width - len(text))
+    return f"{text}{pad}# {comment}\n"
+
+
+def scenario_toml(
+    robot: Any,
+    st: Starter,
+    urdf_ref: str,
+    lock: Mapping[str, float],
+    tip: str | None,
+    kind: str,
+    samples_file: str | None = None,
+) -> str:
+    """The scenario text (see the module docstring)."""
+    n = robot.n
+    names = [j.name for j in robot.joints]
+    sc = st.scales
+    out: list[str] = []
+    w = out.append
+    w(f"# Starting scenario for the arm '{robot.name}' ({n} joints: {', '.join(names)}),\n")
+    w("# written by `sfc-verify init`. Every value follows a stated rule (see\n")
+    w("# sfc_verify/scenario/starter.py) from the arm's own limits, inertia and gravity; none is\n")
+    w("# tuned. Units are SI and radians. Next: `sfc-verify check --scenario THIS_FILE`, then\n")
+    w("# `sfc-verify report --scenario THIS_FILE`.\n")
+    w(_line("schema", json.dumps(SCHEMA), "the scenario format"))
+    w(_line("name", json.dumps(f"{robot.name}-starter"), "a name for the reports"))
+    w(
+        _line(
+            "description",
+            json.dumps(f"sfc-verify init starting point for {robot.name} ({kind} trajectory)"),
+            "free text",
+        )
+    )
+    w("\n[robot]\n")
+    w(_line("urdf", json.dumps(urdf_ref), "the arm (a path relative to this file)"))
+    if lock:
+        pairs = ", ".join(f"{_key(k)} = {_num(v)}" for k, v in lock.items())
+        w(_line("lock", "{" + pairs + "}", "joints held (rad, m for prismatic), not in q"))
+    else:
+        w("# lock = {NAME = VALUE}                # joints held (rad, m for prismatic), not in q\n")
+    if tip is not None:
+        w(_line("tip", json.dumps(tip), "the chain root -> tip is the arm; others held at 0"))
+    else:
+        w('# tip = "LINK"                         # the chain root -> LINK is the arm\n')
+    w(_line("angle_unit", '"rad"', "unit of lock values and of [robot.joints] angles"))
+    w("# [robot.joints.NAME] effort_N_m, velocity, position_limits, viscous_N_m_s_per_rad,\n")
+    w("# coulomb_N_m override the URDF's values of one joint (see docs/scenario-reference.md).\n")
+    if robot.warnings:
+        w("# The URDF intake warned (sfc-verify model --urdf ... lists it):\n")
+        for warning in robot.warnings:
+            for k, line in enumerate(textwrap.wrap(f"{warning.element}: {warning.problem}", 92)):
+                w(f"#   {'  ' if k else ''}{line}\n")
+
+    w(_trajectory(st, kind, samples_file))
+
+    w(_table("sfc", "sectorial fuzzy controller, the paper's table shape"))
+    w(_line("error_unit", '"rad"', "unit of error_partition (q~)"))
+    w(_line("rate_unit", '"rad/s"', "unit of rate_partition (dq~)"))
+    w(_line("output_unit", '"N m"', "unit of the output singletons"))
+    w(_line("inference", '"product"', "product inference (a design guideline)"))
+    w(_line("defuzzification", '"centre_average"', "centre-average defuzzification"))
+    w("# the paper's Table 2: rows are the error-rate sets NB..PB, columns the error sets NB..PB\n")
+    w("rules = [\n")
+    for row in (
+        ["NB", "NB", "NS", "Z", "Z"],
+        ["NB", "NB", "NS", "Z", "Z"],
+        ["NS", "NS", "Z", "PS", "PS"],
+        ["Z", "Z", "PS", "PB", "PB"],
+        ["Z", "Z", "PS", "PB", "PB"],
+    ):
+        w("  [" + ", ".join(json.dumps(x) for x in row) + "],\n")
+    w("]\n")
+    for i, name in enumerate(names):
+        eff = robot.joints[i].effort
+        lim = f"{eff:.4g} N m" if math.isfinite(eff) else "no effort limit in the URDF"
+        w(f"\n[[sfc.joints]]                        # joint {i + 1}: {name} ({lim})\n")
+        w(
+            _line(
+                "error_partition",
+                _vec(st.error_partition[i]),
+                f"P0..P3 rad: slope Y1/P1 = a {SFC_BANDWIDTH:g} rad/s loop on M_ii",
+            )
+        )
+        w(_line("rate_partition", _vec(st.rate_partition[i]), "P0..P3 rad/s: critical damping"))
+        w(
+            _line(
+                "output",
+                _vec(st.output[i]),
+                f"Y0..Y2 N m: Y2 = 2 x (gravity {sc.gravity[i]:.3g} + inertia x "
+                f"{DESIGN_ACCELERATION:g} rad/s^2 + friction), <= the effort limit",
+            )
+        )
+
+    w("\n# ---- closed-loop simulation (sfc-verify simulate) ----\n")
+    w("[controllers.pd_ff]                   # PD + feedforward, eq. (17)\n")
+    w(_line("kp_N_m_per_rad", _vec(st.kp), f"K_p = M_ii w^2, w = {PD_BANDWIDTH:g} rad/s"))
+    w(_line("kv_N_m_s_per_rad", _vec(st.kv), "K_v = 2 M_ii w (critical damping)"))
+    w("\n[controllers.sfc_ff]                  # SFC + feedforward: [sfc] plus the feedforward\n")
+    w("\n[controllers.sfc_nn]                  # SFC + adaptive NN, eqs. (33)-(36)\n")
+    w(_line("hidden_neurons", "20", "L, the paper's"))
+    w(_line("activation", '"tanh"', "sigma, the paper's"))
+    w(_line("gamma_per_s", "0.4", "gamma in r = dq~ + gamma tanh(q~) (1/s), the paper's"))
+    w(_line("delta_N_m", _vec(st.delta), "Delta = 0.005 Y2 (the paper's 0.69 on 150 N m)"))
+    w(_line("r_gain", "2.6", "R = 2.6 I, learning rate of V^, the paper's"))
+    w(_line("f_gain", "2.2", "F = 2.2 I, learning rate of W^, the paper's"))
+    w(_table("controllers.sfc_nn.pretrain", "initial NN weights (simulation/pretrain.py)"))
+    w(_line("method", '"offline-fit"', "fit tau_d along the trajectory, then adapt on-line"))
+    w(_line("seed", "0", "seed of the random initial V"))
+    w(_line("samples", "500", "sample instants in [0, horizon_s]"))
+    w(_line("horizon_s", _num(st.horizon_s), "s, the simulated horizon"))
+    w(_line("iterations", "100", "Levenberg-Marquardt iterations"))
+    w(_line("ridge", "1e-06", "Tikhonov weight of the least-squares start"))
+
+    all_limits = bool(np.all(np.isfinite(sc.effort)))
+    w("\n[plant]                               # the simulated arm = the URDF's (no deviation)\n")
+    w(_line("coulomb_positive_N_m", _vec(st.coulomb), "F_c for dq > 0: the URDF's friction"))
+    w(_line("coulomb_negative_N_m", _vec(st.coulomb), "|F_c| for dq < 0: the URDF's"))
+    w(_line("viscous_N_m_s_per_rad", _vec(st.viscous), "F_v: the URDF's damping"))
+    w(
+        _line(
+            "saturation",
+            "true" if all_limits else "false",
+            "clip tau to the URDF effort limits"
+            if all_limits
+            else "false: some joint has no effort limit",
+        )
+    )
+    w(_line("mass_scale", _vec(np.ones(n)), "plant inertia / URDF (1 = no deviation)"))
+    w(_line("disturbance_amplitude_N_m", _vec(np.zeros(n)), "eta_i = A_i sin(2 pi f_i t)"))
+    w(_line("disturbance_frequency_hz", _vec(np.zeros(n)), "f_i"))
+
+    w("\n[simulation]\n")
+    w(_line("horizon_s", _num(st.horizon_s), "s"))
+    w(
+        _line(
+            "step_s",
+            _num(st.step_s),
+            f"s: <= 0.5 / {st.fastest_rate:.4g} 1/s (the closed loop's fastest rate), <= 1 ms",
+        )
+    )
+    w(_line("integrator", '"rk4"', 'fixed-step RK4 ("dopri5" also available)'))
+    w(_line("angle_unit", '"rad"', "unit of q0, dq0_per_s and convergence_band"))
+    w(_line("q0", _vec(st.q0), "rad: 0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"))
+    w(_line("dq0_per_s", _vec(np.zeros(n)), "rad/s: at rest"))
+    w(_line("steady_from_s", _num(st.horizon_s / 2), "s: start of the steady-state window"))
+    w(_line("controller_rate_hz", '"none"', "continuous controller (a rate in Hz: ZOH)"))
+    w(_line("controller_float32", "false", "float32 controller arithmetic (needs a rate)"))
+    w(_line("jit", '"auto"', "JIT-compile with the system C compiler when found"))
+    w(_line("convergence_band", _vec(np.full(n, math.radians(1.0))), "rad (1 deg)"))
+
+    w("\n# ---- stability analysis (sfc-verify check / report) ----\n")
+    w("[analysis]\n")
+    w(_line("rel_tol", "0.001", "requested relative gap of every certified enclosure"))
+    w(_line("budget_s", "10.0", "time budget per constant and method (s)"))
+    w(_line("simulate", "true", "the report includes the closed-loop simulation"))
+    return "".join(out)
+
+
+def _trajectory(st: Starter, kind: str, samples_file: str | None) -> str:
+    tr = st.trajectory
+    head = (
+        f"\n[trajectory]                          # centred in the limits, spanning <= "
+        f"{SPAN_SHARE:.0%} of them, peak speed <= {SPEED_SHARE:.0%} of the velocity limit\n"
+    )
+    out = [head, _line("kind", json.dumps(kind), "the trajectory family")]
+    out.append(_line("angle_unit", '"rad"', "unit of the angles below"))
+    if kind == "paper":
+        out.append("# q_d = a + b (1 - e^{-d t^3}) + c (1 - e^{-d t^3}) sin(w t)\n")
+        out.append(_line("a", _vec(tr.a), "rad: start"))
+        out.append(_line("b", _vec(tr.b), "rad: offset reached"))
+        out.append(_line("c", _vec(tr.c), "rad: oscillation amplitude"))
+        out.append(_line("d", _vec(tr.d), "1/s^3: rise"))
+        out.append(_line("w", _vec(tr.w), "rad/s: oscillation frequency"))
+    elif kind == "fourier":
+        out.append("# q_d = q0 + sum_k a_k sin(k w t) + b_k cos(k w t), at rest at t = 0\n")
+        out.append(_line("w", _num(tr.w), "rad/s: the fundamental"))
+        out.append(_line("q0", _vec(tr.q0), "rad: offsets"))
+        out.append("a = " + _rows(tr.a) + "  # rad: sine coefficients, one row per joint\n")
+        out.append("b = " + _rows(tr.b) + "  # rad: cosine coefficients, one row per joint\n")
+    elif kind == "quintic":
+        out.append("# rest-to-rest quintic segments through the waypoints\n")
+        out.append(_line("times_s", _vec(tr.times), "s"))
+        out.append("waypoints = " + _rows(tr.waypoints) + "  # rad: one row per time\n")
+    else:
+        out.append(_line("file", json.dumps(samples_file), "CSV: t (s), q per joint (rad)"))
+    return "".join(out)
