@@ -96,6 +96,21 @@ FORBIDDEN = {
     "scenario": ["pipeline", "record", "report", "commands", "cli", "stability", "bounds"],
     "record": ["pipeline", "report", "commands", "cli"],
     "pipeline": ["report", "commands", "cli"],
+    # the figure-grid helper knows no stage either
+    "panels": [
+        "scenario",
+        "pipeline",
+        "record",
+        "report",
+        "commands",
+        "cli",
+        "simulation",
+        "stability",
+        "fuzzy",
+        "bounds",
+        "robot",
+        "trajectory",
+    ],
     # the execution helper knows no stage
     "parallel": [
         "scenario",

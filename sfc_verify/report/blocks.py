@@ -30,7 +30,15 @@ class Figure:
     caption: str
 
 
-Block = Para | Math | Table | Figure
+@dataclass
+class Box:
+    """A framed list (the report's warnings)."""
+
+    title: str
+    items: list[str]
+
+
+Block = Para | Math | Table | Figure | Box
 
 
 @dataclass

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from sfc_verify import jsonout
 from sfc_verify.record import Verification
-from sfc_verify.report.blocks import Document, Figure, Math, Para, Table
+from sfc_verify.report.blocks import Box, Document, Figure, Math, Para, Table
 from sfc_verify.report.document import build_document
 from sfc_verify.report.format import tex
 
@@ -44,6 +44,8 @@ def to_markdown(doc: Document) -> str:
                 out.append("")
             elif isinstance(b, Figure):
                 out += [f"![{b.caption}]({b.path})", "", f"*{b.caption}*", ""]
+            elif isinstance(b, Box):
+                out += [f"> **{b.title}**", ">"] + [f"> - {_md_cell(i)}" for i in b.items] + [""]
     return "\n".join(out).rstrip() + "\n"
 
 
@@ -102,6 +104,13 @@ def to_latex(doc: Document) -> str:
                 for row in b.rows:
                     out.append(" & ".join(tex(c) for c in row) + r" \\")
                 out += [r"\bottomrule", r"\end{longtable}}", ""]
+            elif isinstance(b, Box):
+                out += [
+                    r"\noindent\fbox{\begin{minipage}{0.96\textwidth}",
+                    r"\textbf{" + tex(b.title) + r"}\begin{itemize}\setlength{\itemsep}{0pt}",
+                ]
+                out += [r"\item " + tex(i) for i in b.items]
+                out += [r"\end{itemize}\end{minipage}}", ""]
             elif isinstance(b, Figure):
                 out += [
                     r"\begin{figure}[htbp]\centering",

@@ -13,7 +13,7 @@ from sfc_verify.record import (
     ResolvedQuintic,
     ResolvedTrajectory,
 )
-from sfc_verify.report.blocks import Figure, Math, Para, Section, Table
+from sfc_verify.report.blocks import Box, Figure, Math, Para, Section, Table
 from sfc_verify.report.format import VOLATILE_KEYS, enclosure, num
 from sfc_verify.stability.conditions import Condition
 
@@ -61,12 +61,14 @@ def _cond_rows(conds: list[Condition]) -> list[list[str]]:
 
 
 def _sim_caption(stem: str) -> str:
-    """'sim_error_joint1' -> 'Simulation: error, joint 1 (PD+FF, SFC+FF, SFC+ANN)'."""
-    words = stem.removeprefix("sim_").split("_")
-    joint = [w for w in words if w.startswith("joint")]
-    rest = " ".join(w for w in words if not w.startswith("joint"))
-    where = f", joint {joint[0][5:]}" if joint else ""
-    return f"Simulation: {rest}{where} (PD+FF, SFC+FF, SFC+ANN)"
+    """The caption of a simulation figure (``sim_error``, ``sim_torque``, ``sim_weight_norms``)."""
+    captions = {
+        "sim_error": "Simulation: position error per joint (PD+FF, SFC+FF, SFC+ANN)",
+        "sim_torque": "Simulation: applied torque per joint, effort limits dashed "
+        "(PD+FF, SFC+FF, SFC+ANN)",
+        "sim_weight_norms": "Simulation: SFC+ANN weight norms",
+    }
+    return captions.get(stem, "Simulation: " + stem.removeprefix("sim_").replace("_", " "))
 
 
 def verdict(rec: Record) -> Section:
@@ -87,6 +89,13 @@ def verdict(rec: Record) -> Section:
                 "The fuzzy controller is NOT sectorial: it breaks at least one design guideline "
                 "of the paper's section 3, and it was analysed only because this was asked for.",
                 strong=True,
+            )
+        )
+    if rec.warnings:
+        s.blocks.append(
+            Box(
+                f"Warnings ({len(rec.warnings)}): legal input that is likely not what was meant",
+                [f"{w.element}: {w.message}" if w.element else w.message for w in rec.warnings],
             )
         )
     s.blocks.append(

@@ -239,5 +239,13 @@ def run_scenario(
     if plot_dir is not None:
         from sfc_verify.simulation.plots import plot_result
 
-        res.plots = [str(p) for p in plot_result(res, plot_dir)]
+        res.plots = [
+            str(p)
+            for p in plot_result(
+                res,
+                plot_dir,
+                effort=setup.experiment.plant.effort_limit,
+                names=[j.name for j in setup.robot.joints],
+            )
+        ]
     return res
