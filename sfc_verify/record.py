@@ -317,3 +317,7 @@ class Verification:
     sfc: SFCSpec
     constants: RobotConstants
     simulation: SimulationResult | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON record (schema ``sfc-verify/report/1``)."""
+        return self.record.to_dict()

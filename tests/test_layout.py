@@ -96,6 +96,8 @@ FORBIDDEN = {
     "scenario": ["pipeline", "record", "report", "commands", "cli", "stability", "bounds"],
     "record": ["pipeline", "report", "commands", "cli"],
     "pipeline": ["report", "commands", "cli"],
+    # the Python API: the pipeline's entry points for programs (the CLI's commands are not used)
+    "api": ["commands", "cli"],
     # the figure-grid helper knows no stage either
     "panels": [
         "scenario",

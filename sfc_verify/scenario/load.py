@@ -212,6 +212,21 @@ def scenario_from_table(
     )
 
 
+def scenario_from_text(
+    text: str,
+    source: Path,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
+) -> LoadedScenario:
+    """Parse a scenario given as TOML text; ``source`` names it in messages and its folder is the
+    base of relative paths (the URDF, a samples file)."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, "", f"malformed TOML ({exc})") from None
+    return scenario_from_table(raw, source, lock, tip)
+
+
 def load_scenario(
     scenario: str | Path | LoadedScenario | None = None,
     lock: Mapping[str, float] | None = None,
