@@ -348,6 +348,8 @@ def maximize_abs_family(
     bounded by :func:`maximize_batch` until its upper bound is within ``rel_tol`` of the shared
     lower bound (most entries are discarded at the root box)."""
     t0 = time.perf_counter()
+    if not polys:  # every entry is identically 0 (e.g. g(q) = 0 for an arm moving horizontally)
+        return BnBResult(lower=0.0, upper=0.0, witness={}, boxes=0, converged=True)
     rng = np.random.default_rng(seed)
     objs = []
     for p in polys:
