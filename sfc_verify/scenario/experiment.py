@@ -137,10 +137,13 @@ def parse_plant(
     effort = np.asarray(urdf_effort, dtype=float)
     saturation = boolean(table.get("saturation", True), source, f"{w}.saturation")
     if saturation and not np.all(np.isfinite(effort)):
+        missing = ", ".join(str(i + 1) for i in np.nonzero(~np.isfinite(effort))[0])
         raise InputError(
             source,
             f"{w}.saturation",
-            "saturation is on but the URDF has no effort limit on a joint",
+            f"saturation is on (the default) but joint(s) {missing} have no effort limit (none, or "
+            "the placeholder 0, in the URDF): give [robot.joints.NAME] effort_N_m, or set "
+            "plant.saturation = false",
         )
     return PlantSpec(
         coulomb_positive=diag(
