@@ -119,16 +119,14 @@ def verify(
         schema=SCHEMA,
         generated_at=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         scenario=scenario_info(sc),
-        arm=ArmInfo.from_summary(sc.robot.summary(), display_path(sc.urdf)),
+        arm=ArmInfo.from_summary(_displayed(sc.robot.summary()), display_path(sc.urdf)),
         sfc=SFCRecord(guidelines.sectorial, guidelines, sfc_consts),
         constants=constants,
         condition_inputs=inputs,
         conditions=conds,
         gamma_set={v: feasible_gamma(inputs[v]) for v in VARIANTS},
         verdict=overall_verdict(conds, guidelines.sectorial),
-        warnings=[
-            WarningInfo(**w.to_dict()) for w in unique(sc.warnings + whatif_warnings(sc, what))
-        ],
+        warnings=[_warning_info(w) for w in unique(sc.warnings + whatif_warnings(sc, what))],
         robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),
         whatif=what,
         delta_condition=None if sim is None else delta_condition(sc, sim.k_omega),
@@ -172,6 +170,23 @@ def what_if(
         whatif.fuzzy_gain_tradeoff(q, residual),
     ]
     return WhatIfRecord("tight", items)
+
+
+def _displayed_source(source: str) -> str:
+    """A file named as ``bundled:NAME`` when it is a bundled one (records must not depend on the
+    install location); other sources (``--lock``, ``what-if``) as they are."""
+    return display_path(source) if Path(source).is_file() else source
+
+
+def _warning_info(w: InputWarning) -> WarningInfo:
+    d = w.to_dict()
+    return WarningInfo(**dict(d, source=_displayed_source(d["source"])))
+
+
+def _displayed(summary: dict) -> dict:
+    """The model summary with its warnings' sources displayed as in the record."""
+    warnings = [dict(w, source=_displayed_source(w["source"])) for w in summary["warnings"]]
+    return dict(summary, warnings=warnings)
 
 
 def whatif_warnings(sc: LoadedScenario, what: WhatIfRecord) -> tuple[InputWarning, ...]:

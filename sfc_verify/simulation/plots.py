@@ -52,7 +52,7 @@ def plot_result(
             ax.grid(alpha=0.3)
             ax.set_xlabel("t (s)", fontsize=7)
             ax.set_ylabel(unit, fontsize=7)
-        axes[0].legend(fontsize=7)
+        axes[0].legend(fontsize=7, loc="upper right")
         fig.tight_layout()
         p = out / f"sim_{kind}.png"
         fig.savefig(p, dpi=110)

@@ -339,11 +339,5 @@ def test_plots_written(setup, tmp_path):
     sim = _sim(setup, horizon_s=0.2, steady_from_s=0.1, jit="off")
     res = run_scenario(setup=setup, sim=sim, plot_dir=tmp_path, sensitivity_runs=0)
     names = sorted(Path(p).name for p in res.plots)
-    assert names == [
-        "sim_error_joint1.png",
-        "sim_error_joint2.png",
-        "sim_torque_joint1.png",
-        "sim_torque_joint2.png",
-        "sim_weight_norms.png",
-    ]
+    assert names == ["sim_error.png", "sim_torque.png", "sim_weight_norms.png"]  # joints as panels
     assert all(Path(p).stat().st_size > 5000 for p in res.plots)
