@@ -1,12 +1,14 @@
 """Starting values of a scenario for an arm nobody has tuned yet (``sfc-verify init``).
 
-Everything is derived from the arm itself — its limits, its inertia and gravity torques at seeded
-random configurations inside the position limits — with simple, stated rules; the scenario written
-from it comments every value with its rule. These are a starting point for the engineer, not a
+Everything is derived from the arm itself — its limits, its inertia along the trajectory and its
+gravity torques at seeded random configurations inside the position limits — with simple, stated
+rules; the scenario written from it comments every value with its rule. These are a starting point
+for the engineer, not a
 design: the checks (``sfc-verify check``) say whether the conditions hold with them.
 
 Rules (per joint i; r_i = half the position range, or pi/2 without position limits; v_i = the
-velocity limit, or 2 rad/s without one; M_i = the median of M_ii(q); G_i = max_q |g_i(q)|; sampled):
+velocity limit, or 2 rad/s without one; M_i = the median along q_d of 1 / (M^-1(q))_ii, the inertia
+joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
 
 - trajectory: centred in the position range, spanning at most 40 % of it (at most 0.9 rad), slowed
   down until its certified peak speed is at most 60 % of v_i (``--trajectory`` paper | fourier |
@@ -23,15 +25,15 @@ velocity limit, or 2 rad/s without one; M_i = the median of M_ii(q); G_i = max_q
 - SFC+ANN: the paper's L = 20, gamma = 0.4 1/s, R = 2.6, F = 2.2; Delta_i = 0.005 Y2 (the paper's
   0.69 N m on a 150 N m joint);
 - step: the largest of 1, 2, 2.5, 5 x 10^k s at most 0.5 / |lambda|_max, lambda the eigenvalues of
-  the linearised closed loop [[0, I], [-M^-1 K_e, -M^-1 (K_de + F_v)]] over the sampled q, with K_e,
-  K_de the larger of the PD gains and the SFC slopes at the origin (Y1 / P1 in each input); at most
-  1 ms.
+  the linearised closed loop [[0, I], [-M^-1 K_e, -M^-1 (K_de + F_v)]] at q0 and along q_d, with
+  K_e, K_de the larger of the PD gains and the SFC slopes at the origin (Y1 / P1 in each input); at
+  most 1 ms.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -44,7 +46,8 @@ from sfc_verify.trajectory import (
 )
 
 KINDS = ("paper", "fourier", "quintic", "samples")
-SAMPLES = 400  #: configurations sampled for M(q), g(q) (seeded)
+SAMPLES = 400  #: configurations sampled for g(q) over the position range (seeded)
+LOOP_SAMPLES = 100  #: configurations along the trajectory for the inertia and the step
 PD_BANDWIDTH = 10.0  #: rad/s
 SFC_BANDWIDTH = 20.0  #: rad/s
 DESIGN_ACCELERATION = 20.0  #: rad/s^2, the acceleration the SFC outputs are sized for
@@ -65,7 +68,7 @@ class ArmScales:
     velocity: np.ndarray  #: rad/s used (the limit, or DEFAULT_SPEED)
     velocity_given: np.ndarray
     effort: np.ndarray  #: N m, inf when not given
-    inertia: np.ndarray  #: M_i = the median of M_ii(q) over the samples (kg m^2)
+    inertia: np.ndarray  #: M_i (kg m^2), see the module docstring
     gravity: np.ndarray  #: G_i = max_q |g_i(q)| (N m), sampled
     M_samples: np.ndarray = field(repr=False)  #: (SAMPLES + 1, n, n)
 
@@ -174,6 +177,25 @@ def _trajectory(kind: str, sc: ArmScales) -> tuple[Any, float, np.ndarray | None
     return traj, duration, samples
 
 
+def configurations_along(traj: Any, q0: np.ndarray, count: int = LOOP_SAMPLES) -> np.ndarray:
+    """q0 and q_d(t) at ``count`` times spread over the trajectory's sample window (rad)."""
+    t = np.linspace(0.0, traj.sample_window_s(), count)
+    return np.vstack([q0, traj(t)[0].T])
+
+
+def fastest_rate(robot: Any, kp: np.ndarray, kv: np.ndarray, configurations: np.ndarray) -> float:
+    """|lambda|_max (1/s) of the closed loop linearised at rest, [[0, I], [-M^-1 K_p, -M^-1 (K_v +
+    F_v)]], over the given configurations."""
+    n = robot.n
+    K, D = np.diag(kp), np.diag(kv + robot.viscous)
+    lam = 0.0
+    for q in configurations:
+        Mi = np.linalg.inv(robot.M(q))
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ D]])
+        lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(A)))))
+    return lam
+
+
 def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
     """The starting values for ``robot`` (a RobotModel) with a trajectory of ``kind``."""
     if kind not in KINDS:
@@ -187,6 +209,11 @@ def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
     centre = 0.5 * (sc.lower + sc.upper)
     towards = np.where(qd0 >= centre, -1.0, 1.0)  # start on the side of the middle
     q0 = qd0 + towards * e0
+    # the configurations the arm visits: q0 and q_d(t); the inertia each joint feels there with
+    # the other joints free, 1 / (M^-1)_ii (smaller than M_ii when the joints are coupled)
+    along = configurations_along(traj, q0)
+    eff = np.array([1.0 / np.diag(np.linalg.inv(robot.M(q))) for q in along])
+    sc = replace(sc, inertia=np.median(eff, axis=0))
     viscous = np.array([j.damping for j in robot.joints])
     coulomb = np.array([j.friction for j in robot.joints])
     # torque the joint needs: gravity, the design acceleration, friction at the velocity scale
@@ -205,11 +232,7 @@ def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
     delta = 0.005 * Y2
     Ke = np.maximum(kp, Y1 / err[:, 1])
     Kde = np.maximum(kv, Y1 / rate[:, 1]) + viscous
-    lam = 0.0
-    for M in sc.M_samples[:: max(1, len(sc.M_samples) // 50)]:
-        Mi = np.linalg.inv(M)
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ np.diag(Ke), -Mi @ np.diag(Kde)]])
-        lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(A)))))
+    lam = fastest_rate(robot, Ke, Kde - viscous, along)
     step = min(MAX_STEP_S, _nice_step(0.5 / lam))
     horizon = max(10.0, math.ceil(duration + 5.0))
     notes = {

@@ -8,8 +8,8 @@
 - ``simulation.trivial``: zero initial error with the plant equal to the model (PD+FF and SFC+FF
   then track exactly from t = 0);
 - ``simulation.step-too-large``: the step is above 1 / |lambda|_max of the closed loop linearised
-  at rest (PD gains and SFC slopes on M(q) at sampled q): explicit Runge-Kutta steps lose accuracy
-  there and diverge beyond about 2.8 / |lambda|_max.
+  at rest (PD gains and SFC slopes on M(q) at q0 and along q_d): explicit Runge-Kutta steps lose
+  accuracy there and diverge beyond about 2.8 / |lambda|_max.
 
 Plus the arm's own warnings (:attr:`RobotModel.warnings`, from the URDF intake). Sections absent
 from the scenario are not checked.
@@ -25,11 +25,10 @@ import numpy as np
 from sfc_verify.errors import InputError
 from sfc_verify.fuzzy.evaluate import phi
 from sfc_verify.fuzzy.spec import SFCJoint
+from sfc_verify.scenario.starter import configurations_along, fastest_rate
 from sfc_verify.trajectory.limits import check_limits
 from sfc_verify.warn import InputWarning, unique
 
-#: Configurations at which the linearised closed loop is evaluated (seeded).
-LOOP_SAMPLES = 50
 #: A step above STEP_FACTOR / |lambda|_max is "too large".
 STEP_FACTOR = 1.0
 
@@ -160,23 +159,6 @@ def _slopes(joint: SFCJoint) -> tuple[float, float]:
     return out[0], out[1]
 
 
-def fastest_rate(robot: Any, kp: np.ndarray, kv: np.ndarray, seed: int = 0) -> float:
-    """|lambda|_max of [[0, I], [-M^-1 K_p, -M^-1 (K_v + F_v)]] over q = 0 and seeded random q
-    inside the position limits (1/s)."""
-    n = robot.n
-    lo = np.array([-math.pi if j.lower is None else j.lower for j in robot.joints])
-    hi = np.array([math.pi if j.upper is None else j.upper for j in robot.joints])
-    rng = np.random.default_rng(seed)
-    qs = np.vstack([np.clip(np.zeros(n), lo, hi), rng.uniform(lo, hi, (LOOP_SAMPLES, n))])
-    K, D = np.diag(kp), np.diag(kv + robot.viscous)
-    lam = 0.0
-    for q in qs:
-        Mi = np.linalg.inv(robot.M(q))
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ D]])
-        lam = max(lam, float(np.max(np.abs(np.linalg.eigvals(A)))))
-    return lam
-
-
 def simulation_warnings(sc: Any) -> list[InputWarning]:
     """A trivial simulation; a step too large for the closed loop."""
     robot, sim = sc.robot, sc.simulation
@@ -204,7 +186,7 @@ def simulation_warnings(sc: Any) -> list[InputWarning]:
             kp[i], kv[i] = max(kp[i], ke), max(kv[i], kde)
     except InputError:
         pass  # no [sfc]: the PD gains alone
-    lam = fastest_rate(robot, kp, kv)
+    lam = fastest_rate(robot, kp, kv, configurations_along(sc.trajectory, sim.q0))
     if lam > 0 and sim.step_s * lam > STEP_FACTOR:
         out.append(
             InputWarning.of(
