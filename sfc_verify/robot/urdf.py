@@ -143,8 +143,8 @@ def load_urdf(
             raise InputError(
                 source,
                 "",
-                f"{source.stat().st_size} bytes exceeds the largest URDF accepted "
-                f"({MAX_URDF_BYTES} bytes)",
+                f"{source.stat().st_size} bytes exceeds the limit of {MAX_URDF_BYTES} bytes for "
+                "a URDF",
             )
         data = source.read_bytes()
     except OSError as exc:

@@ -123,7 +123,7 @@ def parse_xml(source: Path, data: bytes) -> ET.Element:
         raise InputError(
             source,
             "",
-            f"{len(data)} bytes exceeds the largest URDF accepted ({MAX_URDF_BYTES} bytes)",
+            f"{len(data)} bytes exceeds the limit of {MAX_URDF_BYTES} bytes for a URDF",
         )
     parser: ET.XMLPullParser = ET.XMLPullParser(events=("start", "end"))
     depth, root = 0, None
@@ -139,7 +139,8 @@ def parse_xml(source: Path, data: bytes) -> ET.Element:
                 raise InputError(
                     source,
                     f"<{el.tag}>",
-                    f"elements nested more than {MAX_XML_DEPTH} deep (no URDF needs that many)",
+                    f"elements nested more than {MAX_XML_DEPTH} deep, the limit (no URDF needs "
+                    "that many)",
                 )
     except ET.ParseError as exc:
         raise InputError(
@@ -209,7 +210,8 @@ def read_document(source: Path, root: ET.Element, found: Findings) -> UrdfDocume
             raise InputError(
                 source,
                 "<robot>",
-                f"{len(els)} {what} exceed the largest arm accepted ({limit} {what})",
+                f"{len(els)} {what} exceed the limit of {limit} {what} (Pinocchio's URDF parser "
+                "recurses once per link and overflows the stack on long chains)",
             )
     links: dict[str, LinkRecord] = {}
     for el in link_els:

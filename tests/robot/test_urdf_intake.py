@@ -417,7 +417,7 @@ def test_5000_massless_fixed_links_are_refused_before_pinocchio_sees_them(tmp_pa
         timeout=120,
     )
     assert proc.returncode == 2, proc.stderr[-500:]
-    assert f"5003 links exceed the largest arm accepted ({MAX_LINKS} links)" in proc.stderr
+    assert f"5003 links exceed the limit of {MAX_LINKS} links" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
@@ -444,5 +444,5 @@ def test_oversized_file_is_refused_before_parsing(tmp_path, monkeypatch):
     from sfc_verify.robot import urdf as urdf_module
 
     monkeypatch.setattr(urdf_module, "MAX_URDF_BYTES", 100)
-    with pytest.raises(InputError, match="exceeds the largest URDF accepted"):
+    with pytest.raises(InputError, match="exceeds the limit of 100 bytes"):
         load_urdf(write(tmp_path, *ARM))
