@@ -242,17 +242,16 @@ def fuzzy_guidelines(rec: Record, figures: dict[str, str]) -> Section:
 def fuzzy_constants(rec: Record) -> Section:
     s = Section("Fuzzy controller: constants")
     joints = rec.sfc.constants.joints
-    rows = []
     names = ["rho", "zeta_sector", "zeta_origin", "alpha", "alpha_eq23", "varphi", "delta", "beta"]
-    for name in names:
-        cs = [getattr(j, name) for j in joints]
-        rows.append([name] + [num(c.value) for c in cs] + [cs[0].unit, cs[0].method])
+    first = joints[0]
+    # one row per joint, one column per constant: the table's width does not grow with the arm
     s.blocks.append(
         Table(
-            ["constant"] + [f"joint {j.joint + 1}" for j in joints] + ["unit", "method"],
-            rows,
+            ["joint"] + [f"{name} ({getattr(first, name).unit})" for name in names],
+            [[str(j.joint + 1)] + [num(getattr(j, name).value) for name in names] for j in joints],
             "Computed from the controller itself (exact per partition cell); alpha_eq23 is the "
-            "paper's formula",
+            "paper's formula. Methods: "
+            + "; ".join(f"{name} {getattr(first, name).method}" for name in names),
         )
     )
     for j in joints:
@@ -498,26 +497,32 @@ def simulation(rec: Record, figures: dict[str, str]) -> Section:
                 f" In parentheses: the range over {sp.runs} runs with {sp.perturbation} "
                 "(a sensitive closed loop: quote the range, not the single run)."
             )
-        rows.append(
-            [name]
-            + total
-            + steady
-            + [
-                _joined(m.max_abs_tau_N_m, 4),
-                _joined(m.saturation_time_s, 3),
-                "yes" if m.convergence.converged else "no",
-            ]
-        )
-    n = rec.arm.dof
+        for i in range(len(total)):  # one row per controller and joint: fits any number of joints
+            rows.append(
+                [
+                    name if i == 0 else "",
+                    str(i + 1),
+                    total[i],
+                    steady[i],
+                    num(m.max_abs_tau_N_m[i], 4),
+                    num(m.saturation_time_s[i], 3),
+                    ("yes" if m.convergence.converged else "no") if i == 0 else "",
+                ]
+            )
     s.blocks.append(
         Table(
-            ["controller"]
-            + [f"RMS q~{i + 1} total (deg)" for i in range(n)]
-            + [f"RMS q~{i + 1} steady (deg)" for i in range(n)]
-            + ["max |tau| (N m)", "saturated (s)", "in band"],
+            [
+                "controller",
+                "joint",
+                "RMS total (deg)",
+                "RMS steady (deg)",
+                "max |tau| (N m)",
+                "saturated (s)",
+                "in band",
+            ],
             rows,
-            "RMS of the tracking error over the whole run and the steady-state window."
-            + spread_note,
+            "RMS of the tracking error over the whole run and the steady-state window; 'in band': "
+            "every joint ends in its convergence band." + spread_note,
         )
     )
     crow = []
