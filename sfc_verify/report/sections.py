@@ -225,15 +225,27 @@ def trajectory_table(tr: AnyResolvedTrajectory, n: int) -> Table:
 
 
 def fuzzy_guidelines(rec: Record, figures: dict[str, str]) -> Section:
+    """One table for every joint: per guideline, the joints that pass and those that fail, with the
+    reason (of each failing joint, else the first joint's)."""
     s = Section("Fuzzy controller: design guidelines")
-    for j in rec.sfc.guidelines.joints:
-        s.blocks.append(
-            Table(
-                ["guideline", "result", "reason"],
-                [[c.name, "pass" if c.passed else "FAIL", c.reason] for c in j.checks],
-                f"Joint {j.joint + 1}: {'sectorial' if j.passed else 'NOT sectorial'}",
-            )
-        )
+    joints = rec.sfc.guidelines.joints
+    rows = []
+    for k, check in enumerate(joints[0].checks):
+        by_joint = [(j.joint + 1, j.checks[k]) for j in joints]
+        failing = [(i, c) for i, c in by_joint if not c.passed]
+        passing = [str(i) for i, c in by_joint if c.passed]
+        result = ("pass: " + ", ".join(passing)) if passing else ""
+        if failing:
+            result += ("; " if result else "") + "FAIL: " + ", ".join(str(i) for i, _ in failing)
+        reason = "; ".join(f"joint {i}: {c.reason}" for i, c in failing) or check.reason
+        rows.append([check.name, result, reason])
+    sectorial = [str(j.joint + 1) for j in joints if j.passed]
+    caption = (
+        "Every joint's controller is sectorial"
+        if len(sectorial) == len(joints)
+        else f"Sectorial: joint(s) {', '.join(sectorial) or 'none'}; the others are NOT"
+    )
+    s.blocks.append(Table(["guideline", "joints", "reason"], rows, caption))
     if "surfaces" in figures:
         s.blocks.append(Figure(figures["surfaces"], "SFC control surfaces"))
     return s

@@ -40,7 +40,9 @@ def plot_result(
         ("error", "deg", "Position error q~"),
         ("torque", "N m", "Applied torque tau"),
     ):
-        fig, axes = joint_grid(n, f"{title} ({unit}) of {', '.join(LABELS[c] for c in runs)}")
+        fig, axes = joint_grid(
+            n, f"{title} ({unit}) of {', '.join(LABELS[c] for c in runs)}", sharex=False
+        )
         for i, ax in enumerate(axes):
             for name, r in runs.items():
                 y = np.degrees(r.e[i]) if kind == "error" else r.tau[i]
