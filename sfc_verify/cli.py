@@ -12,6 +12,7 @@ Sub-commands (``sfc-verify COMMAND --help`` explains each):
   bounds     the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, k_h1, k_h2, ...), certified
   simulate   closed-loop simulation of PD+FF, SFC+FF and SFC+ANN: RMS errors, torques, convergence
   sweep      parameter study (grid, Monte Carlo) of the simulation on a Dask cluster
+  init       a complete, commented starting scenario for a URDF arm (--lock, --tip, --trajectory)
 
 Exit codes: 0 success (for ``check``: proven); 1 ``check``: the verdict is fails or unproven,
 ``sfc``: analysed with --allow-non-sectorial although a guideline fails; 2 bad input (named with its
@@ -35,7 +36,7 @@ from sfc_verify.errors import InputError, one_line
 
 #: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
 #: ``register`` sets ``func`` (args -> exit code) on its parser.
-COMMANDS = ["check", "report", "model", "sfc", "bounds", "simulate", "sweep"]
+COMMANDS = ["check", "report", "model", "sfc", "bounds", "simulate", "sweep", "init"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -140,7 +141,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             try:
                 return int(args.func(args))
             except InputError as exc:
-                print(f"sfc-verify: error: {exc}", file=sys.stderr)
+                for error in getattr(exc, "errors", (exc,)):
+                    print(f"sfc-verify: error: {error}", file=sys.stderr)
                 return 2
     except Terminated:
         print("sfc-verify: terminated", file=sys.stderr)

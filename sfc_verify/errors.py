@@ -10,6 +10,7 @@ can be raised.
 from __future__ import annotations
 
 import unicodedata
+from collections.abc import Sequence
 from pathlib import Path
 
 #: Unicode categories escaped in messages: controls (Cc), format characters such as the bidi
@@ -82,3 +83,23 @@ class LimitError(InputError):
         self.hint = hint
         text = f"{problem}; limit: {limit}" + (f" ({hint})" if hint else "")
         super().__init__(source, element, text)
+
+
+class InputErrors(InputError):
+    """Several problems of one input, reported together (each an :class:`InputError`).
+
+    ``str()`` is the first problem followed by how many more there are; ``errors`` holds all of
+    them, and the CLI prints each as its own ``sfc-verify: error:`` line.
+    """
+
+    def __init__(self, errors: Sequence[InputError]) -> None:
+        if not errors:
+            raise ValueError("InputErrors needs at least one error")
+        self.errors = tuple(errors)
+        first = self.errors[0]
+        more = len(self.errors) - 1
+        super().__init__(
+            first.source,
+            first.element,
+            first.problem + (f" (and {more} more problem{'s' * (more > 1)})" if more else ""),
+        )

@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import platform
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from datetime import datetime, timezone
 from importlib import metadata
@@ -24,6 +24,7 @@ from sfc_verify.bounds.robot_constants import RobotConstants, robot_constants
 from sfc_verify.fuzzy.constants import SpecConstants, spec_constants
 from sfc_verify.fuzzy.guidelines import require_sectorial
 from sfc_verify.record import (
+    RESOLVED_TRAJECTORIES,
     SCHEMA,
     VARIANTS,
     ArmInfo,
@@ -37,11 +38,11 @@ from sfc_verify.record import (
     Reproducibility,
     Resolved,
     ResolvedSFCJoint,
-    ResolvedTrajectory,
     ScenarioInfo,
     SFCNNRecord,
     SFCRecord,
     Verification,
+    WarningInfo,
     WhatIfRecord,
 )
 from sfc_verify.resources import display_path
@@ -58,6 +59,7 @@ from sfc_verify.stability.conditions import (
 )
 from sfc_verify.stability.conditions import overall_verdict as _overall
 from sfc_verify.stability.inputs import attained_inputs, condition_inputs, robust_failures
+from sfc_verify.warn import InputWarning, unique
 
 #: Distributions whose versions the record lists (volatile: ignored when records are compared).
 VERSIONED = (
@@ -109,6 +111,8 @@ def verify(
     workers: int | None = None,
     scheduler: str | None = None,
     max_boxes: int | None = None,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
 ) -> Verification:
     """Run the pipeline on a scenario (a path, a bundled name, a loaded scenario; ``None``: the
     bundled default).
@@ -119,9 +123,10 @@ def verify(
         simulate: override ``[analysis].simulate``.
         progress: optional callable(str) told about each stage (and about the bounds' searches).
         workers, scheduler, max_boxes: override ``[analysis].workers / scheduler / max_boxes``.
+        lock, tip: select the arm over the scenario's ``[robot]`` (as ``--lock``/``--tip``).
     """
     say = progress or (lambda _msg: None)
-    sc = load_scenario(scenario)
+    sc = load_scenario(scenario, lock, tip)
     guidelines = require_sectorial(sc.sfc, allow=allow_non_sectorial)
     gamma = sc.experiment.controllers.sfc_nn.gamma
     say("SFC constants")
@@ -150,7 +155,7 @@ def verify(
         schema=SCHEMA,
         generated_at=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         scenario=scenario_info(sc),
-        arm=ArmInfo.from_summary(sc.robot.summary(), display_path(sc.urdf)),
+        arm=ArmInfo.from_summary(_displayed(sc.robot.summary()), display_path(sc.urdf)),
         sfc=SFCRecord(guidelines.sectorial, guidelines, sfc_consts),
         constants=constants,
         condition_inputs=inputs,
@@ -164,6 +169,7 @@ def verify(
                 constants, sc.analysis.max_boxes if max_boxes is None else max_boxes
             ),
         ),
+        warnings=[_warning_info(w) for w in unique(sc.warnings + whatif_warnings(sc, what))],
         robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),
         whatif=what,
         delta_condition=None if sim is None else delta_condition(sc, sim.k_omega),
@@ -234,6 +240,57 @@ def what_if(
     return WhatIfRecord("tight", items)
 
 
+def _displayed_source(source: str) -> str:
+    """A file named as ``bundled:NAME`` when it is a bundled one (records must not depend on the
+    install location); other sources (``--lock``, ``what-if``) as they are."""
+    return display_path(source) if Path(source).is_file() else source
+
+
+def _warning_info(w: InputWarning) -> WarningInfo:
+    d = w.to_dict()
+    return WarningInfo(**dict(d, source=_displayed_source(d["source"])))
+
+
+def _displayed(summary: dict) -> dict:
+    """The model summary with its warnings' sources displayed as in the record."""
+    warnings = [dict(w, source=_displayed_source(w["source"])) for w in summary["warnings"]]
+    return dict(summary, warnings=warnings)
+
+
+def whatif_warnings(sc: LoadedScenario, what: WhatIfRecord) -> tuple[InputWarning, ...]:
+    """What-if answers that would need more torque than the joints have: the SFC output scale s
+    (one factor at a time, and the smallest of the two-factor table) times each joint's largest
+    output."""
+    peaks = [max(abs(v) for _, v in j.outputs) for j in sc.sfc.joints]
+    effort = [j.effort for j in sc.robot.joints]
+    scales: list[tuple[float, str, str]] = []
+    for w in what.items:
+        if w.id == "fuzzy_gain" and w.finite_value is not None:
+            scales.append((w.finite_value, "fuzzy_gain", "the SFC output scale it asks for"))
+    rows = what.tradeoff_rows() or []
+    table = [r.s for r in rows if r.s is not None and np.isfinite(r.s)]
+    if table:
+        scales.append((min(table), "tradeoff", "the smallest SFC output scale of the table"))
+    out = []
+    for s, element, label in scales:
+        over = [
+            f"'{sc.robot.joints[i].name}' ({s * p:.4g} > {e:.4g} N m)"
+            for i, (p, e) in enumerate(zip(peaks, effort, strict=True))
+            if np.isfinite(e) and s * p > e
+        ]
+        if over:
+            out.append(
+                InputWarning.of(
+                    "what-if",
+                    element,
+                    f"{label}, s = {s:.4g}, needs torques above the limits of joint(s) "
+                    + ", ".join(over),
+                    "whatif.above-effort",
+                )
+            )
+    return tuple(out)
+
+
 def delta_condition(sc: LoadedScenario, k_om: KOmega | None) -> DeltaCondition | None:
     """lambda_min{Delta} against the empirical k_omega of the simulation (an estimate, never a
     bound)."""
@@ -261,15 +318,7 @@ def scenario_info(sc: LoadedScenario) -> ScenarioInfo:
     tr, c, plant = sc.trajectory, sc.controllers, sc.plant
     resolved = Resolved(
         urdf=display_path(sc.urdf),
-        trajectory=ResolvedTrajectory(
-            kind=tr.kind,
-            a_rad=tr.a.tolist(),
-            b_rad=tr.b.tolist(),
-            c_rad=tr.c.tolist(),
-            d_per_s3=tr.d.tolist(),
-            w_rad_s=tr.w.tolist(),
-            slow_down=tr.slow_down,
-        ),
+        trajectory=RESOLVED_TRAJECTORIES[tr.kind](**tr.to_dict()),
         sfc=[
             ResolvedSFCJoint(None, None, None)
             if j.partition is None

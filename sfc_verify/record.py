@@ -36,6 +36,8 @@ VARIANTS = ("book", "tight")
 
 @dataclass(frozen=True)
 class ResolvedTrajectory(JsonRecord):
+    """``kind = "paper"``."""
+
     kind: str
     a_rad: list[float]
     b_rad: list[float]
@@ -43,6 +45,50 @@ class ResolvedTrajectory(JsonRecord):
     d_per_s3: list[float]
     w_rad_s: list[float]
     slow_down: float
+
+
+@dataclass(frozen=True)
+class ResolvedFourier(JsonRecord):
+    """``kind = "fourier"``: q0 + sum_k a_k sin(k w t) + b_k cos(k w t) per joint."""
+
+    kind: str
+    q0_rad: list[float]
+    a_rad: list[list[float]]
+    b_rad: list[list[float]]
+    w_rad_s: float
+    slow_down: float
+
+
+@dataclass(frozen=True)
+class ResolvedQuintic(JsonRecord):
+    """``kind = "quintic"``: rest-to-rest quintics through the waypoints."""
+
+    kind: str
+    times_s: list[float]
+    waypoints_rad: list[list[float]]
+    slow_down: float
+
+
+@dataclass(frozen=True)
+class ResolvedSamples(JsonRecord):
+    """``kind = "samples"``: a spline through the samples of a CSV file."""
+
+    kind: str
+    file: str
+    samples: int
+    t_range_s: list[float]
+    interpolation: str
+    samples_sha256: str
+    slow_down: float
+
+
+AnyResolvedTrajectory = ResolvedTrajectory | ResolvedFourier | ResolvedQuintic | ResolvedSamples
+RESOLVED_TRAJECTORIES: dict[str, type] = {
+    "paper": ResolvedTrajectory,
+    "fourier": ResolvedFourier,
+    "quintic": ResolvedQuintic,
+    "samples": ResolvedSamples,
+}
 
 
 @dataclass(frozen=True)
@@ -86,7 +132,7 @@ class FrictionRecord(JsonRecord):
 @dataclass(frozen=True)
 class Resolved(JsonRecord):
     urdf: str
-    trajectory: ResolvedTrajectory
+    trajectory: AnyResolvedTrajectory
     sfc: list[ResolvedSFCJoint]
     gains: GainsRecord
     friction: FrictionRecord
@@ -105,10 +151,30 @@ class ScenarioInfo(JsonRecord):
 
 
 @dataclass(frozen=True)
+class LockedJointInfo(JsonRecord):
+    name: str
+    type: str
+    value: float  #: rad, or m for a prismatic joint
+    unit: str
+    reason: str  #: "lock" (asked for) or "tip" (off the chain to the tip)
+
+
+@dataclass(frozen=True)
+class WarningInfo(JsonRecord):
+    """One warning (:class:`sfc_verify.warn.InputWarning`)."""
+
+    code: str
+    source: str
+    element: str
+    message: str
+
+
+@dataclass(frozen=True)
 class JointInfo(JsonRecord):
     name: str
     type: str
-    moved_mass_kg: float
+    body_mass_kg: float  #: the joint's body: its child link and what is fixed or locked to it
+    moved_mass_kg: float  #: everything the joint moves: its body and every body beyond it
     viscous_N_m_s_per_rad: float
     coulomb_N_m: float
     effort_limit_N_m: float | str  #: "inf" when the URDF gives none
@@ -124,10 +190,13 @@ class ArmInfo(JsonRecord):
     robot: str
     dof: int
     gravity_m_s2: list[float]
+    tip: str | None  #: the link that ends the arm (``tip``), or None
+    locked: list[LockedJointInfo]  #: joints held at a value and removed from q
     joints: list[JointInfo]
     q_rad: list[float]
     M_kg_m2: list[list[float]]
     g_N_m: list[float]
+    warnings: list[WarningInfo]  #: what the URDF intake found legal but suspicious
 
     @classmethod
     def from_summary(cls, summary: dict[str, Any], urdf: str) -> ArmInfo:
@@ -135,6 +204,8 @@ class ArmInfo(JsonRecord):
         purpose: the record's type must follow)."""
         d = dict(summary, urdf=urdf)
         d["joints"] = [JointInfo(**j) for j in summary["joints"]]
+        d["locked"] = [LockedJointInfo(**j) for j in summary["locked"]]
+        d["warnings"] = [WarningInfo(**w) for w in summary["warnings"]]
         return cls(**d)
 
 
@@ -216,6 +287,9 @@ class Record(JsonRecord):
     conditions: dict[str, list[Condition]]
     gamma_set: dict[str, GammaSet]
     verdict: Verdict
+    #: what is legal but suspicious (the arm, the trajectory, the SFC, the plant, the simulation
+    #: settings, the what-if answers): :mod:`sfc_verify.warn`
+    warnings: list[WarningInfo]
     robust_failures: RobustFailures
     whatif: WhatIfRecord
     delta_condition: DeltaCondition | None
@@ -243,3 +317,7 @@ class Verification:
     sfc: SFCSpec
     constants: RobotConstants
     simulation: SimulationResult | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON record (schema ``sfc-verify/report/1``)."""
+        return self.record.to_dict()

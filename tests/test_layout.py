@@ -111,6 +111,23 @@ FORBIDDEN = {
     "scenario": ["pipeline", "record", "report", "commands", "cli", "stability", "bounds"],
     "record": ["pipeline", "report", "commands", "cli"],
     "pipeline": ["report", "commands", "cli"],
+    # the Python API: the pipeline's entry points for programs (the CLI's commands are not used)
+    "api": ["commands", "cli"],
+    # the figure-grid helper knows no stage either
+    "panels": [
+        "scenario",
+        "pipeline",
+        "record",
+        "report",
+        "commands",
+        "cli",
+        "simulation",
+        "stability",
+        "fuzzy",
+        "bounds",
+        "robot",
+        "trajectory",
+    ],
     # the execution helper knows no stage
     "parallel": [
         "scenario",
@@ -195,7 +212,7 @@ def test_no_private_name_crosses_modules(module):
 
 def test_the_rules_cover_every_stage():
     stages = {_stage(m) for m in MODULES if "." in m}
-    top = {"errors", "jsonout", "resources", "outdir", "cli", "__main__", ""}
+    top = {"errors", "warn", "jsonout", "resources", "outdir", "cli", "__main__", ""}
     assert stages - set(FORBIDDEN) - top - {"commands"} == set(), stages
 
 

@@ -8,10 +8,13 @@ import math
 
 from sfc_verify import jsonout
 from sfc_verify.commands.common import (
+    add_arm_selection,
     add_scenario,
     add_work_options,
+    arm_selection,
     check_work_options,
     progress_printer,
+    report_warnings,
 )
 from sfc_verify.errors import InputError
 from sfc_verify.resources import resolve_urdf
@@ -19,6 +22,7 @@ from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.analysis import AnalysisSpec
 from sfc_verify.scenario.load import load_scenario
 from sfc_verify.trajectory import paper_trajectory
+from sfc_verify.trajectory.base import Trajectory
 
 HELP = (
     "bound the robot constants (lambda{M}, k_M, k_C1, k_C2, k_g, sup||g||, ||dq_d||_M, k_h1, "
@@ -45,6 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     src = p.add_mutually_exclusive_group()
     add_scenario(src)
     src.add_argument("--urdf", help="URDF file or bundled name (cicese_2dof, ur5_3dof, ur5_6dof)")
+    add_arm_selection(p)
     p.add_argument("--json", action="store_true", help="print JSON (schema sfc-verify/bounds/1)")
     p.add_argument(
         "--rel-tol",
@@ -101,18 +106,21 @@ def run(args: argparse.Namespace) -> int:
             check_methods(methods)
         except ValueError as exc:
             raise InputError("--methods", "", str(exc)) from None
+    lock, tip = arm_selection(args)
     if args.urdf is not None:
         source = resolve_urdf(args.urdf)
-        robot = RobotModel.from_urdf(source)
+        robot = RobotModel.from_urdf(source, lock, tip)
         analysis = AnalysisSpec()
-        traj = paper_trajectory(robot.n)
+        traj: Trajectory = paper_trajectory(robot.n)
         label = "paper section 6.5 parameters cycled over the joints (no scenario given)"
+        warnings = report_warnings(robot.warnings)
     else:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario(args.scenario, lock, tip)
         robot, analysis = sc.robot, sc.analysis
         source = sc.urdf
         traj = sc.trajectory
         label = f"scenario {sc.name} ({sc.path.name})"
+        warnings = report_warnings(sc.warnings)
     if robot.n > MAX_DOF:
         raise InputError(
             source,
@@ -141,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
         with dask_client(workers, scheduler) as client:
             rc = robot_constants(robot, traj, client=client, **kw)
     if args.json:
-        print(jsonout.dumps(rc.to_dict(), indent=2))
+        print(jsonout.dumps(dict(rc.to_dict(), warnings=warnings), indent=2))
         return 0
     print(
         f"robot {rc.robot} ({rc.dof} DOF); trajectory: {rc.trajectory}; requested gap "

@@ -19,7 +19,7 @@ from sfc_verify.outdir import (
     replacing_dir,
 )
 from sfc_verify.record import Verification
-from sfc_verify.report.blocks import Document, Figure, Math, Para, Table
+from sfc_verify.report.blocks import Box, Document, Figure, Math, Para, Table
 from sfc_verify.report.document import build_document
 from sfc_verify.report.format import tex
 
@@ -58,6 +58,9 @@ def to_markdown(doc: Document) -> str:
             elif isinstance(b, Figure):
                 cap = _md_line(b.caption)
                 out += [f"![{cap}]({b.path})", "", f"*{cap}*", ""]
+            elif isinstance(b, Box):
+                out += [f"> **{_md_line(b.title)}**", ">"]
+                out += [f"> - {_md_cell(i)}" for i in b.items] + [""]
     return "\n".join(out).rstrip() + "\n"
 
 
@@ -116,6 +119,13 @@ def to_latex(doc: Document) -> str:
                 for row in b.rows:
                     out.append(" & ".join(tex(c) for c in row) + r" \\")
                 out += [r"\bottomrule", r"\end{longtable}}", ""]
+            elif isinstance(b, Box):
+                out += [
+                    r"\noindent\fbox{\begin{minipage}{0.96\textwidth}",
+                    r"\textbf{" + tex(b.title) + r"}\begin{itemize}\setlength{\itemsep}{0pt}",
+                ]
+                out += [r"\item " + tex(i) for i in b.items]
+                out += [r"\end{itemize}\end{minipage}}", ""]
             elif isinstance(b, Figure):
                 out += [
                     r"\begin{figure}[htbp]\centering",

@@ -6,8 +6,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from sfc_verify.record import Record
-from sfc_verify.report.blocks import Figure, Math, Para, Section, Table
+from sfc_verify.record import (
+    AnyResolvedTrajectory,
+    Record,
+    ResolvedFourier,
+    ResolvedQuintic,
+    ResolvedTrajectory,
+)
+from sfc_verify.report.blocks import Box, Figure, Math, Para, Section, Table
 from sfc_verify.report.format import VOLATILE_KEYS, enclosure, num
 from sfc_verify.stability.conditions import Condition
 
@@ -56,12 +62,14 @@ def _cond_rows(conds: list[Condition]) -> list[list[str]]:
 
 
 def _sim_caption(stem: str) -> str:
-    """'sim_error_joint1' -> 'Simulation: error, joint 1 (PD+FF, SFC+FF, SFC+ANN)'."""
-    words = stem.removeprefix("sim_").split("_")
-    joint = [w for w in words if w.startswith("joint")]
-    rest = " ".join(w for w in words if not w.startswith("joint"))
-    where = f", joint {joint[0][5:]}" if joint else ""
-    return f"Simulation: {rest}{where} (PD+FF, SFC+FF, SFC+ANN)"
+    """The caption of a simulation figure (``sim_error``, ``sim_torque``, ``sim_weight_norms``)."""
+    captions = {
+        "sim_error": "Simulation: position error per joint (PD+FF, SFC+FF, SFC+ANN)",
+        "sim_torque": "Simulation: applied torque per joint, effort limits dashed "
+        "(PD+FF, SFC+FF, SFC+ANN)",
+        "sim_weight_norms": "Simulation: SFC+ANN weight norms",
+    }
+    return captions.get(stem, "Simulation: " + stem.removeprefix("sim_").replace("_", " "))
 
 
 def verdict(rec: Record) -> Section:
@@ -82,6 +90,13 @@ def verdict(rec: Record) -> Section:
                 "The fuzzy controller is NOT sectorial: it breaks at least one design guideline "
                 "of the paper's section 3, and it was analysed only because this was asked for.",
                 strong=True,
+            )
+        )
+    if rec.warnings:
+        s.blocks.append(
+            Box(
+                f"Warnings ({len(rec.warnings)}): legal input that is likely not what was meant",
+                [f"{w.element}: {w.message}" if w.element else w.message for w in rec.warnings],
             )
         )
     s.blocks.append(
@@ -136,24 +151,7 @@ def inputs(rec: Record) -> Section:
             "Arm (from the URDF)",
         )
     )
-    tr = res.trajectory
-    s.blocks.append(
-        Table(
-            ["joint", "a (rad)", "b (rad)", "c (rad)", "d (1/s^3)", "w (rad/s)"],
-            [
-                [
-                    str(i + 1),
-                    num(tr.a_rad[i]),
-                    num(tr.b_rad[i]),
-                    num(tr.c_rad[i]),
-                    num(tr.d_per_s3[i]),
-                    num(tr.w_rad_s[i]),
-                ]
-                for i in range(arm.dof)
-            ],
-            "Trajectory q_d(t) = a + b(1 − e^(−d t³)) + c(1 − e^(−d t³)) sin(w t)",
-        )
-    )
+    s.blocks.append(trajectory_table(res.trajectory, arm.dof))
     s.blocks.append(
         Table(
             ["joint", "P1 (rad)", "P2 (rad/s)", "Y (N m)"],
@@ -182,16 +180,73 @@ def inputs(rec: Record) -> Section:
     return s
 
 
-def fuzzy_guidelines(rec: Record, figures: dict[str, str]) -> Section:
-    s = Section("Fuzzy controller: design guidelines")
-    for j in rec.sfc.guidelines.joints:
-        s.blocks.append(
-            Table(
-                ["guideline", "result", "reason"],
-                [[c.name, "pass" if c.passed else "FAIL", c.reason] for c in j.checks],
-                f"Joint {j.joint + 1}: {'sectorial' if j.passed else 'NOT sectorial'}",
-            )
+def trajectory_table(tr: AnyResolvedTrajectory, n: int) -> Table:
+    """The desired trajectory's parameters, one row per joint (per waypoint for ``quintic``)."""
+    if isinstance(tr, ResolvedTrajectory):
+        return Table(
+            ["joint", "a (rad)", "b (rad)", "c (rad)", "d (1/s^3)", "w (rad/s)"],
+            [
+                [
+                    str(i + 1),
+                    num(tr.a_rad[i]),
+                    num(tr.b_rad[i]),
+                    num(tr.c_rad[i]),
+                    num(tr.d_per_s3[i]),
+                    num(tr.w_rad_s[i]),
+                ]
+                for i in range(n)
+            ],
+            "Trajectory q_d(t) = a + b(1 − e^(−d t³)) + c(1 − e^(−d t³)) sin(w t)",
         )
+    if isinstance(tr, ResolvedFourier):
+        N = len(tr.a_rad[0])
+        return Table(
+            ["joint", "q0 (rad)", "a_k (rad), k = 1.." + str(N), "b_k (rad)"],
+            [
+                [str(i + 1), num(tr.q0_rad[i]), _joined(tr.a_rad[i], 4), _joined(tr.b_rad[i], 4)]
+                for i in range(n)
+            ],
+            f"Trajectory q_d(t) = q0 + Σ_k a_k sin(k w t) + b_k cos(k w t), w = {num(tr.w_rad_s)} "
+            "rad/s",
+        )
+    if isinstance(tr, ResolvedQuintic):
+        return Table(
+            ["waypoint", "t (s)", "q (rad), joints 1.." + str(n)],
+            [
+                [str(k), num(t), _joined(q, 4)]
+                for k, (t, q) in enumerate(zip(tr.times_s, tr.waypoints_rad, strict=True))
+            ],
+            "Trajectory: rest-to-rest quintic segments through the waypoints",
+        )
+    return Table(
+        ["file", "samples", "t range (s)", "interpolation"],
+        [[tr.file, str(tr.samples), _joined(tr.t_range_s, 4), tr.interpolation]],
+        "Trajectory: samples",
+    )
+
+
+def fuzzy_guidelines(rec: Record, figures: dict[str, str]) -> Section:
+    """One table for every joint: per guideline, the joints that pass and those that fail, with the
+    reason (of each failing joint, else the first joint's)."""
+    s = Section("Fuzzy controller: design guidelines")
+    joints = rec.sfc.guidelines.joints
+    rows = []
+    for k, check in enumerate(joints[0].checks):
+        by_joint = [(j.joint + 1, j.checks[k]) for j in joints]
+        failing = [(i, c) for i, c in by_joint if not c.passed]
+        passing = [str(i) for i, c in by_joint if c.passed]
+        result = ("pass: " + ", ".join(passing)) if passing else ""
+        if failing:
+            result += ("; " if result else "") + "FAIL: " + ", ".join(str(i) for i, _ in failing)
+        reason = "; ".join(f"joint {i}: {c.reason}" for i, c in failing) or check.reason
+        rows.append([check.name, result, reason])
+    sectorial = [str(j.joint + 1) for j in joints if j.passed]
+    caption = (
+        "Every joint's controller is sectorial"
+        if len(sectorial) == len(joints)
+        else f"Sectorial: joint(s) {', '.join(sectorial) or 'none'}; the others are NOT"
+    )
+    s.blocks.append(Table(["guideline", "joints", "reason"], rows, caption))
     if "surfaces" in figures:
         s.blocks.append(Figure(figures["surfaces"], "SFC control surfaces"))
     return s
@@ -200,17 +255,16 @@ def fuzzy_guidelines(rec: Record, figures: dict[str, str]) -> Section:
 def fuzzy_constants(rec: Record) -> Section:
     s = Section("Fuzzy controller: constants")
     joints = rec.sfc.constants.joints
-    rows = []
     names = ["rho", "zeta_sector", "zeta_origin", "alpha", "alpha_eq23", "varphi", "delta", "beta"]
-    for name in names:
-        cs = [getattr(j, name) for j in joints]
-        rows.append([name] + [num(c.value) for c in cs] + [cs[0].unit, cs[0].method])
+    first = joints[0]
+    # one row per joint, one column per constant: the table's width does not grow with the arm
     s.blocks.append(
         Table(
-            ["constant"] + [f"joint {j.joint + 1}" for j in joints] + ["unit", "method"],
-            rows,
+            ["joint"] + [f"{name} ({getattr(first, name).unit})" for name in names],
+            [[str(j.joint + 1)] + [num(getattr(j, name).value) for name in names] for j in joints],
             "Computed from the controller itself (exact per partition cell); alpha_eq23 is the "
-            "paper's formula",
+            "paper's formula. Methods: "
+            + "; ".join(f"{name} {getattr(first, name).method}" for name in names),
         )
     )
     for j in joints:
@@ -456,28 +510,35 @@ def simulation(rec: Record, figures: dict[str, str]) -> Section:
                 f" In parentheses: the range over {sp.runs} runs with {sp.perturbation} "
                 "(a sensitive closed loop: quote the range, not the single run)."
             )
-        rows.append(
-            [name]
-            + total
-            + steady
-            + [
-                _joined(m.max_abs_tau_N_m, 4),
-                _joined(m.saturation_time_s, 3),
-                f"DIVERGED at {num(m.divergence.at_s, 4)} s"
-                if m.divergence is not None
-                else m.status,
-            ]
+        status = (
+            f"DIVERGED at {num(m.divergence.at_s, 4)} s" if m.divergence is not None else m.status
         )
-    n = rec.arm.dof
+        for i in range(len(total)):  # one row per controller and joint: fits any number of joints
+            rows.append(
+                [
+                    name if i == 0 else "",
+                    str(i + 1),
+                    total[i],
+                    steady[i],
+                    num(m.max_abs_tau_N_m[i], 4),
+                    num(m.saturation_time_s[i], 3),
+                    status if i == 0 else "",
+                ]
+            )
     s.blocks.append(
         Table(
-            ["controller"]
-            + [f"RMS q~{i + 1} total (deg)" for i in range(n)]
-            + [f"RMS q~{i + 1} steady (deg)" for i in range(n)]
-            + ["max |tau| (N m)", "saturated (s)", "status"],
+            [
+                "controller",
+                "joint",
+                "RMS total (deg)",
+                "RMS steady (deg)",
+                "max |tau| (N m)",
+                "saturated (s)",
+                "status",
+            ],
             rows,
-            "RMS of the tracking error over the whole run and the steady-state window."
-            + spread_note,
+            "RMS of the tracking error over the whole run and the steady-state window; status: "
+            "converged when every joint ends in its convergence band." + spread_note,
         )
     )
     for name, m in sim.metrics.items():

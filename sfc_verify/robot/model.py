@@ -8,18 +8,22 @@ Units: q in rad, dq in rad/s, M in kg m^2, C in kg m^2/s, g and tau in N m.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import replace
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from sfc_verify.robot.tree import KinematicTree, tree_from_pinocchio
-from sfc_verify.robot.urdf import JointSpec, UrdfArm, load_urdf
+from sfc_verify.robot.urdf import JointSpec, Selection, UrdfArm, load_urdf
+from sfc_verify.warn import InputWarning
 
 
 class RobotModel:
-    """A validated serial revolute arm loaded from URDF."""
+    """A validated serial revolute arm loaded from URDF (reduced to the arm: locked joints held)."""
 
     def __init__(self, arm: UrdfArm) -> None:
         self.arm = arm
@@ -28,9 +32,54 @@ class RobotModel:
         self.n = self.model.nv
 
     @classmethod
-    def from_urdf(cls, path: str | Path) -> RobotModel:
-        """Load and validate ``path`` (see :func:`sfc_verify.robot.urdf.load_urdf`)."""
-        return cls(load_urdf(path))
+    def from_urdf(
+        cls,
+        path: str | Path,
+        lock: Mapping[str, float] | None = None,
+        tip: str | None = None,
+        *,
+        selection: Selection | None = None,
+    ) -> RobotModel:
+        """Load and validate ``path``, reduced to the arm: ``lock`` holds joints at values (rad,
+        or m for prismatic joints), ``tip`` ends the arm at a link (see
+        :func:`sfc_verify.robot.urdf.load_urdf`)."""
+        return cls(load_urdf(path, lock, tip, selection=selection))
+
+    def with_joint_overrides(
+        self, overrides: Mapping[str, Mapping[str, Any]], source: str | Path = "<overrides>"
+    ) -> RobotModel:
+        """The same arm with per-joint values replacing the URDF's (``[robot.joints.NAME]``).
+
+        ``overrides``: joint name -> {field: value} with fields of :class:`JointSpec`: ``effort``
+        (N m), ``velocity`` (rad/s), ``lower``/``upper`` (rad), ``damping`` (viscous friction,
+        N m s/rad), ``friction`` (Coulomb friction, N m); the caller has checked the values. The
+        URDF's placeholder warnings about a value given here are dropped. ``source`` names where
+        the overrides come from (for the record of what changed)."""
+        by_name = {j.name: j for j in self.joints}
+        unknown = [n for n in overrides if n not in by_name]
+        if unknown:
+            raise KeyError(f"not a joint of the arm: {', '.join(unknown)}")
+        joints = tuple(replace(j, **dict(overrides.get(j.name, {}))) for j in self.joints)
+        given = {
+            (name, key) for name, changes in overrides.items() for key in changes
+        }  # placeholder warnings are about effort, velocity, position
+        drop = {("effort", "urdf.placeholder-effort"), ("velocity", "urdf.placeholder-velocity")}
+        kept = []
+        for w in self.arm.warnings:
+            name = w.element.split("'")[1] if w.element.startswith("joint '") else None
+            if name is not None and any(
+                (name, key) in given and w.code == code for key, code in drop
+            ):
+                continue
+            if (
+                name is not None
+                and w.code == "urdf.placeholder-position"
+                and (name, "lower") in given
+            ):
+                continue
+            kept.append(w)
+        arm = replace(self.arm, joints=joints, warnings=tuple(kept), overrides_from=str(source))
+        return RobotModel(arm)
 
     # -- description -------------------------------------------------------------------------
     @property
@@ -62,9 +111,26 @@ class RobotModel:
         return np.array([j.effort for j in self.joints])
 
     @property
-    def masses(self) -> np.ndarray:
-        """Mass moved by each joint's body, after Pinocchio merged fixed links (kg)."""
+    def warnings(self) -> tuple[InputWarning, ...]:
+        """What the intake found legal but suspicious (placeholder limits, odd inertias, ...)."""
+        return self.arm.warnings
+
+    @property
+    def body_masses(self) -> np.ndarray:
+        """Mass of each joint's body (kg): its child link plus every link fixed to it or carried by
+        a locked joint before the next movable joint (Pinocchio merges them)."""
         return np.array([float(self.model.inertias[i].mass) for i in range(1, self.model.njoints)])
+
+    @property
+    def moved_masses(self) -> np.ndarray:
+        """Total mass each joint moves (kg): its body and every body beyond it."""
+        body = self.body_masses
+        moved = body.copy()
+        for i in range(self.n - 1, -1, -1):
+            parent = int(self.model.parents[i + 1]) - 1
+            if parent >= 0:
+                moved[parent] += moved[i]
+        return moved
 
     # -- numeric dynamics (Pinocchio) ------------------------------------------------------------
     def _q(self, q: np.ndarray) -> np.ndarray:
@@ -124,8 +190,8 @@ class RobotModel:
         return self.viscous * dq + self.coulomb * np.sign(dq)
 
     def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Joint accelerations (rad/s^2) of the plant with URDF friction under torque ``tau`` (N
-        m)."""
+        """Joint accelerations (rad/s^2) of the plant with URDF friction under torque ``tau``
+        (N m)."""
         q, dq = self._q(q), self._q(dq)
         return np.array(pin.aba(self.model, self.data, q, dq, self._q(tau) - self.friction(dq)))
 
@@ -143,10 +209,13 @@ class RobotModel:
             "robot": self.name,
             "dof": self.n,
             "gravity_m_s2": [float(x) for x in self.model.gravity.linear],
+            "tip": self.arm.tip,
+            "locked": [lj.to_dict() for lj in self.arm.locked],
             "joints": [
                 {
                     "name": j.name,
                     "type": j.type,
+                    "body_mass_kg": float(mb),
                     "moved_mass_kg": float(m),
                     "viscous_N_m_s_per_rad": j.damping,
                     "coulomb_N_m": j.friction,
@@ -154,9 +223,10 @@ class RobotModel:
                     "velocity_limit_rad_s": f(j.velocity),
                     "position_limits_rad": None if j.lower is None else [j.lower, j.upper],
                 }
-                for j, m in zip(self.joints, self.masses, strict=True)
+                for j, mb, m in zip(self.joints, self.body_masses, self.moved_masses, strict=True)
             ],
             "q_rad": q.tolist(),
             "M_kg_m2": self.M(q).tolist(),
             "g_N_m": self.g(q).tolist(),
+            "warnings": [w.to_dict() for w in self.warnings],
         }

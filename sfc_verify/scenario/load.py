@@ -13,22 +13,25 @@ from __future__ import annotations
 
 import hashlib
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any, TypeVar
 
 from sfc_verify.errors import InputError, LimitError
 from sfc_verify.fuzzy.spec import SFCSpec
-from sfc_verify.resources import bundled_urdfs, resolve_scenario, resolve_urdf
+from sfc_verify.resources import resolve_scenario
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.analysis import AnalysisSpec, parse_analysis
 from sfc_verify.scenario.experiment import parse_controllers, parse_plant, parse_simulation
 from sfc_verify.scenario.fields import LIMITS_DOC, check_keys, show, text
+from sfc_verify.scenario.robot import load_robot, parse_robot
 from sfc_verify.scenario.sfc import parse_sfc
 from sfc_verify.scenario.trajectory import parse_trajectory
 from sfc_verify.simulation.spec import ControllerSpec, Experiment, PlantSpec, SimulationSpec
-from sfc_verify.trajectory import PaperTrajectory
+from sfc_verify.trajectory.base import Trajectory
+from sfc_verify.warn import InputWarning
 
 SCHEMA = "sfc-verify/scenario/1"
 #: Top-level keys a scenario may have.
@@ -72,7 +75,7 @@ class LoadedScenario:
     description: str
     urdf: Path
     robot: RobotModel
-    trajectory: PaperTrajectory
+    trajectory: Trajectory
     analysis: AnalysisSpec
     raw: dict[str, Any] = field(repr=False)
     # a section absent from the file holds the error its parser gives for an empty section
@@ -111,6 +114,15 @@ class LoadedScenario:
         """The three experiment sections together (errors in the order controllers, plant,
         simulation)."""
         return Experiment(self.controllers, self.plant, self.simulation)
+
+    @cached_property
+    def warnings(self) -> tuple[InputWarning, ...]:
+        """What is legal but suspicious: the arm's (URDF intake), the trajectory against the
+        limits, SFC outputs above the torque limits, plant friction not the model's, a trivial
+        simulation, a step too large (see :mod:`sfc_verify.scenario.warnings`)."""
+        from sfc_verify.scenario.warnings import scenario_warnings
+
+        return scenario_warnings(self)
 
     def sha256(self) -> str:
         """SHA-256 of the scenario file as stored."""
@@ -239,27 +251,14 @@ def _cut(where: str, width: int = 80) -> str:
     return where if len(where) <= width else where[: width - 4] + " ..."
 
 
-def _urdf(raw: dict[str, Any], source: Path) -> Path:
-    robot = raw["robot"]
-    check_keys(robot, {"urdf"}, source, "robot", {"urdf"})
-    urdf = resolve_urdf(
-        text(robot["urdf"], source, "robot.urdf", nonempty=True), relative_to=source.parent
-    )
-    if not urdf.is_file():
-        where = (
-            "is not a file"
-            if urdf.exists()
-            else "not found (a path relative to the scenario, or a bundled arm: "
-            + ", ".join(p.stem for p in bundled_urdfs())
-            + ")"
-        )
-        raise InputError(source, "robot.urdf", f"URDF {str(urdf)!r} {where}")
-    return urdf
-
-
-def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
+def scenario_from_table(
+    raw: dict[str, Any],
+    source: Path,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
+) -> LoadedScenario:
     """Parse a scenario already read from TOML (``source``: its file, for messages and relative
-    paths)."""
+    paths); ``lock`` and ``tip`` (the command line's) take precedence over ``[robot]``'s."""
     check_structure(raw, source)  # (again, cheap) for a table that did not come from parse_toml
     if not raw:
         raise InputError(
@@ -271,11 +270,12 @@ def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
     for key in ("robot", "trajectory"):
         if not isinstance(raw[key], dict):
             raise InputError(source, key, f"must be a table [{key}], got {raw[key]!r}")
-    urdf = _urdf(raw, source)
+    robot_spec = parse_robot(raw["robot"], source, lock, tip)
+    urdf = robot_spec.urdf
     traj = parse_trajectory(raw["trajectory"], source)
     name = text(raw.get("name", source.stem), source, "name", nonempty=True)
     description = text(raw.get("description", ""), source, "description")
-    robot = RobotModel.from_urdf(urdf)
+    robot = load_robot(robot_spec, source)
     if traj.n != robot.n:
         raise InputError(
             source,
@@ -309,10 +309,29 @@ def scenario_from_table(raw: dict[str, Any], source: Path) -> LoadedScenario:
     )
 
 
-def load_scenario(scenario: str | Path | LoadedScenario | None = None) -> LoadedScenario:
+def scenario_from_text(
+    text: str,
+    source: Path,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
+) -> LoadedScenario:
+    """Parse a scenario given as TOML text; ``source`` names it in messages and its folder is the
+    base of relative paths (the URDF, a samples file)."""
+    return scenario_from_table(parse_toml(text, source), source, lock, tip)
+
+
+def load_scenario(
+    scenario: str | Path | LoadedScenario | None = None,
+    lock: Mapping[str, float] | None = None,
+    tip: str | None = None,
+) -> LoadedScenario:
     """Load and validate a scenario: a path, the name of a bundled scenario, ``None`` for the
-    bundled default (the paper's experiment), or an already loaded one (returned as it is)."""
+    bundled default (the paper's experiment), or an already loaded one (returned as it is).
+    ``lock`` (joint -> rad or m) and ``tip`` (a link) select the arm as ``--lock`` / ``--tip`` do,
+    over the scenario's ``[robot] lock`` and ``tip``."""
     if isinstance(scenario, LoadedScenario):
+        if lock or tip:
+            raise ValueError("lock and tip apply to a scenario being loaded, not a loaded one")
         return scenario
     source = resolve_scenario(scenario)
-    return scenario_from_table(_read(source), source)
+    return scenario_from_table(_read(source), source, lock, tip)

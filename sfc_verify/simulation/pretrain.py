@@ -25,7 +25,7 @@ import numpy as np
 
 from sfc_verify.simulation.control import activation_numpy
 from sfc_verify.simulation.spec import PretrainSpec
-from sfc_verify.trajectory import PaperTrajectory
+from sfc_verify.trajectory.base import Trajectory
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class Pretrained:
 
 
 def sample_inputs(
-    traj: PaperTrajectory, horizon_s: float, samples: int
+    traj: Trajectory, horizon_s: float, samples: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """(t, X): t (samples,) uniform in [0, horizon_s]; X (samples, 3n+1) rows x_d(t_j)^T, bias
     last."""
@@ -101,7 +101,7 @@ def _residual_and_jac(theta: np.ndarray, X: np.ndarray, T: np.ndarray, L: int, a
 def pretrain(
     spec: PretrainSpec,
     hidden: int,
-    traj: PaperTrajectory,
+    traj: Trajectory,
     dyn,
     viscous: np.ndarray,
     activation: str = "tanh",
