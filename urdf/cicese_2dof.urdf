@@ -12,8 +12,9 @@
   model is asymmetric on joint 1 (+7.17 N m for dq1 > 0, -8.049 N m for dq1 < 0); a URDF holds one
   value, so the asymmetry is given in the scenario file (sim/paper_cicese.toml, [plant.coulomb]).
   Actuator limits (<limit effort>): 150 N m and 15 N m.
-  Not published, and not used by any analysis: the inertia about the two axes normal to y (set equal
-  to the axial value so the tensor is physically valid) and the velocity limits (placeholders, 2*pi rad/s).
+  Not published: the inertia about the two axes normal to y (set equal to the axial value so the
+  tensor is physically valid; no analysis uses it) and the velocity limits (velocity="0": read as
+  "not given" and warned about, so no check of the trajectory against a made-up limit).
   Both joints are continuous: the paper's trajectory takes q2 beyond pi.
 -->
 <robot name="cicese_2dof">
@@ -24,7 +25,7 @@
     <child link="link1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="150" velocity="6.283185307179586"/>
+    <limit effort="150" velocity="0"/>
     <dynamics damping="2.288" friction="7.17"/>
   </joint>
 
@@ -41,7 +42,7 @@
     <child link="link2"/>
     <origin xyz="0 0 -0.45" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="15" velocity="6.283185307179586"/>
+    <limit effort="15" velocity="0"/>
     <dynamics damping="0.175" friction="1.734"/>
   </joint>
 

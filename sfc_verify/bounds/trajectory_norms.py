@@ -198,7 +198,7 @@ def trajectory_sup_norm(
                 + C * W * W * e
             )
         rem.append(up(r))
-    amp = [abs(c) * w**order for (_, _, c, _, w) in prm]
+    amp = [up(abs(arb(c)) * arb(w) ** order) for (_, _, c, _, w) in prm]  # no float overflow
     rem_norm = up(_sqnorm([arb(r) for r in rem]).sqrt())
     P = common_period([w for (*_, w) in prm])
 

@@ -45,6 +45,9 @@ DIVERGENCE_BOUND_DEG = 360.0
 #: Largest number of hidden neurons L (the paper uses 20); the NN weights are dense L x (3n + 1)
 #: matrices.
 MAX_HIDDEN = 10**5
+#: Largest number of Levenberg-Marquardt pre-training iterations (default 100): SciPy's MINPACK
+#: counts function evaluations in a C int, and each costs a pass over the samples.
+MAX_PRETRAIN_ITERATIONS = 10**6
 
 
 def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
@@ -98,7 +101,13 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
         horizon_s=number(
             pre.get("horizon_s", d.horizon_s), source, f"{wp}.horizon_s", positive=True
         ),
-        iterations=integer(pre.get("iterations", d.iterations), source, f"{wp}.iterations", 0),
+        iterations=integer(
+            pre.get("iterations", d.iterations),
+            source,
+            f"{wp}.iterations",
+            0,
+            MAX_PRETRAIN_ITERATIONS,
+        ),
         ridge=number(pre.get("ridge", d.ridge), source, f"{wp}.ridge", nonneg=True),
     )
     hidden = integer(nn["hidden_neurons"], source, f"{w}.hidden_neurons", 1, MAX_HIDDEN)

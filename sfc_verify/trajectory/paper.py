@@ -58,11 +58,13 @@ class PaperTrajectory:
             e = backend.exp(-d * s**3)
             u = 1 - e  # rises 0 -> 1
             du = 3 * d * s**2 * e  # du/ds
-            ddu = (6 * d * s - 9 * d**2 * s**4) * e
+            ddu = (6 * d * s - 9 * d * d * s**4) * e
             sn, cs = backend.sin(w * s), backend.cos(w * s)
             qi = a + b * u + c * u * sn
             dqi = b * du + c * (du * sn + u * w * cs)
-            ddqi = b * ddu + c * (ddu * sn + 2 * du * w * cs - u * w**2 * sn)
+            ddqi = b * ddu + c * (
+                ddu * sn + 2 * du * w * cs - u * w * w * sn
+            )  # no OverflowError: inf
             q.append(qi)
             dq.append(dqi / k)
             ddq.append(ddqi / k**2)

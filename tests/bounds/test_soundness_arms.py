@@ -20,6 +20,8 @@ from sfc_verify.robot.model import RobotModel
 
 SAMPLES = 10_000
 ERD = {"so100": "so100.urdf", "z1": "z1.urdf", "xarm7": "xarm7.urdf"}
+#: Joints held as a user would (the grippers).
+LOCK = {"so100": {"gripper": 0.0}, "z1": {"jointGripper": 0.0}}
 
 
 def erd_urdf(name: str) -> Path | None:
@@ -42,7 +44,7 @@ def load(name: str) -> RobotModel:
         path = erd_urdf(name)
         if path is None:
             pytest.skip("example-robot-data is not installed")
-        return RobotModel.from_urdf(path)
+        return RobotModel.from_urdf(path, LOCK.get(name))
     return RobotModel.from_urdf(resolve_urdf(name))
 
 

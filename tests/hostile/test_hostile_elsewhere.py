@@ -41,10 +41,6 @@ from hostile.hostile_support import (
 #: (1000 links)", "; limit: ...").
 STATED_LIMIT = ("limit", "largest", "at most", "exceed")
 
-ARMS = pytest.mark.xfail(reason="owner: arms (issue 9 / 13)", strict=True)
-BOUNDS = pytest.mark.xfail(reason="owner: bounds (issue 10 / 13)", strict=True)
-STUDIES = pytest.mark.xfail(reason="owner: studies (issue 11 / 13)", strict=True)
-
 
 def _as_run(proc: subprocess.CompletedProcess) -> Run:
     return Run(proc.returncode, proc.stdout, proc.stderr)
@@ -59,7 +55,6 @@ def _clean_outcome(proc: subprocess.CompletedProcess, *fragments: str) -> None:
 
 # -- arms: URDF intake
 # ---------------------------------------------------------------------------------
-@ARMS
 @pytest.mark.parametrize("depth", [2000, 20_000])
 def test_an_unknown_element_nested_deep(tmp_path, depth):
     urdf = tmp_path / "deep.urdf"
@@ -76,7 +71,6 @@ def _fixed_chain(n: int) -> str:
     return with_extra(bundled_urdf_text(), chain)
 
 
-@ARMS
 @pytest.mark.parametrize("n", [5000, 20_000])
 def test_a_long_chain_of_massless_fixed_links_is_refused_by_a_stated_limit(tmp_path, n):
     urdf = tmp_path / "chain.urdf"
@@ -112,7 +106,6 @@ def _cycle(kind: str) -> str:
     return with_extra(bundled_urdf_text(), xml)
 
 
-@ARMS
 @pytest.mark.parametrize("kind", ["pair", "triangle", "self"])
 def test_a_disconnected_cycle_of_links_is_refused(tmp_path, kind):
     urdf = tmp_path / "cycle.urdf"
@@ -179,8 +172,7 @@ def _robot_and_trajectory(**changes):
     "change",
     [
         {"c": [1e300, 2.18]},
-        # OverflowError (math range error) in bounds/trajectory_norms.py (trajectory_sup_norm)
-        pytest.param({"w": [1e200, 3.5]}, marks=BOUNDS),
+        {"w": [1e200, 3.5]},  # was an OverflowError (w**2 in float arithmetic)
     ],
 )
 def test_nothing_non_finite_is_certified(change):
@@ -207,7 +199,6 @@ def test_nothing_non_finite_is_certified(change):
 SIMULATE = ["simulate", "--controller", "pd-ff"]
 
 
-@STUDIES
 @pytest.mark.parametrize("key", ["iterations"])
 def test_pretraining_work_is_bounded(tmp_path, monkeypatch, key):
     """A resource bomb the QA pass did not cover: ``[controllers.sfc_nn.pretrain].iterations`` has

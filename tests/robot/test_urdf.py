@@ -68,7 +68,7 @@ CASES = {
     ),
     "missing limit": (
         GOOD.replace('name="joint1" type="continuous"', 'name="joint1" type="revolute"').replace(
-            '<limit effort="150" velocity="6.283185307179586"/>', ""
+            '<limit effort="150" velocity="0"/>', ""
         ),
         ["joint 'joint1'", "<limit"],
     ),
