@@ -65,7 +65,7 @@ def emit(warnings: Iterable[InputWarning], stream: Any = None) -> None:
 
     out = sys.stderr if stream is None else stream
     for w in unique(warnings):
-        print(f"sfc-verify: warning: {w}", file=out)
+        out.write(f"sfc-verify: warning: {w}\n")  # one write: a Ctrl-C cannot split the line
 
 
 def to_json(warnings: Iterable[InputWarning]) -> list[dict[str, Any]]:

@@ -51,6 +51,8 @@ from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_prob
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.search import Work
+from sfc_verify.bounds.sos_matrix import MAX_BLOCK as SOS_MAX_BLOCK
+from sfc_verify.bounds.sos_matrix import lambda_min_certificate
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
 from sfc_verify.bounds.trajectory_adapter import enclose_q_dq, sample_window_s
 from sfc_verify.bounds.trajectory_adapter import sup_norm as trajectory_sup_norm
@@ -572,6 +574,40 @@ def _tighter(a: BoundResult, b: BoundResult) -> BoundResult:
     return base.with_(lower=lo, upper=max(hi, lo), value=max(hi, lo), note=note)
 
 
+def _sos_lambda_min(polys: RobotPolys, searched: BoundResult) -> BoundResult:
+    """inf_q lambda_min(M(q)) with the lower end of a verified matrix sum of squares
+    (:mod:`sfc_verify.bounds.sos_matrix`) when it is higher than the searched one; the upper end
+    stays the attained value of the search. ``searched`` unchanged when no certificate is found
+    (Gram blocks too large, solver failure) or the search has no attained end."""
+    if not searched.certified or searched.upper is None or searched.lower is None:
+        return searched
+    cert = lambda_min_certificate(polys.M)
+    if cert is None:
+        return searched.with_(
+            note=searched.note + "; matrix SOS: no certificate (Gram blocks above "
+            f"{SOS_MAX_BLOCK} rows, or the solver failed)",
+        )
+    syms = "; ".join(s.describe() for s in cert.symmetries) or "none"
+    how = (
+        f"matrix SOS on the cos/sin lift: Gram {cert.gram} rows in blocks {cert.blocks} "
+        f"(sign symmetries: {syms}), SDP t = {cert.t:.7g}, verified residual <= {cert.rho:.2g}"
+    )  # no time in the note: the JSON apart from `seconds` is load-independent
+    if cert.lower > searched.upper:  # cannot happen for a sound certificate and search
+        raise AssertionError(f"matrix SOS lower end {cert.lower} above the attained {searched}")
+    if cert.lower <= searched.lower:
+        return searched.with_(note=searched.note + f"; also tried: {how} (lower end not higher)")
+    return make_result(
+        "min",
+        cert.lower,
+        searched.upper,
+        searched.unit,
+        "sos",
+        True,
+        searched.seconds + cert.seconds,
+        f"lower = {how}; upper = attained ({searched.method}: {searched.note})",
+    )
+
+
 def _robot_constant(
     name: str,
     robot,
@@ -606,6 +642,8 @@ def _robot_constant(
         tight = _g_max_componentwise(robot, polys, methods, rel_tol, budget_s)
     else:
         tight = None
+    if name == "lambda_min_M" and large and "sos" in methods and tight is not None:
+        tight = _sos_lambda_min(polys, tight).with_(seconds=time.perf_counter() - t0)
     if name not in BOOK:
         assert tight is not None
         return {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}

@@ -66,12 +66,15 @@ def check_work_options(args: argparse.Namespace) -> None:
         raise InputError("--scheduler", "", "expected the address of a Dask scheduler")
 
 
-def progress_printer(prefix: str = "sfc-verify: "):
-    """A progress callback printing one line to stderr."""
+def progress_printer(prefix: str = "sfc-verify: ", suffix: str = ""):
+    """A progress callback printing one line ``PREFIX MESSAGE SUFFIX`` to stderr."""
     import sys
 
     def say(msg: str) -> None:
-        print(f"{prefix}{msg}", file=sys.stderr, flush=True)
+        # one write of the whole line: a Ctrl-C between the text and its newline (two writes with
+        # print) would glue "sfc-verify: interrupted" to the end of the progress line
+        sys.stderr.write(f"{prefix}{msg}{suffix}\n")
+        sys.stderr.flush()
 
     return say
 
@@ -135,4 +138,4 @@ def emit_new(record_warnings: Iterable[Any], shown: Iterable[InputWarning]) -> N
         d = w.to_dict()
         if d not in seen:
             text = str(InputWarning(d["source"], d["element"], d["message"], d["code"]))
-            print(f"sfc-verify: warning: {text}", file=sys.stderr)  # one line (InputWarning)
+            sys.stderr.write(f"sfc-verify: warning: {text}\n")  # one line, one write

@@ -14,6 +14,7 @@ from sfc_verify.commands.common import (
     arm_selection,
     check_work_options,
     emit_new,
+    progress_printer,
 )
 from sfc_verify.scenario.load import load_scenario
 
@@ -74,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         sc,
         allow_non_sectorial=args.allow_non_sectorial,
         simulate=False if args.no_simulate else None,
-        progress=lambda s: print(f"sfc-verify: {s} ...", file=sys.stderr),
+        progress=progress_printer(suffix=" ..."),
         workers=args.workers,
         scheduler=args.scheduler,
         max_boxes=args.max_boxes,

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import json
 import math
-import threading
+import os
+import subprocess
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -34,24 +36,22 @@ def _strip(d):
     return d
 
 
-def _busy(stop: threading.Event) -> None:
-    x = 0.0
-    while not stop.is_set():
-        x = math.sin(x + 1.0)  # artificial load in the same process (holds the GIL in turns)
-        np.linalg.eigvalsh(np.eye(40) * x)
-
-
 def _under_load(fn):
-    stop = threading.Event()
-    workers = [threading.Thread(target=_busy, args=(stop,)) for _ in range(3)]
-    for w in workers:
-        w.start()
+    """fn() while two other processes keep both cores of this machine busy (machine load: the
+    search gets a share of the CPU, every timing inside fn grows). Processes, not threads: a
+    competing thread would also hold the interpreter lock for whole switch intervals each time the
+    search releases it, which measures the lock's convoy rather than load."""
+    hogs = [
+        subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        for _ in range(os.cpu_count() or 2)
+    ]
     try:
         return fn()
     finally:
-        stop.set()
-        for w in workers:
-            w.join()
+        for h in hogs:
+            h.kill()
+        for h in hogs:
+            h.wait()
 
 
 @pytest.mark.parametrize("name", ["lambda_min_M", "k_M", "k_C1"])

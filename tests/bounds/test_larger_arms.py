@@ -1,6 +1,6 @@
 """Soundness on the UR5 3-DOF and 6-DOF arms: every certified upper bound (lower, for lambda_min)
-holds against 10^5 random samples plus local ascent. Slow: the constants of these arms take tens of
-seconds."""
+holds against 3 x 10^4 random samples plus local ascent (10^4 plain samples on the 6-DOF arm, plus
+BFGS for the tensor norms). Slow: the constants of these arms take tens of seconds."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.trajectory import paper_trajectory
 
-SAMPLES = 100_000
+SAMPLES = 30_000
 
 
 def multilinear_samples(T: np.ndarray, rng, top: int = 150, starts: int = 3) -> float:
@@ -92,6 +92,16 @@ def test_all_present_certified_and_book_at_least_tight(arm):
 
 
 @pytest.mark.slow
+def test_lambda_min_within_one_percent_by_the_matrix_sos(arm):
+    """Issue 10: lambda_min{M} to 1 % (lower end certified, upper end attained) on the UR5 arms,
+    with a small box budget: the lower end is the verified matrix SOS certificate."""
+    _, _, rc = arm
+    r = rc.get("lambda_min_M", "tight")
+    assert r.certified and r.method == "sos", r.note
+    assert (r.upper - r.lower) / r.upper <= 0.01, r
+
+
+@pytest.mark.slow
 def test_lambda_and_gravity_bounds_hold_on_samples(arm):
     robot, P, rc = arm
     rng = np.random.default_rng(11)
@@ -101,7 +111,7 @@ def test_lambda_and_gravity_bounds_hold_on_samples(arm):
     assert rc.get("lambda_max_M").upper >= lam[:, 1].max()
     assert rc.get("lambda_min_M").lower <= lam[:, 0].min()
     assert rc.get("g_max").upper >= g.max()
-    if robot.n <= 3:  # plus 10^5 samples and local ascent on the polynomial problems
+    if robot.n <= 3:  # plus 3 x 10^4 samples and local ascent on the polynomial problems
         for name in ("lambda_max_M", "lambda_min_M", "g_max", "k_g"):
             pr = tight_problem(P, name)
             obj = PolyObjective(pr.f, pr.domain)

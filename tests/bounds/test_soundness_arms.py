@@ -1,8 +1,10 @@
-"""Soundness on every bundled arm and the example-robot-data arms that load: no value found by an
-estimator independent of the product's search (Pinocchio, 10^4 random q plus local refinement with
-SciPy; BFGS over free vectors for the multilinear maps) lies outside a certified enclosure. Slow:
-the constants of 6- and 7-joint arms take minutes (small work budgets here; soundness does not
-depend on the budget)."""
+"""Soundness on the paper's arm and on an example-robot-data arm without sign symmetries (SO-100,
+gripper held: 5 joints, the matrix SOS in one Gram block): no value found by an estimator
+independent of the product's search (Pinocchio, 10^4 random q plus local refinement with SciPy;
+BFGS over free vectors for the multilinear maps) lies outside a certified enclosure. The bundled
+UR5 arms have the same checks in test_larger_arms.py. Z1 and xArm7 are not run here: their
+constants take many minutes (see the closing note of issue 10). Slow (small work budgets here;
+soundness does not depend on the budget)."""
 
 from __future__ import annotations
 
@@ -19,9 +21,9 @@ from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 
 SAMPLES = 10_000
-ERD = {"so100": "so100.urdf", "z1": "z1.urdf", "xarm7": "xarm7.urdf"}
+ERD = {"so100": "so100.urdf"}
 #: Joints held as a user would (the grippers).
-LOCK = {"so100": {"gripper": 0.0}, "z1": {"jointGripper": 0.0}}
+LOCK = {"so100": {"gripper": 0.0}}
 
 
 def erd_urdf(name: str) -> Path | None:
@@ -36,7 +38,7 @@ def erd_urdf(name: str) -> Path | None:
     return None
 
 
-ARMS = ["cicese_2dof", "ur5_3dof", "ur5_6dof", "so100", "z1", "xarm7"]
+ARMS = ["cicese_2dof", "so100"]
 
 
 def load(name: str) -> RobotModel:

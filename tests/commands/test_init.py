@@ -83,7 +83,8 @@ def test_check_simulate_and_report_run_on_a_2dof_arm(tmp_path, capsys):
 def test_check_runs_on_a_6dof_arm(tmp_path, capsys):
     rc, out = _init(tmp_path, BY_ID["ur5"])
     assert rc == 0
-    assert main(["check", "--scenario", str(out)]) in (0, 1)
+    # a small work budget: this pins that check runs on what init writes, not how tight it is
+    assert main(["check", "--scenario", str(out), "--max-boxes", "5000"]) in (0, 1)
     assert "verdict:" in capsys.readouterr().out
 
 

@@ -24,12 +24,15 @@ def codes(raw: dict, tmp_path) -> list[str]:
 
 def quiet() -> dict:
     """The paper's scenario with every warning cause removed (a slow trajectory inside the limits,
-    outputs within the effort limits, plant = model, a nonzero initial error)."""
+    velocity limits given, outputs within the effort limits, plant = model, a nonzero initial
+    error)."""
     raw = json.loads(json.dumps(BASE))
     raw["trajectory"]["c"] = [10.0, 20.0]
     raw["sfc"]["joints"][0]["output"] = [0.0, 82.29, 150.0]
     raw["sfc"]["joints"][1]["output"] = [0.0, 5.0, 15.0]
     raw["plant"]["coulomb_negative_N_m"] = [7.17, 1.734]
+    # the bundled URDF gives no velocity limits (unpublished): 2 pi rad/s here
+    raw["robot"]["joints"] = {j: {"velocity": 6.283185307179586} for j in ("joint1", "joint2")}
     return raw
 
 
@@ -42,7 +45,7 @@ def test_the_quiet_scenario_has_no_warning(tmp_path):
     [
         (lambda r: r["trajectory"].update(c=[10.0, 125.0]), "trajectory.velocity-limit"),
         (
-            lambda r: r["robot"].update(joints={"joint1": {"position_limits": [-1.0, 1.0]}}),
+            lambda r: r["robot"]["joints"]["joint1"].update(position_limits=[-1.0, 1.0]),
             "trajectory.position-limit",
         ),
         (
