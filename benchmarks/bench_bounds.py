@@ -38,6 +38,8 @@ from sfc_verify.robot.model import RobotModel
 from sfc_verify.trajectory import paper_trajectory
 
 ERD = {"so100": "so100.urdf", "z1": "z1.urdf", "xarm7": "xarm7.urdf"}
+#: The grippers held, as a user would (``--lock``): SO-100 then has 5 joints, Z1 6.
+LOCK = {"so100": {"gripper": 0.0}, "z1": {"jointGripper": 0.0}}
 
 
 def load(name: str) -> RobotModel:
@@ -45,7 +47,7 @@ def load(name: str) -> RobotModel:
         dist = importlib.metadata.distribution("example-robot-data")
         for f in dist.files or []:
             if str(f).endswith("/" + ERD[name]):
-                return RobotModel.from_urdf(Path(str(dist.locate_file(f))))
+                return RobotModel.from_urdf(Path(str(dist.locate_file(f))), LOCK.get(name))
         raise SystemExit(f"{name}: not found in example-robot-data")
     return RobotModel.from_urdf(resolve_urdf(name))
 

@@ -12,7 +12,7 @@ import numpy as np
 from sfc_verify import warn
 from sfc_verify.commands.common import add_arm_selection, arm_selection
 from sfc_verify.errors import InputError
-from sfc_verify.outdir import check_output_dir
+from sfc_verify.outdir import atomic_file, check_output_dir
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.starter import KINDS, design
@@ -83,13 +83,15 @@ def run(args: argparse.Namespace) -> int:
     if out is None:
         sys.stdout.write(text)
         return 0
-    _write_atomic(out, text)
-    written = [out]
+    written = []
     if csv_path is not None and st.samples_csv is not None:
+        # the CSV first: a kill in between leaves no scenario that names a missing file
         rows = "\n".join(",".join(f"{x:.9g}" for x in row) for row in st.samples_csv)
         header = "t," + ",".join(j.name for j in robot.joints)
         _write_atomic(csv_path, header + "\n" + rows + "\n")
         written.append(csv_path)
+    _write_atomic(out, text)
+    written.insert(0, out)
     print(f"wrote {', '.join(str(p) for p in written)}")
     lim = np.array([j.effort for j in robot.joints])
     if not np.all(np.isfinite(lim)):
@@ -102,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    """``path`` holds its previous content or the whole text, never a part (a symlink: the file
+    it points to is replaced); a killed run's leftovers are removed by the next one."""
+    with atomic_file(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")

@@ -113,3 +113,18 @@ def test_init_passes_the_locks_and_the_tip_into_the_scenario(tmp_path):
     assert raw["robot"]["tip"] == "left_gripper"
     sc = load_scenario(out)
     assert sc.robot.n == 7 and sc.robot.arm.tip == "left_gripper"
+
+
+def test_init_out_through_a_symlink_replaces_the_file_it_points_to(tmp_path):
+    """--out is written atomically (outdir.atomic_file): a symlink keeps pointing at the new
+    scenario, and nothing is left beside it."""
+    arm = BY_ID["double_pendulum"]
+    real = tmp_path / "real.toml"
+    real.write_text("old\n")
+    link = tmp_path / "link.toml"
+    link.symlink_to(real)
+    argv = ["init", "--urdf", str(arm.path), "--out", str(link), "--force"]
+    assert main(argv) == 0
+    assert link.is_symlink() and real.read_text().startswith("#")
+    assert load_scenario(link).robot.n == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.toml", "real.toml"]
