@@ -41,10 +41,11 @@ from flint import arb
 from sfc_verify.bounds.trigpoly import Mono, TrigPoly, down, up
 
 Mat = list[list[TrigPoly]]
-#: Largest symmetry block attempted (rows of one Gram block): beyond, the SDP is too large for
-#: this machine (the interior-point solver's scaling matrices are dense in each block).
 _EPS = float(np.finfo(float).eps)
-MAX_BLOCK = 160
+#: Largest symmetry block attempted (rows of one Gram block). The interior-point solver's scaling
+#: matrices are dense in each block: measured here, one 121-row block (SO-100) takes 70 s, 50-row
+#: blocks (UR5) seconds, and blocks of 144 and 139 rows (Kinova) did not finish in 12 minutes.
+MAX_BLOCK = 128
 #: Largest total Gram size attempted (sum of the blocks).
 MAX_GRAM = 1200
 #: Terms of an entry below this relative size are ignored when detecting symmetries (they stay in

@@ -122,3 +122,12 @@ def test_robot_constants_take_the_lower_end_from_the_certificate(ur5_3):
     without = robot_constants(robot, None, rel_tol=1e-2, max_boxes=2000, methods=["interval"])
     w = without.get("lambda_min_M", "tight")
     assert w.method == "interval" and w.lower < r.lower
+
+
+def test_blocks_above_the_limit_are_not_attempted(ur5_3):
+    """A Gram block larger than max_block gives no certificate (and no solver run): the caller
+    keeps the search's lower end and says why."""
+    _, polys = ur5_3
+    assert max(gram_layout(polys.M).block_sizes) == 6
+    assert lambda_min_certificate(polys.M, max_block=5) is None
+    assert lambda_min_certificate(polys.M, max_block=6) is not None
