@@ -28,6 +28,7 @@ from typing import Protocol
 import numpy as np
 from flint import arb
 
+from sfc_verify.bounds.search import bisect_boxes
 from sfc_verify.bounds.trigpoly import TrigPoly, cs_balls, cs_point, down, up
 
 
@@ -307,12 +308,7 @@ def maximize_batch(
         w = phi[rows, psp] - plo[rows, psp]
         if np.all(w < min_width):
             break
-        m = 0.5 * (plo[rows, psp] + phi[rows, psp])
-        lo1, hi1 = plo.copy(), phi.copy()
-        hi1[rows, psp] = m
-        lo2, hi2 = plo.copy(), phi.copy()
-        lo2[rows, psp] = m
-        clo, chi = np.vstack([lo1, lo2]), np.vstack([hi1, hi2])
+        clo, chi = bisect_boxes(plo, phi, psp)
         cub, csp, cm, cmid = batch_upper(obj, clo, chi)
         cub = np.minimum(cub, np.concatenate([pub, pub]))
         boxes += 2 * K

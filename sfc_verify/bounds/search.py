@@ -28,6 +28,20 @@ from typing import Any
 
 import numpy as np
 
+
+def bisect_boxes(
+    lo: np.ndarray, hi: np.ndarray, split: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Halve box k (rows of ``lo``, ``hi``) along coordinate ``split[k]``: the lower halves of every
+    box, then the upper halves (arrays of twice the rows)."""
+    rows = np.arange(len(lo))
+    m = 0.5 * (lo[rows, split] + hi[rows, split])
+    hi1, lo2 = hi.copy(), lo.copy()
+    hi1[rows, split] = m
+    lo2[rows, split] = m
+    return np.vstack([lo, lo2]), np.vstack([hi1, hi])
+
+
 #: Number of sub-boxes a domain is cut into (fixed: results do not depend on the worker count).
 PARTS = 8
 #: Boxes split at a time inside a part (one vectorised evaluation of 2 * BATCH children).
@@ -165,12 +179,7 @@ def _run_part(
         if np.all(w < 1e-12):
             stuck = True
             break
-        m = 0.5 * (plo[rows, psp] + phi[rows, psp])
-        lo1, hi1 = plo.copy(), phi.copy()
-        hi1[rows, psp] = m
-        lo2, hi2 = plo.copy(), phi.copy()
-        lo2[rows, psp] = m
-        clo, chi = np.vstack([lo1, lo2]), np.vstack([hi1, hi2])
+        clo, chi = bisect_boxes(plo, phi, psp)
         cub, csp, cm, cmid = _bound(obj, clo, chi)
         cub = np.minimum(cub, np.concatenate([pub, pub]))
         spent += len(cub)

@@ -137,29 +137,8 @@ def robust_failures(
     reaches, so every valid constant is at least as bad) and on the necessary lower bound of k_h1: a
     condition that fails here fails for every valid choice of the constants, not only for the bounds
     used."""
-    att = dict(condition_inputs(constants, sfc_consts, viscous, gamma, "tight"))
-    for name in ("lambda_min_M", "lambda_max_M", "k_C1", "qd_dot_max"):
-        r = constants.get(name, "tight")
-        end = r.upper if r.sense == "min" else r.lower
-        att[name] = Quantity(
-            name,
-            float(end if end is not None else r.value),
-            r.unit,
-            r.method + " (attained)",
-            end is not None,
-            "tight",
-            "attained end of the enclosure",
-        )
-    nec = constants.get("k_h1_necessary", "tight")
-    att["k_h1"] = Quantity(
-        "k_h1",
-        float(nec.lower if nec.lower is not None else nec.value),
-        nec.unit,
-        nec.method,
-        bool(nec.certified),
-        "necessary",
-        "necessary lower bound (q~ = 0 in (10))",
-    )
+    # (63) and (78b) do not involve k_h2: its attained end in attained_inputs changes nothing here
+    att = attained_inputs(constants, sfc_consts, viscous, gamma)
     conds = {c.id: c for c in evaluate(att) if c.id in ROBUST_IDS}
     return RobustFailures(
         ids=list(ROBUST_IDS),
