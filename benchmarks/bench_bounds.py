@@ -8,12 +8,13 @@ Run: ``PYTHONPATH=. python benchmarks/bench_bounds.py [--arms cicese_2dof,ur5_3d
    box (issue 10) for each arm's lambda_max{M}.
 2. Per arm: time, gap and method of every constant (work budget ``--boxes`` per search), and the
    growth of the total time with n relative to the 2-DOF arm measured here.
-3. ``--workers``: the same arm (the largest one given) with 1 and with 2 Dask workers, the
-   speed-up 1 -> 2 and a check that both give the same enclosures.
+3. ``--workers``: the same arm (the last one given) with 1 and with 2 Dask workers (one task per
+   robot constant, the costliest first), the speed-up 1 -> 2 and a check that both give the same
+   enclosures.
 
 The machine is shared (other processes load the cores): the load average is printed with every
 timing, and comparisons are ratios measured in the same process. Arm names: bundled ones
-(cicese_2dof, ur5_3dof, ur5_6dof) or example-robot-data ones (so100, z1, xarm7).
+(cicese_2dof, ur5_3dof, ur5_6dof) or example-robot-data ones (so100, z1, kinova, xarm7, panda).
 """
 
 from __future__ import annotations
@@ -37,9 +38,19 @@ from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.trajectory import paper_trajectory
 
-ERD = {"so100": "so100.urdf", "z1": "z1.urdf", "xarm7": "xarm7.urdf"}
+ERD = {
+    "so100": "so100.urdf",
+    "z1": "z1.urdf",
+    "xarm7": "xarm7.urdf",
+    "kinova": "kinova.urdf",
+    "panda": "panda.urdf",
+}
 #: The grippers held, as a user would (``--lock``): SO-100 then has 5 joints, Z1 6.
-LOCK = {"so100": {"gripper": 0.0}, "z1": {"jointGripper": 0.0}}
+LOCK = {
+    "so100": {"gripper": 0.0},
+    "z1": {"jointGripper": 0.0},
+    "panda": {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0},
+}
 
 
 def load(name: str) -> RobotModel:

@@ -1,7 +1,5 @@
 """``python -m sfc_verify`` is the ``sfc-verify`` command."""
 
-import sys
+from sfc_verify.cli import entry
 
-from sfc_verify.cli import main
-
-sys.exit(main())
+entry()

@@ -115,6 +115,26 @@ def _stdout_closed() -> int:
     return 128 + 13
 
 
+def entry() -> None:
+    """The ``sfc-verify`` command (and ``python -m sfc_verify``): exit with :func:`main`'s code.
+
+    After a Ctrl-C (or SIGTERM, raised as a KeyboardInterrupt subclass), CPython ends the process
+    by re-sending SIGINT to itself (death by signal, not exit 130 / 143) when the interrupt passed
+    through code it ran as a string during an import, even though :func:`main` caught it and
+    cleaned up. So these codes are made by ``os._exit`` after the exit handlers and a flush of the
+    streams: the documented code on every run."""
+    code = main()
+    if code in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+        import atexit
+
+        atexit._run_exitfuncs()
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(OSError, ValueError):
+                stream.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (tests call this directly).
 

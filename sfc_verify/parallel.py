@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Iterator
+import uuid
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
@@ -66,6 +67,7 @@ def dask_client(
                 "--scheduler", scheduler, f"cannot connect to the Dask scheduler ({exc})"
             ) from None
         try:
+            check_cluster(client, scheduler)
             yield client
         finally:
             client.close()
@@ -89,3 +91,60 @@ def dask_client(
     finally:
         client.close()
         cluster.close()
+
+
+def check_cluster(client: Client, address: str, module: str = "sfc_verify") -> None:
+    """An existing cluster must have workers, and each must import ``module`` at this process's
+    version (tasks refer to its functions; another version could give other results).
+
+    Raises:
+        InputError: no workers, a worker without the module, or another version of it.
+    """
+    from sfc_verify import __version__
+
+    def probe(name=module):  # (a closure: pickled by value, runs without the module)
+        import importlib
+
+        try:
+            return getattr(importlib.import_module(name), "__version__", "unknown")
+        except ImportError as exc:
+            return f"missing: {exc}"
+
+    found = client.run(probe)
+    if not found:
+        raise InputError("--scheduler", address, "the Dask scheduler has no workers")
+    bad = {w: v for w, v in found.items() if v != __version__}
+    if bad:
+        worker, got = sorted(bad.items())[0]
+        raise InputError(
+            "--scheduler",
+            address,
+            f"{len(bad)} of {len(found)} Dask workers cannot run sfc-verify {__version__} "
+            f"(worker {worker}: {module} {got}); install the same sfc-verify on every worker",
+        )
+
+
+class TopicProgress:
+    """A picklable progress callable for code that runs in a Dask task: each line is published
+    as an event on ``topic`` of the task's cluster; the client that submitted the task prints it
+    (:func:`forwarded_progress`), also when the workers are on other machines."""
+
+    def __init__(self, topic: str) -> None:
+        self.topic = topic
+
+    def __call__(self, line: str) -> None:
+        from distributed import get_worker
+
+        get_worker().log_event(self.topic, line)
+
+
+@contextmanager
+def forwarded_progress(client: Client, say: Callable[[str], None]) -> Iterator[str]:
+    """A fresh topic name whose events (lines from :class:`TopicProgress` in tasks) are passed to
+    ``say`` while the ``with`` block runs (lines still in flight when it ends are dropped)."""
+    topic = f"sfc-verify-progress-{uuid.uuid4().hex}"
+    client.subscribe_topic(topic, lambda event: say(str(event[1])))
+    try:
+        yield topic
+    finally:
+        client.unsubscribe_topic(topic)

@@ -37,6 +37,23 @@ def test_an_existing_scheduler_is_used_by_address():
             assert client.submit(_square, 7).result() == 49
 
 
+def test_workers_that_cannot_import_the_package_are_an_input_error():
+    from distributed import Client, LocalCluster
+
+    from sfc_verify.errors import InputError
+    from sfc_verify.parallel import check_cluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0") as cluster:
+        with Client(cluster, set_as_default=False) as client:
+            check_cluster(client, cluster.scheduler_address)  # this package: accepted
+            with pytest.raises(InputError, match="1 of 1 Dask workers cannot run sfc-verify"):
+                check_cluster(client, cluster.scheduler_address, module="no_such_module_x")
+    with LocalCluster(n_workers=0, dashboard_address=":0") as cluster:
+        with Client(cluster, set_as_default=False) as client:
+            with pytest.raises(InputError, match="has no workers"):
+                check_cluster(client, cluster.scheduler_address)
+
+
 @pytest.mark.parametrize("bad", [0, -3, 2.5, True, "2"])
 def test_bad_worker_counts_are_input_errors(bad):
     with pytest.raises(InputError, match="positive number of worker processes"):

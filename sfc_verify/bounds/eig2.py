@@ -83,7 +83,11 @@ class EigenMaxObjective:
     """
 
     def __init__(
-        self, A: list[list[TrigPoly]], domain: dict[int, tuple[float, float]], order: int = 2
+        self,
+        A: list[list[TrigPoly]],
+        domain: dict[int, tuple[float, float]],
+        order: int = 2,
+        basis: str = "monomial",
     ) -> None:
         n = len(A)
         self.n = n
@@ -107,7 +111,7 @@ class EigenMaxObjective:
                 for e in range(len(entries))
             ]
         #: one family (shared monomial table): values, then gradients, then Hessians
-        self.fam = PolyFamily(fam, self.variables)
+        self.fam = PolyFamily(fam, self.variables, basis)
         self.E = len(entries)
         self.I = np.array([i for i, _ in self.pairs])
         self.J = np.array([j for _, j in self.pairs])

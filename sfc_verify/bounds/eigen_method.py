@@ -17,18 +17,28 @@ unit vectors entering A linearly):
   B of k_h2 is therefore exactly the tight k_C1;
 - k_C2 = sup_{q, |u| = |w| = 1} lambda_max(sum_{l,k} u_l w_k d(C_k)/dq_l) (the same argument);
 - D_M = sup_{x, y} ||M(x) - M(y)||_2 = sup lambda_max(M(x) - M(y)) (swapping x and y negates).
+
+For arms beyond the sphere search (n >= 4), k_M, k_C1, k_C2 get an upper end from a *flattening*
+(:func:`flattening_gram`): with T_(k) the matrix whose row k lists every entry of the k-th slice
+(dM/dq_k; c_..k; d c_..k / dq_l over l), each constant is sup w' T_(k) (x (x) y) over unit w, x, y
+(and u) <= sup_q ||T_(k)(q)||_2 = sqrt(sup_q lambda_max(F(q))), F = T_(k) T_(k)' (n x n): a
+problem over the joint angles only, searched in the Fourier basis (:class:`PolyFamily`). Sampled
+on UR5, UR10, SO-100, Kinova and Z1 it is 0-1 % above k_M and 15-21 % above k_C1, k_C2.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
+import numpy as np
 from flint import arb
 
 from sfc_verify.bounds.eig2 import EigenMaxObjective
 from sfc_verify.bounds.forms import PI, joint_domain, sphere
 from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.polyfam import PolyFamily
 from sfc_verify.bounds.result import BoundResult, make_result
 from sfc_verify.bounds.search import SearchResult, Work, prove_max, sample_lower, target_for
 from sfc_verify.bounds.spec import UNITS
@@ -37,6 +47,13 @@ from sfc_verify.bounds.trigpoly import TrigPoly, down, up
 Mat = list[list[TrigPoly]]
 #: Constants this module bounds.
 EIGEN_CONSTANTS = ("lambda_max_M", "lambda_min_M", "g_max", "k_g", "k_M", "k_C1", "k_C2")
+#: Shared sample points of the book entries' attained values, and how many of the best entries
+#: then get a local refinement (Panda k_C2: 1 176 entries and signs; sampling each one's own
+#: objective took 75 % of its 266 s).
+BOOK_SAMPLES = 4096
+BOOK_REFINED = 4
+#: Boxes of a search that only has to attain a value (its outer end comes from a certificate).
+SOS_ATTAIN_BOXES = 2_000
 
 
 def _nonzero(p: TrigPoly) -> bool:
@@ -124,6 +141,76 @@ def problems(P: RobotPolys, name: str) -> list[tuple[Mat, dict[int, tuple[float,
     raise KeyError(name)
 
 
+#: Largest flattening searched, in terms of its n x n matrix F (before derivatives; the search's
+#: family has 1 + d + d (d + 1) / 2 times as many, d the number of angles). Measured here (2
+#: workers, 10^5 boxes): the bundled UR5 7 000-10 000 terms, 33-63 s per constant; UR10
+#: 19 000-22 000, 33-56 s (converged in 2 300-4 800 boxes). SO-100 (36 000-45 000 terms, no
+#: sign symmetry) was still at a gap of 0.47-0.51 of the square after 18 000-50 000 boxes and
+#: several minutes; Kinova (56 000-70 000) and Z1 are larger: the build stops at this size and the
+#: note says so.
+FLATTENING_MAX_TERMS = 25_000
+
+
+def flattening_gram(P: RobotPolys, name: str, max_terms: int | None = None) -> Mat | None:
+    """F = T_(k) T_(k)' of ``name`` (k_M, k_C1, k_C2; see the module docstring): F_kl = the sum
+    over the other indices of the products of slice k's and slice l's entries; all-zero slices
+    (k_M: the first joint) are left out. None once its entries exceed ``max_terms`` terms
+    (built entry by entry, so a large arm costs about the budget, not the whole product)."""
+    n = P.n
+    if name == "k_M":
+        rows = [[P.dM[k][i][j] for i in range(n) for j in range(n)] for k in range(n)]
+    elif name == "k_C1":
+        rows = [[P.c[i][j][k] for i in range(n) for j in range(n)] for k in range(n)]
+    elif name == "k_C2":
+        rows = [
+            [P.dc[l][i][j][k] for l in range(n) for i in range(n) for j in range(n)]
+            for k in range(n)
+        ]
+    else:
+        raise KeyError(name)
+    rows = [r for r in rows if any(_nonzero(p) for p in r)]
+    K = len(rows)
+    F: Mat = [[TrigPoly() for _ in range(K)] for _ in range(K)]
+    # the diagonal first: its entries are at least as large as the others (UR10: ~1.4x), so
+    # their mean times K (K + 1) / 2 predicts F's size, and an arm predicted above twice the
+    # limit stops after a few entries (Z1's k_C2: after one, 12 s, not 75 s for the diagonal)
+    diag = 0
+    for a in range(K):
+        F[a][a] = _scaled_sum(list(zip(rows[a], rows[a], strict=True)))
+        diag += len(F[a][a].terms)
+        if max_terms is not None and diag / (a + 1) * K * (K + 1) / 2 > 2 * max_terms:
+            return None
+    total = diag
+    for a in range(K):
+        for b in range(a + 1, K):
+            F[a][b] = _scaled_sum(list(zip(rows[a], rows[b], strict=True)))
+            F[b][a] = F[a][b]
+            total += len(F[a][b].terms)
+            if max_terms is not None and total > max_terms:
+                return None
+    return F
+
+
+def flattening_upper(
+    P: RobotPolys, name: str, rel_tol: float, work: Work, max_terms: int = FLATTENING_MAX_TERMS
+) -> tuple[float, SearchResult] | None:
+    """Certified upper end of ``name`` (k_M, k_C1, k_C2) from its flattening: sqrt of the
+    certified sup lambda_max(F) (:func:`flattening_gram`), searched to the gap that gives
+    ``rel_tol`` on the square root. Valid for every n; an upper end only (the flattening's attained
+    values are not attained values of the constant). None when F is above ``max_terms`` terms."""
+    F = flattening_gram(P, name, max_terms)
+    if F is None:
+        return None
+    if not F:
+        return 0.0, SearchResult(lower=0.0, upper=0.0, witness=None, boxes=0, converged=True)
+    tol = 1.0 - (1.0 - rel_tol) ** 2  # the gap of the square that gives rel_tol on its root
+    # (512 samples: the attained value only starts the search, it is not the constant's)
+    res, _ = search_sup(
+        F, joint_domain(P.n), tol, work, f"{name} (flattening)", basis="fourier", samples=512
+    )
+    return up(arb(max(res.upper, 0.0)).sqrt()), res
+
+
 def _flat(x):
     if isinstance(x, TrigPoly):
         yield x
@@ -133,11 +220,18 @@ def _flat(x):
 
 
 def search_sup(
-    A: Mat, domain: dict[int, tuple[float, float]], rel_tol: float, work: Work, label: str
+    A: Mat,
+    domain: dict[int, tuple[float, float]],
+    rel_tol: float,
+    work: Work,
+    label: str,
+    basis: str = "monomial",
+    samples: int = 4096,
 ) -> tuple[SearchResult, EigenMaxObjective]:
-    """Certified enclosure of sup lambda_max(A) over ``domain``."""
-    obj = EigenMaxObjective(A, domain)
-    lower, wit = sample_lower(obj)
+    """Certified enclosure of sup lambda_max(A) over ``domain`` (``basis``: of the interval
+    families, see :class:`PolyFamily`; ``samples``: the search's starting attained value)."""
+    obj = EigenMaxObjective(A, domain, basis=basis)
+    lower, wit = sample_lower(obj, count=samples)
     return prove_max(obj, rel_tol, work, lower=lower, witness=wit, label=label), obj
 
 
@@ -191,16 +285,37 @@ def _inner_tol(name: str, rel_tol: float) -> float:
     return rel_tol
 
 
-def diameter(P: RobotPolys, rel_tol: float, work: Work, cap: float) -> tuple[float, float, str]:
+def diameter(
+    P: RobotPolys, rel_tol: float, work: Work, cap: float, sos: bool = False
+) -> tuple[float, float, str]:
     """Enclosure (lower, upper) of D_M = sup ||M(x) - M(y)||_2 (kg m^2), upper capped by ``cap``
-    (lambda_max - lambda_min, valid)."""
+    (lambda_max - lambda_min, valid). ``sos``: first a verified matrix SOS certificate of
+    -(M(x) - M(y)) on two copies of the torus (when its Gram fits); with one the search runs on
+    :data:`SOS_ATTAIN_BOXES` boxes only, to attain a value."""
+    from sfc_verify.bounds.sos_matrix import MAX_GRAM, gram_size, lambda_min_certificate
+
     ((A, dom),) = problems(P, "D_M")
+    cert = None
+    if sos:
+        S = [[-p for p in row] for row in A]
+        if gram_size(S) <= MAX_GRAM:
+            cert = lambda_min_certificate(S, max_block=0, progress=work.progress, label="D_M")
+    if cert is not None:
+        work = replace(work, max_boxes=min(work.max_boxes, SOS_ATTAIN_BOXES))
     res, obj = search_sup(A, dom, rel_tol, work, "D_M (interval)")
     lo, hi = max(res.lower, 0.0), min(res.upper, cap)
     how = f"{res.boxes} boxes in {len(obj.variables)} dims" + (
         "" if res.converged else ", budget spent"
     )
-    return min(lo, hi), hi, how
+    if cert is not None:
+        hi = min(hi, -cert.lower)  # exact negation of a downward-rounded float
+        how = (
+            f"upper: matrix SOS of -(M(x) - M(y)), Gram {cert.gram} rows in blocks {cert.blocks}, "
+            f"SDP ({cert.solver}), verified residual <= {cert.rho:.2g}; lower attained: {how}"
+        )
+    if hi < lo:  # cannot happen for a sound certificate and search
+        raise AssertionError(f"D_M: upper {hi} below the attained {lo}")
+    return lo, hi, how
 
 
 def _check_finite(*xs: float) -> bool:
@@ -215,33 +330,69 @@ def book_maximum(
 ) -> SearchResult:
     """max over the entries of sup |p| (the book formulas' maxima), each sup of p and of -p by the
     second-order search on a 1 x 1 matrix (a scalar Taylor model), sharing the best attained
-    value as the lower bound; serial (the searches are small), budget shared by the entries."""
-    objs = []
-    for p in entries:
-        for sign in (1, -1):
-            objs.append(EigenMaxObjective([[p * sign]], domain))
-    sampled = [sample_lower(o, count=256, refine_rounds=2) for o in objs]
-    order = sorted(range(len(objs)), key=lambda i: (-sampled[i][0], i))
-    lower, wit = sampled[order[0]]
-    # pass 1: a small equal share each (most entries end at their first boxes); pass 2: what is
-    # left, shared by the entries that did not reach the target (searched again from scratch)
-    first = max(64, work.max_boxes // (4 * max(1, len(objs))))
+    value as the lower bound; serial (the searches are small). Attained values first: every entry
+    at :data:`BOOK_SAMPLES` shared points (one family evaluation, rigorous at the points), the
+    :data:`BOOK_REFINED` best refined locally; an entry whose coefficient sum is already at the
+    target needs no search. The budget is spent in passes: a small equal share each first (most
+    entries end at their first boxes), then what is left, shared by the entries still above the
+    target, each pass from scratch with at least twice the share of the last, until every entry
+    is at the target or the budget is spent. ``uppers``: per objective (entry 0, -entry 0,
+    entry 1, ...)."""
+    var = sorted(v for v in domain if any(v in p.variables() for p in entries))
+    n_obj = 2 * len(entries)
+    objs: dict[int, EigenMaxObjective] = {}
+
+    def obj(i: int) -> EigenMaxObjective:  # built when first needed (most entries never are)
+        if i not in objs:
+            objs[i] = EigenMaxObjective([[entries[i // 2] * (1 - 2 * (i % 2))]], domain)
+        return objs[i]
+
+    if var:
+        rng = np.random.default_rng(0)
+        lo = np.array([domain[v][0] for v in var])
+        hi = np.array([domain[v][1] for v in var])
+        X = rng.uniform(lo, hi, size=(BOOK_SAMPLES, len(var)))
+        vl, vh = PolyFamily([p.absorb_residues() for p in entries], var).eval_points(X)
+    else:
+        X = np.zeros((1, 0))
+        vl = np.array([[float(down(p.terms.get((), arb(0)) - arb(p.tail)))] for p in entries])
+        vh = np.array([[float(up(p.terms.get((), arb(0)) + arb(p.tail)))] for p in entries])
+    vals = np.empty((n_obj, X.shape[0]))
+    vals[0::2], vals[1::2] = vl, -vh  # attained values of p and of -p at the points
+    at = vals.argmax(axis=1)
+    sampled = vals[np.arange(n_obj), at]
+    order = sorted(range(n_obj), key=lambda i: (-float(sampled[i]), i))
+    lower, wit = float(sampled[order[0]]), X[at[order[0]]].copy()
+    for i in order[:BOOK_REFINED]:
+        if obj(i).variables:
+            got, w = sample_lower(obj(i), count=256, refine_rounds=2)
+            if got > lower:
+                lower, wit = got, w
     results: dict[int, SearchResult] = {}
+    coef = [p.sup_abs_coefs() for p in entries]
+    for i in range(n_obj):
+        if coef[i // 2] <= target_for(lower, rel_tol):
+            s_i = float(sampled[i])
+            results[i] = SearchResult(s_i, max(coef[i // 2], s_i), None, 0, True)
+    first = max(64, work.max_boxes // (4 * max(1, n_obj)))
     boxes, timed_out = 0, False
-    todo = list(order)
-    for rnd in range(2):
-        per = first if rnd == 0 else max(64, (work.max_boxes - boxes) // max(1, len(todo)))
+    todo = [i for i in order if i not in results]
+    per = first
+    while todo:
         serial = Work(max_boxes=per, deadline=work.deadline, client=None, progress=None)
         for i in todo:
-            res = prove_max(objs[i], rel_tol, serial, lower=lower, witness=wit, parts=2, batch=256)
+            res = prove_max(obj(i), rel_tol, serial, lower=lower, witness=wit, parts=2, batch=256)
             boxes += res.boxes
             timed_out |= res.timed_out
             if res.lower > lower:
                 lower, wit = res.lower, res.witness
-            results[i] = res
+            if i not in results or res.upper < results[i].upper:
+                results[i] = res
         todo = [i for i in order if results[i].upper > target_for(lower, rel_tol)]
-        if not todo or boxes >= work.max_boxes:
+        share = (work.max_boxes - boxes) // max(1, len(todo))
+        if not todo or timed_out or share < 2 * per:  # (from scratch: less gains nothing)
             break
+        per = share
     upper = max(max(r.upper for r in results.values()), lower)
     converged = upper <= target_for(lower, rel_tol)
     return SearchResult(
@@ -251,4 +402,5 @@ def book_maximum(
         boxes=boxes,
         converged=converged,
         timed_out=timed_out,
+        uppers=tuple(results[i].upper for i in range(n_obj)),
     )

@@ -13,6 +13,8 @@ from sfc_verify.bounds.interval import (
     sample_witness,
 )
 from sfc_verify.bounds.result import BoundResult, make_result, register
+from sfc_verify.bounds.search import Work, target_for
+from sfc_verify.bounds.sos_book import refine_book_maximum
 from sfc_verify.bounds.spec import ConstantSpec, gap_ok_for, scale_enclosure, transform_enclosure
 
 
@@ -22,8 +24,6 @@ def interval(
 ) -> BoundResult | None:
     t0 = time.perf_counter()
     if spec.variant == "tight" and spec.polys.n >= 3 and spec.name in EIGEN_CONSTANTS:
-        from sfc_verify.bounds.search import Work
-
         return eigen_constant(spec.polys, spec.name, rel_tol, spec.work or Work())
     if spec.name in ("lambda_max_M", "lambda_min_M") and spec.polys.n >= 3:
         which = "max" if spec.name == "lambda_max_M" else "min"
@@ -60,21 +60,36 @@ def interval(
         lo, hi = transform_enclosure(pr.transform, res.lower, res.upper)
         dims = len(pobj.variables)
     elif spec.entries is not None and spec.polys.n >= 3:
-        from sfc_verify.bounds.search import Work
-
-        sr = book_maximum(spec.entries, spec.domain, rel_tol, spec.work or Work())
-        lo, hi = scale_enclosure(sr.lower, sr.upper, spec.multiplier)
+        work = spec.work or Work()
+        sr = book_maximum(spec.entries, spec.domain, rel_tol, work)
+        upper, how, used = sr.upper, "", "interval"
+        if spec.sos_entries and not sr.converged and sr.uppers:
+            ref = refine_book_maximum(
+                spec.entries,
+                sr.uppers,
+                sr.lower,
+                rel_tol,
+                spec.sos_entries,
+                progress=work.progress,
+                label=f"{spec.name} (book)",
+            )
+            how = ref.describe()
+            if ref.upper < upper:
+                upper, used = ref.upper, "sos"
+        lo, hi = scale_enclosure(sr.lower, upper, spec.multiplier)
         dims = len({v for p in spec.entries for v in p.variables()})
         note = (
             f"second-order branch and bound (scalar Taylor model) of every entry and its "
             f"negative, {sr.boxes} boxes in {dims} dims"
         )
-        if not sr.converged:
+        if how:
+            note += "; " + how
+        if upper > target_for(sr.lower, rel_tol):
             note += f"; work budget spent before the requested gap {rel_tol:g}"
         if sr.timed_out:
             note += "; stopped by the wall-clock budget_s (the enclosure depends on machine load)"
         return make_result(
-            spec.sense, lo, hi, spec.unit, "interval", True, time.perf_counter() - t0, note
+            spec.sense, lo, hi, spec.unit, used, True, time.perf_counter() - t0, note
         )
     elif spec.entries is not None:
         res = maximize_abs_family(

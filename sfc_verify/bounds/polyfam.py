@@ -19,16 +19,27 @@ each) and one table of *monomials* (products of factors of distinct angles). Ove
 
 Point values (:meth:`PolyFamily.eval_points`) skip the interval products: monomials are products of
 float cos/sin values, and the error bound is a constant per polynomial (every |monomial| <= 1).
+
+``basis="fourier"``: the same machinery on the factors cos(j q_v), sin(j q_v) (every c^a s^b is
+an exact dyadic combination of them, :func:`fourier_terms`); a factor's range is that of cos or
+sin over [j lo, j hi], widened for the rounding of j lo, j hi. The monomial basis after the
+reduction s^2 = 1 - c^2 carries large cancelling coefficients (sum |coef| of ||C(q)||_F^2 over its
+sampled maximum: bundled ur5_6dof 47x in monomials, 2.1x in the Fourier basis; example-robot-data
+UR5 119x and 1.3x, Kinova 113x and 1.9x), so its enclosures are wider: 0.68-0.76x the width in
+Fourier on ur5_6dof's Christoffel symbols and M, and the k_M flattening's search reaches a gap of
+0.27 instead of 0.93 with 20 000 boxes (``benchmarks/bench_fourier.py``).
 """
 
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import scipy.sparse as sps
+from flint import arb
 
-from sfc_verify.bounds.trigpoly import TrigPoly, down, up
+from sfc_verify.bounds.trigpoly import Mono, TrigPoly, down, up
 
 _EPS = float(np.finfo(float).eps)
 _U = 0.5 * _EPS
@@ -66,6 +77,82 @@ def _critical(a: int, b: int) -> list[tuple[float, float]]:
     return out
 
 
+_UNIVARIATE: dict[tuple[int, int], dict[tuple[int, int], Fraction]] = {}
+
+
+def _univariate_fourier(a: int, b: int) -> dict[tuple[int, int], Fraction]:
+    """cos^a sin^b (b in {0, 1}) as sum of coef * f_j with f = (j, 0): cos(j x), (j, 1):
+    sin(j x) (j >= 0, (0, 0) the constant); exact dyadic rationals."""
+    key = (a, b)
+    if key in _UNIVARIATE:
+        return _UNIVARIATE[key]
+    cur: dict[tuple[int, int], Fraction] = {(0, 0): Fraction(1)}
+    for kind in [0] * a + [1] * b:
+        nxt: dict[tuple[int, int], Fraction] = {}
+        for (j, k), c in cur.items():
+            h = c / 2
+            if kind == 0:  # cos x cos jx = (cos(j+1)x + cos(j-1)x) / 2, same for sin jx
+                parts = [(j + 1, k, h), (j - 1, k, h)]
+            elif k == 0:  # sin x cos jx = (sin(j+1)x - sin(j-1)x) / 2
+                parts = [(j + 1, 1, h), (j - 1, 1, -h)]
+            else:  # sin x sin jx = (cos(j-1)x - cos(j+1)x) / 2
+                parts = [(j - 1, 0, h), (j + 1, 0, -h)]
+            for jj, kk, cc in parts:
+                if jj < 0:  # cos(-jx) = cos(jx), sin(-jx) = -sin(jx)
+                    jj, cc = -jj, (cc if kk == 0 else -cc)
+                if jj == 0 and kk == 1:
+                    continue  # sin(0) = 0
+                nxt[(jj, kk)] = nxt.get((jj, kk), Fraction(0)) + cc
+        cur = {jk: c for jk, c in nxt.items() if c != 0}
+    _UNIVARIATE[key] = cur
+    return cur
+
+
+_MONO_FOURIER: dict[Mono, list[tuple[Mono, arb]]] = {}
+
+
+def _mono_fourier(mono: Mono) -> list[tuple[Mono, arb]]:
+    """One monomial prod_v c_v^a s_v^b in the Fourier basis (cached: families share monomials)."""
+    got = _MONO_FOURIER.get(mono)
+    if got is not None:
+        return got
+    acc: list[tuple[Mono, Fraction]] = [((), Fraction(1))]
+    for v, a, b in mono:
+        opts = [((v, j, k) if j else None, c) for (j, k), c in _univariate_fourier(a, b).items()]
+        acc = [(m + ((f,) if f is not None else ()), c * d) for m, c in acc for f, d in opts]
+    out = [(m, arb(c.numerator) / arb(c.denominator)) for m, c in acc]
+    _MONO_FOURIER[mono] = out
+    return out
+
+
+def fourier_terms(p: TrigPoly) -> dict[Mono, arb]:
+    """The terms of ``p`` in the Fourier basis: monomials prod_v f_v with factor triples
+    (v, j, 0) = cos(j q_v), (v, j, 1) = sin(j q_v), j >= 1 (the constant is ()). Exact: every
+    c^a s^b is a dyadic combination of cos(j q), sin(j q) (exact in Arb), and the coefficient
+    balls are scaled by them in ball arithmetic (``p``'s pruned tail is not included)."""
+    out: dict[Mono, arb] = {}
+    for mono, coef in p.terms.items():
+        for m, d in _mono_fourier(mono):
+            term = coef * d
+            prev = out.get(m)
+            out[m] = term if prev is None else prev + term
+    return out
+
+
+def _fourier_range(
+    lo: np.ndarray, hi: np.ndarray, j: int, kind: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rigorous enclosure of cos(j x) (kind 0) or sin(j x) (kind 1) over x in [lo, hi]: the
+    range of cos / sin over [j lo, j hi] widened by the rounding of j * lo, j * hi (relative
+    2 u) and, beyond |x| = 8, by the platform's cos / sin error in proportion to |x|."""
+    jl, jh = j * lo, j * hi
+    jl = _dn(jl - 2 * _U * np.abs(jl))
+    jh = _upr(jh + 2 * _U * np.abs(jh))
+    flo, fhi = factor_range(jl, jh, 1 - kind, kind)
+    extra = _TRIG_ERR * np.maximum(np.maximum(np.abs(jl), np.abs(jh)) / 8.0 - 1.0, 0.0)
+    return np.maximum(flo - extra, -1.0), np.minimum(fhi + extra, 1.0)
+
+
 def factor_range(lo: np.ndarray, hi: np.ndarray, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
     """Rigorous enclosure of cos(x)^a sin(x)^b over x in [lo, hi] (arrays), b in {0, 1}."""
     w = (a + b) * _TRIG_ERR + 1e-300
@@ -85,7 +172,15 @@ class PolyFamily:
     """Polynomials ``polys`` compiled for interval evaluation in the angle ``variables`` (the
     columns of the box arrays). Every variable a polynomial uses must be listed."""
 
-    def __init__(self, polys: list[TrigPoly], variables: list[int]) -> None:
+    def __init__(
+        self, polys: list[TrigPoly], variables: list[int], basis: str = "monomial"
+    ) -> None:
+        if basis not in ("monomial", "fourier"):
+            raise ValueError(f"unknown basis {basis!r}")
+        #: "monomial": factors c_v^a s_v^b (key (v, a, b)); "fourier": cos(j q_v) (key (v, j, 0))
+        #: and sin(j q_v) (key (v, j, 1)), far better conditioned after the s^2 = 1 - c^2
+        #: reduction (see the module docstring).
+        self.basis = basis
         self.variables = list(variables)
         col = {v: i for i, v in enumerate(self.variables)}
         keys: dict[tuple[int, int, int], int] = {}
@@ -96,8 +191,9 @@ class PolyFamily:
         nterms = np.zeros(self.npolys, dtype=int)
         for pi, p in enumerate(polys):
             tails[pi] = p.tail
-            nterms[pi] = len(p.terms)
-            for mono, coef in p.terms.items():
+            terms = fourier_terms(p) if basis == "fourier" else p.terms
+            nterms[pi] = len(terms)
+            for mono, coef in terms.items():
                 fidx = []
                 for key in mono:
                     if key[0] not in col:
@@ -154,11 +250,22 @@ class PolyFamily:
         )
         self.gamma = gamma
         # point evaluation: monomials from float factors, each factor within (a+b) 1e-15
-        max_fac_err = max(((a + b) * _TRIG_ERR for _, a, b in self.keys), default=0.0)
+        max_fac_err = max((self._point_factor_err(a, b) for _, a, b in self.keys), default=0.0)
         self.point_err = _upr(
             self.const_err + self.abs_sum * (depth * (max_fac_err + 2 * _U)) * (1 + 2 * gamma)
         )
         self.nterms = int(len(mids))
+
+    def _point_factor_err(self, a: int, b: int) -> float:
+        """Error of one float factor at a point with |x| <= 8 (rad)."""
+        if self.basis == "fourier":  # cos(j x): the argument j * x rounded (2 u |j x|), then cos
+            return _TRIG_ERR * max(1.0, a) + 2 * _U * 8.0 * a
+        return (a + b) * _TRIG_ERR
+
+    def _factor_range(self, lo, hi, a: int, b: int):
+        if self.basis == "fourier":
+            return _fourier_range(lo, hi, a, b)
+        return factor_range(lo, hi, a, b)
 
     def _nodes(self, Flo: np.ndarray, Fhi: np.ndarray, N: int) -> tuple[np.ndarray, np.ndarray]:
         nlo = np.empty((self.nnodes, N))
@@ -181,7 +288,7 @@ class PolyFamily:
         Fhi = np.empty((len(self.keys), N))
         for k, (_, a, b) in enumerate(self.keys):
             c = self.key_cols[k]
-            Flo[k], Fhi[k] = factor_range(lo[:, c], hi[:, c], a, b)
+            Flo[k], Fhi[k] = self._factor_range(lo[:, c], hi[:, c], a, b)
         nlo, nhi = self._nodes(Flo, Fhi, N)
         return nlo[self.mono_node], nhi[self.mono_node]
 
@@ -208,6 +315,9 @@ class PolyFamily:
         cs: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for k, (_, a, b) in enumerate(self.keys):
             c = int(self.key_cols[k])
+            if self.basis == "fourier":
+                F[k] = np.sin(a * x[:, c]) if b else np.cos(a * x[:, c])
+                continue
             if c not in cs:
                 cs[c] = (np.cos(x[:, c]), np.sin(x[:, c]))
             cv, sv = cs[c]

@@ -42,21 +42,32 @@ from typing import Any
 
 import numpy as np
 from flint import arb
+from threadpoolctl import threadpool_limits
 
 from sfc_verify.bounds import closed_form as _closed_form  # noqa: F401  (registers the method)
 from sfc_verify.bounds import interval_method as _interval  # noqa: F401
 from sfc_verify.bounds import sampled as _sampled
 from sfc_verify.bounds import sos as _sos  # noqa: F401
+from sfc_verify.bounds.eigen_method import (
+    FLATTENING_MAX_TERMS,
+    SOS_ATTAIN_BOXES,
+    flattening_upper,
+    problems,
+)
 from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.search import Work
-from sfc_verify.bounds.sos_matrix import MAX_BLOCK as SOS_MAX_BLOCK
-from sfc_verify.bounds.sos_matrix import lambda_min_certificate
+from sfc_verify.bounds.sos_book import MAX_SOLVES as SOS_BOOK_SOLVES
+from sfc_verify.bounds.sos_matrix import MAX_BLOCK as SOS_CLARABEL_BLOCK
+from sfc_verify.bounds.sos_matrix import MAX_BLOCK_FIRST_ORDER as SOS_MAX_BLOCK
+from sfc_verify.bounds.sos_matrix import MAX_GRAM as SOS_MAX_GRAM
+from sfc_verify.bounds.sos_matrix import SosCertificate, gram_size, lambda_min_certificate
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
 from sfc_verify.bounds.trajectory_adapter import enclose_q_dq, sample_window_s
 from sfc_verify.bounds.trajectory_adapter import sup_norm as trajectory_sup_norm
 from sfc_verify.bounds.trigpoly import down, pruning, up
+from sfc_verify.parallel import TopicProgress, forwarded_progress
 from sfc_verify.trajectory import PaperTrajectory
 
 SCHEMA = "sfc-verify/bounds/1"
@@ -80,9 +91,24 @@ MAX_TIGHT_POLY_DOF = 3
 #: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and
 #: bound; beyond, a certified Frobenius-norm relaxation (or the book value) bounds them.
 MAX_SPHERE_DOF = 2
+#: The Frobenius SOS of tight k_M: Gram blocks up to this size to Clarabel, larger ones to SCS.
+FRO_CLARABEL_BLOCK = 64
+#: The scalar SOS of ||g||^2 and ||dg/dq||_F^2 (g_max, k_g): symmetry blocks up to this size go to
+#: SCS (a scalar SOS has one block per sign class). Measured, 1 000 iterations each: Panda 243 + 486
+#: rows, ~65 s, g_max 79 % -> 0.14 %, k_g 85 % -> 1.6 %; xArm7 one 729-row block, ~135 s, g_max
+#: 76 % -> 0.06 %, k_g 83 % -> 1.6 %.
+NORM_SOS_MAX_BLOCK = 750
 #: Order in which methods are tried (cheapest exact first; sampled only when nothing certified).
 TRY_ORDER = ("closed_form", "interval", "sos", "sampled")
 _ROBOT = ("lambda_min_M", "lambda_max_M", "k_M", "k_C1", "k_C2", "k_g", "g_max")
+#: Constants whose outer end may come from a matrix SOS certificate of an eigenvalue problem (for
+#: k_M, k_C1, k_C2: arms with n <= MAX_SPHERE_SEARCH_DOF, where the sphere search attains a value).
+_EIGEN_SOS = ("lambda_min_M", "lambda_max_M", "k_M", "k_C1", "k_C2")
+#: The order in which the robot constants are handed to a Dask cluster (one task each): the
+#: costliest first, measured on 6-DOF arms (Kinova, 2 workers: k_C2 57 s, k_g 47 s, lambda_min
+#: 25 s, g_max 24 s, k_M 17 s, k_C1 15 s, lambda_max 12 s), so that the workers finish close
+#: together.
+CLUSTER_ORDER = ("k_C2", "k_g", "lambda_min_M", "g_max", "k_M", "k_C1", "lambda_max_M")
 
 
 @dataclass
@@ -305,11 +331,17 @@ def _necessary_kh1(
 
 
 def _tight_B_parts(
-    polys: RobotPolys, res, rel_tol: float, budget_s: float, search: bool = True, work=None
+    polys: RobotPolys,
+    res,
+    rel_tol: float,
+    budget_s: float,
+    search: bool = True,
+    work=None,
+    sos: bool = False,
 ) -> tuple[dict, str]:
     """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v||
     for the tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and
-    k_C1)."""
+    k_C1; ``sos``: D_M's upper end from a matrix SOS certificate when its Gram fits)."""
     from sfc_verify.bounds.eig_interval import mass_matrix_diameter
     from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
     from sfc_verify.bounds.spec import gap_ok_for
@@ -338,7 +370,7 @@ def _tight_B_parts(
         from sfc_verify.bounds.eigen_method import diameter
 
         if polys.n <= MAX_DIAMETER_SEARCH_DOF:
-            d_lo, d_hi, how = diameter(polys, rel_tol, work or Work(), cap_dm)
+            d_lo, d_hi, how = diameter(polys, rel_tol, work or Work(), cap_dm, sos=sos)
         else:
             d_lo, d_hi = 0.0, cap_dm
             how = f"not searched for n > {MAX_DIAMETER_SEARCH_DOF}: the valid cap"
@@ -429,10 +461,13 @@ def _frobenius_upper(
     rel_tol: float,
     budget_s: float,
     max_boxes: int = DEFAULT_MAX_BOXES,
+    sos: bool = False,
 ) -> tuple[float, str]:
     """Certified upper bound of sup_q ||T(q)||_F for the tensor behind ``name`` (a valid bound of
-    the tight constant): branch and bound on sum_e T_e^2 for n <= 3, otherwise sqrt(sum_e (sum
-    |coef_e|)^2)."""
+    the tight constant): branch and bound on sum_e T_e^2 for n <= 3; for k_M of larger arms with
+    ``sos``, a verified scalar SOS of sum_e T_e^2 when its Gram blocks fit (UR5: 625 rows in blocks
+    of at most 188; the Frobenius norm of dM is within 0.3 % of the tight k_M there); otherwise
+    sqrt(sum_e (sum |coef_e|)^2)."""
     from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
     from sfc_verify.bounds.spec import gap_ok_for
 
@@ -466,7 +501,92 @@ def _frobenius_upper(
     for p in entries:
         b = arb(p.sup_abs_coefs())
         total += b * b
-    return up(total.sqrt()), "(entries bounded by their coefficient sums)"
+    coef = up(total.sqrt())
+    if sos and name == "k_M":
+        got = _frobenius_sos(entries)
+        if got is not None and got[0] < coef:
+            return got
+    return coef, "(entries bounded by their coefficient sums)"
+
+
+def _frobenius_sos(
+    entries: list,
+    max_block_first_order: int = SOS_MAX_BLOCK,
+    progress=None,
+    label: str = "Frobenius norm",
+) -> tuple[float, str] | None:
+    """sup_q sqrt(sum_e p_e(q)^2) from a verified scalar SOS of the square, or None when its Gram
+    (estimated from the entries' degrees before the square is built) is above the SOS limit, a
+    symmetry block is above ``max_block_first_order`` rows, or no certificate is found
+    (``progress``, ``label``: the SCS progress lines)."""
+    half: dict[int, int] = {}
+    for p in entries:  # (terms below 1e-12 of the entry's largest go to the pruned tail)
+        scale = max((abs(float(c.mid())) for c in p.terms.values()), default=0.0)
+        for m, c in p.terms.items():
+            if abs(float(c.mid())) > 1e-12 * scale:
+                for v, cp, sp in m:
+                    half[v] = max(half.get(v, 0), cp + sp)
+    if math.prod(2 * h + 1 for h in half.values()) > SOS_MAX_GRAM:  # the square's row basis
+        return None
+    with pruning(1e-14):  # (pruned terms stay in the polynomial's tail: in the residual)
+        f = entries[0] * entries[0]
+        for p in entries[1:]:
+            f = f + p * p
+    cert = lambda_min_certificate(
+        [[-f]],
+        max_block=FRO_CLARABEL_BLOCK,
+        max_block_first_order=max_block_first_order,
+        progress=progress,
+        label=label,
+    )
+    if cert is None:
+        return None
+    # (sup f >= 0, so a sound certificate's -lower is never negative)
+    return up(arb(-cert.lower).sqrt()), (
+        f"(verified scalar SOS of its square: Gram {cert.gram} rows in blocks {cert.blocks}, "
+        f"{cert.solver})"
+    )
+
+
+def _norm_sos(
+    polys: RobotPolys, name: str, searched: BoundResult, t0: float, progress=None
+) -> BoundResult:
+    """g_max or k_g of an arm whose eigenvalue search left a gap: the upper end from a verified
+    scalar SOS of ||g(q)||^2 (g_max: exact) or of ||dg/dq(q)||_F^2 (k_g: valid, the Frobenius norm
+    of the gravity Hessian is 1.4-2.3 % above its spectral norm on SO-100, Kinova, Z1, Panda and
+    xArm7, sampled), when its Gram fits; the lower end stays the attained value (``t0``: when the
+    constant's computation started, s). ``searched`` unchanged (with a note) otherwise."""
+    if not searched.certified or searched.upper is None or searched.lower is None:
+        return searched
+    if name == "g_max":
+        entries, what = list(polys.g), "||g(q)||"
+    else:
+        entries, what = [p for row in polys.dg for p in row], "||dg/dq(q)||_F (>= ||dg/dq||_2)"
+    entries = [p for p in entries if not p.is_zero()]
+    got = _frobenius_sos(entries, NORM_SOS_MAX_BLOCK, progress, name) if entries else None
+    if got is None:
+        note = (
+            "; scalar SOS of its square: not attempted (Gram or a symmetry block too large) "
+            "or no certificate"
+        )
+        return searched.with_(note=searched.note + note)
+    upper, how = got
+    if upper < searched.lower:  # cannot happen for a sound certificate and search
+        raise AssertionError(f"{name}: SOS upper end {upper} below the attained {searched}")
+    if upper >= searched.upper:
+        return searched.with_(note=searched.note + f"; also tried: sup {what} {how} (not lower)")
+    return make_result(
+        "max",
+        searched.lower,
+        upper,
+        searched.unit,
+        "sos",
+        True,
+        time.perf_counter() - t0,
+        f"upper = sup {what} {how}; lower = attained ({searched.method}: "
+        + searched.note.split(";")[0]
+        + ")",
+    )
 
 
 def _g_max_componentwise(
@@ -520,10 +640,20 @@ def _work(max_boxes: int, budget_s: float, client, progress) -> Work:
 
 
 def _relaxed_tensor_norm(
-    robot, polys: RobotPolys, name: str, book: BoundResult, rel_tol: float, budget_s: float, t0
+    robot,
+    polys: RobotPolys,
+    name: str,
+    book: BoundResult,
+    rel_tol: float,
+    budget_s: float,
+    t0,
+    sos: bool = False,
+    work: Work | None = None,
 ) -> BoundResult:
     """Tight k_M, k_C1, k_C2 when the sphere search is not run: a certified upper bound from the
-    Frobenius norm or the book value, a sampled attained lower end."""
+    flattening (n > MAX_SPHERE_SEARCH_DOF, with a ``work`` budget: the Fourier-basis eigenvalue
+    search of :func:`~sfc_verify.bounds.eigen_method.flattening_upper`), the Frobenius norm or
+    the book value, whichever is lowest; a sampled attained lower end."""
     n = polys.n
     est = _sampled.numeric_tensor_sample(robot, name, count=4000 if n <= 3 else 1500)
     if not book.certified:
@@ -537,18 +667,40 @@ def _relaxed_tensor_norm(
             time.perf_counter() - t0,
             "sampled estimate",
         )
-    fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s)
+    fro, how = _frobenius_upper(polys, name, n, rel_tol, budget_s, sos=sos)
     hi = min(book.value, fro)
     src = "the Frobenius norm " + how if fro < book.value else "the certified book value"
+    why = "the operator norm is <= the Frobenius norm"
+    method = "sos" if fro < book.value and "SOS" in how else "interval"
+    if work is not None and n > MAX_SPHERE_SEARCH_DOF:
+        got = flattening_upper(polys, name, rel_tol, work)
+        if got is None:
+            why += (
+                f"; the flattening T_(k) T_(k)' was not searched (its entries have more than "
+                f"{FLATTENING_MAX_TERMS} terms)"
+            )
+        elif got[0] < hi:
+            flat, res = got
+            hi, method = flat, "interval"
+            src = (
+                f"sqrt(sup_q lambda_max(T_(k) T_(k)')), the flattening of the tensor by its "
+                f"slice index k (Fourier-basis eigenvalue branch and bound, {res.boxes} boxes"
+                + ("" if res.converged else f", budget of {work.max_boxes} boxes spent")
+                + ("; stopped by the wall-clock budget_s" if res.timed_out else "")
+                + f"; the Frobenius-norm bound: {fro:.6g})"
+            )
+            why = "||T(w, x, y)|| <= ||T_(k)||_2 ||w|| ||x (x) y||"
+        else:
+            why += f"; also searched: the flattening bound {got[0]:.6g} (not lower)"
     return make_result(
         "max",
         est,
         max(hi, est),
         UNITS[name],
-        "interval",
+        method,
         True,
         time.perf_counter() - t0,
-        f"n = {n}: upper = {src} (valid, not tight: the operator norm is <= the Frobenius norm); "
+        f"n = {n}: upper = {src} (valid, not tight: {why}); "
         "lower = best local maximum of sampled multilinear forms (floating point)",
     )
 
@@ -574,37 +726,85 @@ def _tighter(a: BoundResult, b: BoundResult) -> BoundResult:
     return base.with_(lower=lo, upper=max(hi, lo), value=max(hi, lo), note=note)
 
 
-def _sos_lambda_min(polys: RobotPolys, searched: BoundResult) -> BoundResult:
-    """inf_q lambda_min(M(q)) with the lower end of a verified matrix sum of squares
-    (:mod:`sfc_verify.bounds.sos_matrix`) when it is higher than the searched one; the upper end
-    stays the attained value of the search. ``searched`` unchanged when no certificate is found
-    (Gram blocks too large, solver failure) or the search has no attained end."""
+def _eigen_certificate(polys: RobotPolys, name: str, progress) -> tuple[SosCertificate | None, str]:
+    """The matrix SOS certificate of ``name`` (:data:`_EIGEN_SOS`): of M for lambda_min, of -A for
+    a supremum of lambda_max(A); (None, why) when its Gram is too large or the solver fails. The
+    eigenvalue forms of k_M, k_C1, k_C2 go to SCS whatever their block sizes (ur5_3dof k_C2: Gram
+    729 rows in 16 blocks <= 60; Clarabel 135 s, SCS 2.9 s to the same bound: Clarabel's cost grows
+    with the number of coefficient equations, here 10^4)."""
+    if name == "lambda_min_M":
+        S = polys.M
+    elif name == "lambda_max_M":
+        S = [[-p for p in row] for row in polys.M]
+    else:
+        ((A, _dom),) = problems(polys, name)
+        S = [[-p for p in row] for row in A]
+    size = gram_size(S)
+    if size > SOS_MAX_GRAM:
+        return None, f"not attempted (Gram {size} rows, above {SOS_MAX_GRAM})"
+    # (the eigenvalue forms of k_M, k_C1, k_C2 to SCS whatever their block sizes: see above)
+    first_order = name not in ("lambda_min_M", "lambda_max_M")
+    cert = lambda_min_certificate(
+        S, progress=progress, label=name, max_block=0 if first_order else SOS_CLARABEL_BLOCK
+    )
+    if cert is None:
+        return (
+            None,
+            f"no certificate (Gram blocks above {SOS_MAX_BLOCK} rows, or the solver failed)",
+        )
+    return cert, ""
+
+
+def _sos_eigen(
+    searched: BoundResult,
+    cert: SosCertificate,
+    boxes: int | None,
+    name: str = "lambda_min_M",
+    n: int = 0,
+) -> BoundResult:
+    """inf_q lambda_min(M(q)) (``name`` lambda_min_M) or a supremum sup lambda_max(A) (the other
+    :data:`_EIGEN_SOS` constants: A = M, or the eigenvalue form of k_M, k_C1, k_C2 over q and unit
+    vectors, :func:`~sfc_verify.bounds.eigen_method.problems`) with the outer end from a verified
+    matrix sum of squares (:mod:`sfc_verify.bounds.sos_matrix`; for a supremum a certificate for
+    -A: lambda_max(A) <= -t) when it is tighter than the searched one; the inner end stays the
+    attained value of the search (``boxes``: the search's reduced budget, for the note; None: its
+    whole budget; ``n``: the arm's joints, for the note). ``searched`` unchanged (with a note) when
+    the certificate is not tighter or the search has no attained end."""
     if not searched.certified or searched.upper is None or searched.lower is None:
         return searched
-    cert = lambda_min_certificate(polys.M)
-    if cert is None:
-        return searched.with_(
-            note=searched.note + "; matrix SOS: no certificate (Gram blocks above "
-            f"{SOS_MAX_BLOCK} rows, or the solver failed)",
-        )
     syms = "; ".join(s.describe() for s in cert.symmetries) or "none"
+    of = {"lambda_min_M": "M", "lambda_max_M": "-M"}.get(
+        name, f"-A(q, u) (sup lambda_max(A) = {name}; angles q{n + 1}.. are the unit vectors')"
+    )
     how = (
-        f"matrix SOS on the cos/sin lift: Gram {cert.gram} rows in blocks {cert.blocks} "
-        f"(sign symmetries: {syms}), SDP t = {cert.t:.7g}, verified residual <= {cert.rho:.2g}"
+        f"matrix SOS of {of} on the cos/sin lift: Gram {cert.gram} rows in blocks {cert.blocks} "
+        f"(sign symmetries: {syms}), SDP ({cert.solver}) t = {cert.t:.7g}, verified residual "
+        f"<= {cert.rho:.2g}"
     )  # no time in the note: the JSON apart from `seconds` is load-independent
-    if cert.lower > searched.upper:  # cannot happen for a sound certificate and search
-        raise AssertionError(f"matrix SOS lower end {cert.lower} above the attained {searched}")
-    if cert.lower <= searched.lower:
-        return searched.with_(note=searched.note + f"; also tried: {how} (lower end not higher)")
+    search = searched.note
+    if boxes is not None:  # its own outer end is not used: it ran only to attain a value
+        search = search.split(";")[0] + f", {boxes} boxes to attain a value"
+    if name == "lambda_min_M":
+        if cert.lower > searched.upper:  # cannot happen for a sound certificate and search
+            raise AssertionError(f"matrix SOS lower end {cert.lower} above the attained {searched}")
+        if cert.lower <= searched.lower:
+            return searched.with_(
+                note=searched.note + f"; also tried: {how} (lower end not higher)"
+            )
+        lo, hi = cert.lower, searched.upper
+        note = f"lower = {how}; upper = attained ({searched.method}: {search})"
+    else:
+        upper = -cert.lower  # exact negation of a downward-rounded float
+        if upper < searched.lower:
+            raise AssertionError(f"matrix SOS upper end {upper} below the attained {searched}")
+        if upper >= searched.upper:
+            tried = f"; also tried: {how} (upper end not lower)"
+            return searched.with_(note=searched.note + tried)
+        lo, hi = searched.lower, upper
+        note = f"upper = {how}; lower = attained ({searched.method}: {search})"
+    sense = "min" if name == "lambda_min_M" else "max"
     return make_result(
-        "min",
-        cert.lower,
-        searched.upper,
-        searched.unit,
-        "sos",
-        True,
-        searched.seconds + cert.seconds,
-        f"lower = {how}; upper = attained ({searched.method}: {searched.note})",
+        sense, lo, hi, searched.unit, "sos", True, searched.seconds + cert.seconds, note
     )
 
 
@@ -624,12 +824,29 @@ def _robot_constant(
     large = n >= 3
     tight: BoundResult | None
     sphere_search = name not in ("k_M", "k_C1", "k_C2") or n <= MAX_SPHERE_SEARCH_DOF
+    cert: SosCertificate | None = None
+    eigen_sos = large and "sos" in methods and (name in _EIGEN_SOS) and sphere_search
+    why_none = ""
+    if eigen_sos and "interval" in methods:
+        # the matrix SOS first: with a certificate the search only has to attain a value
+        cert, why_none = _eigen_certificate(polys, name, make_work().progress)
     if large and "interval" in methods and sphere_search:
         # the second-order eigenvalue search (sos for lambda{M} of small arms when it is tighter)
-        spec = ConstantSpec(name, "tight", polys, work=make_work(), problem=None)
-        if name in ("lambda_min_M", "lambda_max_M", "g_max", "k_g") and n <= MAX_TIGHT_POLY_DOF:
-            spec.problem = tight_problem(polys, name)
-        tight = _run(spec, methods, rel_tol, budget_s)
+        def search(work: Work) -> BoundResult:
+            spec = ConstantSpec(name, "tight", polys, work=work, problem=None)
+            if name in ("lambda_min_M", "lambda_max_M", "g_max", "k_g") and n <= MAX_TIGHT_POLY_DOF:
+                spec.problem = tight_problem(polys, name)
+            return _run(spec, methods, rel_tol, budget_s)
+
+        if cert is not None:
+            few = make_work(SOS_ATTAIN_BOXES)  # (the whole budget only if the gap stays above)
+            tight = _sos_eigen(search(few), cert, few.max_boxes, name, n)
+            if tight.method != "sos" or tight.rel_gap > rel_tol:  # the whole search after all
+                tight = _sos_eigen(search(make_work()), cert, None, name, n)
+        else:
+            tight = search(make_work())
+            if name in ("g_max", "k_g") and "sos" in methods and tight.rel_gap > rel_tol:
+                tight = _norm_sos(polys, name, tight, t0, make_work().progress)
     elif name in BOOK and n > MAX_SPHERE_DOF and not (name == "k_g" and n <= MAX_TIGHT_POLY_DOF):
         # (k_M, k_C1, k_C2 of n > MAX_SPHERE_SEARCH_DOF: 2n - 3 to 3n - 4 search dimensions)
         tight = None  # relaxation below, once the book value is known
@@ -642,26 +859,48 @@ def _robot_constant(
         tight = _g_max_componentwise(robot, polys, methods, rel_tol, budget_s)
     else:
         tight = None
-    if name == "lambda_min_M" and large and "sos" in methods and tight is not None:
-        tight = _sos_lambda_min(polys, tight).with_(seconds=time.perf_counter() - t0)
+    if eigen_sos and tight is not None:
+        if cert is None and "interval" in methods:
+            tight = tight.with_(note=tight.note + f"; matrix SOS: {why_none}")
+        tight = tight.with_(seconds=time.perf_counter() - t0)
     if name not in BOOK:
         assert tight is not None
         return {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
     entries, mult = book_entries(polys, name)
     book = _run(
         ConstantSpec(
-            name, "book", polys, entries=entries, multiplier=mult, domain=dom, work=make_work()
+            name,
+            "book",
+            polys,
+            entries=entries,
+            multiplier=mult,
+            domain=dom,
+            work=make_work(),
+            sos_entries=SOS_BOOK_SOLVES if large and "sos" in methods else 0,
         ),
         methods,
         rel_tol,
         budget_s,
     )
     if tight is None:
-        tight = _relaxed_tensor_norm(robot, polys, name, book, rel_tol, budget_s, t0)
+        tight = _relaxed_tensor_norm(
+            robot,
+            polys,
+            name,
+            book,
+            rel_tol,
+            budget_s,
+            t0,
+            sos="sos" in methods,
+            work=make_work() if "interval" in methods else None,
+        )
     elif large and name in ("k_M", "k_C1", "k_C2") and tight.rel_gap > rel_tol:
         # the search stopped on its budget: intersect with the Frobenius / book relaxation
         tight = _tighter(
-            tight, _relaxed_tensor_norm(robot, polys, name, book, rel_tol, budget_s, t0)
+            tight,
+            _relaxed_tensor_norm(
+                robot, polys, name, book, rel_tol, budget_s, t0, sos="sos" in methods
+            ),
         )
     if tight.certified and book.certified and tight.value > book.value:
         tight = _copy(
@@ -726,7 +965,7 @@ def _residual_constants(
         extra_note = ""
         if variant == "tight":
             extra, extra_note = _tight_B_parts(
-                polys, res, rel_tol, budget_s, "interval" in methods, make_work()
+                polys, res, rel_tol, budget_s, "interval" in methods, make_work(), "sos" in methods
             )
             parts.update(extra)
         r_h2 = _kh2(parts, variant, UNITS["k_h2"], cert)
@@ -748,6 +987,63 @@ def _residual_constants(
         "book": _copy(nec_kh1, "book = tight (one definition)"),
         "tight": nec_kh1,
     }
+
+
+def _polys(robot) -> RobotPolys:
+    """The lifted M(q), g(q) of ``robot`` (pruned for n >= 3: :data:`PRUNE_REL`)."""
+    if robot.n >= 3:
+        with pruning(PRUNE_REL):
+            return RobotPolys.from_tree(robot.tree)
+    return RobotPolys.from_tree(robot.tree)
+
+
+def _constant_task(
+    name: str, robot, methods: list[str], rel_tol: float, budget_s: float, max_boxes: int, topic
+) -> dict[str, BoundResult]:
+    """One robot constant in a Dask task: the same computation as the serial run (the
+    polynomials rebuilt on the worker, its searches serial there), progress lines published on
+    ``topic``."""
+    polys = _polys(robot)
+    progress = TopicProgress(topic)
+
+    def make_work(boxes: int | None = None) -> Work:
+        return _work(
+            max_boxes if boxes is None else min(boxes, max_boxes), budget_s, None, progress
+        )
+
+    progress(f"{name}: bounding ({', '.join(methods)})")
+    with threadpool_limits(limits=1):  # as in the serial run (see robot_constants)
+        return _robot_constant(name, robot, polys, methods, rel_tol, budget_s, make_work)
+
+
+def _constants_on_cluster(
+    robot, methods, rel_tol, budget_s, max_boxes, client, say
+) -> dict[str, dict[str, BoundResult]]:
+    """The robot constants as one Dask task each, the costliest first (:data:`CLUSTER_ORDER`), so
+    that the workers run independent constants side by side; each result is the serial one."""
+    results: dict[str, dict[str, BoundResult]] = {}
+    with forwarded_progress(client, say) as topic:
+        arm = client.scatter(robot, broadcast=True)
+        futures = {
+            name: client.submit(
+                _constant_task,
+                name,
+                arm,
+                methods,
+                rel_tol,
+                budget_s,
+                max_boxes,
+                topic,
+                key=f"sfc-verify-{name}-{topic}",
+                priority=len(CLUSTER_ORDER) - i,
+            )
+            for i, name in enumerate(CLUSTER_ORDER)
+        }
+        for name in _ROBOT:
+            results[name] = futures[name].result()
+            r = results[name]["tight"]
+            say(f"{name}: {r.method}, [{r.lower}, {r.upper}] {r.unit}, gap {r.rel_gap:.3g}")
+    return results
 
 
 def robot_constants(
@@ -773,8 +1069,9 @@ def robot_constants(
             result stopped by ``budget_s`` says so in its note (it then depends on the load).
         max_boxes: work budget, boxes per branch-and-bound search (a certified bound is returned
             when it is spent, with its wider gap and a note).
-        client: a ``distributed.Client`` (the searches of an arm with n >= 3 are cut into parts
-            run as Dask tasks; results identical to the serial run), or None (serial).
+        client: a ``distributed.Client`` (for an arm with n >= 3 each robot constant is one Dask
+            task, :data:`CLUSTER_ORDER`, and the derived constants' searches are cut into parts;
+            results identical to the serial run), or None (serial).
         progress: optional callable(str), told which constant is being bounded and how the gap
             of a running search shrinks (one line per round).
 
@@ -796,11 +1093,7 @@ def robot_constants(
         )
     methods = [m for m in TRY_ORDER if m in (methods or METHODS) and m in registered()]
     say = progress or (lambda _msg: None)
-    if n >= 3:
-        with pruning(PRUNE_REL):
-            polys = RobotPolys.from_tree(robot.tree)
-    else:
-        polys = RobotPolys.from_tree(robot.tree)
+    polys = _polys(robot)
     out = RobotConstants(
         robot=robot.name,
         dof=n,
@@ -808,24 +1101,37 @@ def robot_constants(
         trajectory=trajectory_label or ("none" if trajectory is None else "paper family"),
     )
 
-    def make_work() -> Work:
-        return _work(max_boxes, budget_s, client, progress)
-
-    for name in _ROBOT:
-        say(f"{name}: bounding ({', '.join(methods)})")
-        out.results[name] = _robot_constant(
-            name, robot, polys, methods, rel_tol, budget_s, make_work
+    def make_work(boxes: int | None = None) -> Work:
+        return _work(
+            max_boxes if boxes is None else min(boxes, max_boxes), budget_s, client, progress
         )
-        r = out.results[name]["tight"]
-        say(f"{name}: {r.method}, [{r.lower}, {r.upper}] {r.unit}, gap {r.rel_gap:.3g}")
-    if trajectory is not None:
-        for name, order in (("qd_dot_max", 1), ("qd_ddot_max", 2)):
-            say(f"{name}: bounding")
-            out.results[name] = _trajectory_constant(
-                name, order, trajectory, methods, rel_tol, budget_s
+
+    # one BLAS thread here and in every Dask task: a multi-threaded BLAS sums in another order,
+    # and the SDP solvers' iterates (hence a certificate's last bits) would depend on the worker
+    # count and on the cluster's environment
+    with threadpool_limits(limits=1):
+        if client is not None and n >= 3:
+            out.results.update(
+                _constants_on_cluster(robot, methods, rel_tol, budget_s, max_boxes, client, say)
             )
-        say("k_h1, k_h2: derived (tight B: D_M search)")
-        _residual_constants(out, robot, polys, trajectory, methods, rel_tol, budget_s, make_work)
-        out.results = {name: out.results[name] for name in NAMES if name in out.results}
+        else:
+            for name in _ROBOT:
+                say(f"{name}: bounding ({', '.join(methods)})")
+                out.results[name] = _robot_constant(
+                    name, robot, polys, methods, rel_tol, budget_s, make_work
+                )
+                r = out.results[name]["tight"]
+                say(f"{name}: {r.method}, [{r.lower}, {r.upper}] {r.unit}, gap {r.rel_gap:.3g}")
+        if trajectory is not None:
+            for name, order in (("qd_dot_max", 1), ("qd_ddot_max", 2)):
+                say(f"{name}: bounding")
+                out.results[name] = _trajectory_constant(
+                    name, order, trajectory, methods, rel_tol, budget_s
+                )
+            say("k_h1, k_h2: derived (tight B: D_M search)")
+            _residual_constants(
+                out, robot, polys, trajectory, methods, rel_tol, budget_s, make_work
+            )
+            out.results = {name: out.results[name] for name in NAMES if name in out.results}
     out.seconds = time.perf_counter() - t_all
     return out

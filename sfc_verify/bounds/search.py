@@ -11,7 +11,8 @@ only on the input and on the work budget (boxes), never on the clock or on the n
    parts with the largest upper bounds, each searched best-first on its own (``_run_part``, a pure
    function of its state, the target and its share), serially or as one Dask task per part
    (``client.map``); the results are combined in part order, the target is updated from the best
-   lower bound, and the next round continues the unfinished parts from their returned state;
+   lower bound, and the next round continues the unfinished parts from their returned state (on a
+   cluster the states stay on the workers; the driver receives a summary of each);
 3. the result is the largest upper bound over the parts and the best attained value.
 
 ``budget_s`` (wall clock) is only an outer stop: when it ends a search, the result says so
@@ -23,7 +24,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -76,6 +77,8 @@ class SearchResult:
     timed_out: bool = False
     rounds: int = 0
     note: str = ""
+    #: per objective of a family (book_maximum): rigorous upper bounds, in the family's order
+    uppers: tuple[float, ...] = ()
 
 
 def target_for(lower: float, rel_tol: float) -> float:
@@ -210,6 +213,16 @@ def _upper(part: _Part) -> float:
     return max(part.done_max, live)
 
 
+_EMPTY = np.zeros((0, 0))
+
+
+def _summary(part: _Part) -> _Part:
+    """What the driver needs of a part between rounds (its live boxes stay where they are):
+    the same scalars, and the part's largest live upper bound as its only box."""
+    live = part.ub[[int(np.argmax(part.ub))]] if len(part.ub) else np.zeros(0)
+    return replace(part, lo=_EMPTY, hi=_EMPTY, ub=live, split=np.zeros(0, dtype=int), extra={})
+
+
 def prove_max(
     obj: Any,
     rel_tol: float,
@@ -227,10 +240,14 @@ def prove_max(
     hi = np.array([obj.domain[v][1] for v in var], dtype=float)
     boxes = split_domain(lo, hi, parts if var else 1)
     client = work.client
+    # on a cluster the parts' live boxes stay on the workers (``held``: futures, each round's task
+    # runs where its part is) and ``states`` are their summaries; serially ``states`` are the parts
+    held: list[Any] = []
     if client is not None and len(boxes) > 1:
         fut = client.scatter(obj, broadcast=True)
         los, his = [b[0] for b in boxes], [b[1] for b in boxes]
-        states = client.gather(client.map(_start_part, [fut] * len(boxes), los, his))
+        held = client.map(_start_part, [fut] * len(boxes), los, his)
+        states = client.gather(client.map(_summary, held))
     else:
         fut = None
         states = [_start_part(obj, b_lo, b_hi) for b_lo, b_hi in boxes]
@@ -259,18 +276,19 @@ def prove_max(
         share = max(2, min(left, max(work.max_boxes // ROUNDS, 2 * batch)) // len(todo))
         rounds += 1
         if fut is not None:
-            res = client.gather(
-                client.map(
-                    _run_part,
-                    [fut] * len(todo),
-                    [states[i] for i in todo],
-                    [target] * len(todo),
-                    [share] * len(todo),
-                    [work.deadline] * len(todo),
-                    [batch] * len(todo),
-                    pure=False,
-                )
+            new = client.map(
+                _run_part,
+                [fut] * len(todo),
+                [held[i] for i in todo],
+                [target] * len(todo),
+                [share] * len(todo),
+                [work.deadline] * len(todo),
+                [batch] * len(todo),
+                pure=False,
             )
+            res = client.gather(client.map(_summary, new, pure=False))
+            for i, f in zip(todo, new, strict=True):
+                held[i] = f
         else:
             res = [_run_part(obj, states[i], target, share, work.deadline, batch) for i in todo]
         for i, r in zip(todo, res, strict=True):

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -42,10 +43,26 @@ from sfc_verify.bounds.trigpoly import Mono, TrigPoly, down, up
 
 Mat = list[list[TrigPoly]]
 _EPS = float(np.finfo(float).eps)
-#: Largest symmetry block attempted (rows of one Gram block). The interior-point solver's scaling
-#: matrices are dense in each block: measured here, one 121-row block (SO-100) takes 70 s, 50-row
-#: blocks (UR5) seconds, and blocks of 144 and 139 rows (Kinova) did not finish in 12 minutes.
-MAX_BLOCK = 128
+#: Largest symmetry block given to the interior-point solver (Clarabel, accurate: UR5's lambda_min
+#: to 1e-6). Its scaling matrices are dense in each block's svec space: measured here, 50-row blocks
+#: (UR5) take seconds, one 121-row block (SO-100) 70 s (SCS: 31 s, gap 0.6 % instead of 0.57 %),
+#: blocks of 144 and 139 rows (Kinova) did not finish in 12 minutes.
+MAX_BLOCK = 100
+#: Largest symmetry block given to the first-order solver (SCS) when some block is above
+#: :data:`MAX_BLOCK`: an SCS iteration costs one eigendecomposition per block, not a dense
+#: factorisation. Measured here: Kinova (blocks 144, 139, 41, 40) 20 000 iterations in 125 s, a
+#: certificate within 7e-4 after 2 500; Z1 (283, 81) 13 ms per iteration; Panda's 850 would take
+#: about 0.8 s per iteration.
+MAX_BLOCK_FIRST_ORDER = 320
+#: SCS's work budget (iterations, so the result does not depend on the machine's load), in chunks
+#: of :data:`SCS_CHUNK` between progress lines (each chunk warm-started from the previous one).
+SCS_ITERS = 20_000
+SCS_CHUNK = 1_000
+#: SCS also stops after a chunk whose primal residual is below this fraction of |t| (the verified
+#: residual bound is then of the same order: Kinova 3.7e-9 at t = 8.8e-5 after 2 500 iterations).
+SCS_STOP_REL = 1e-4
+#: SCS's stopping tolerances (absolute and relative; the certificate is verified whatever they are).
+SCS_TOL = 1e-9
 #: Largest total Gram size attempted (sum of the blocks).
 MAX_GRAM = 1200
 #: Terms of an entry below this relative size are ignored when detecting symmetries (they stay in
@@ -58,7 +75,7 @@ SDP_TOL = 1e-8
 # -- sign symmetries --------------------------------------------------------------------------
 
 
-def _gf2_nullspace(A: np.ndarray) -> list[np.ndarray]:
+def gf2_nullspace(A: np.ndarray) -> list[np.ndarray]:
     """A basis of {x : A x = 0 (mod 2)}."""
     A = (A % 2).astype(np.uint8)
     m, n = A.shape
@@ -133,7 +150,7 @@ def sign_symmetries(S: Mat, tol: float = SYM_TOL) -> list[SignSymmetry]:
                 rows.append(row)
     if not rows:
         return []
-    basis = _gf2_nullspace(np.array(rows))
+    basis = gf2_nullspace(np.array(rows))
     # drop the trivial direction (g = id, D = -I) and keep independent non-trivial generators
     trivial = np.concatenate([np.zeros(2 * k, dtype=np.uint8), np.ones(n, dtype=np.uint8)])
     out: list[SignSymmetry] = []
@@ -157,7 +174,7 @@ def _in_span(v: np.ndarray, vecs: list[np.ndarray]) -> bool:
 
 
 def _gf2_rank(A: np.ndarray) -> int:
-    return A.shape[1] - len(_gf2_nullspace(A)) if A.size else 0
+    return A.shape[1] - len(gf2_nullspace(A)) if A.size else 0
 
 
 # -- basis --------------------------------------------------------------------------------------
@@ -191,6 +208,12 @@ def row_half_degrees(S: Mat) -> list[dict[int, int]]:
         if not changed:
             break
     return h
+
+
+def gram_size(S: Mat) -> int:
+    """The number of rows of the certificate's Gram matrix for S (before the symmetry split:
+    the sum over rows j of prod_v (2 h_v(j) + 1)), cheap to compute where the layout is not."""
+    return sum(math.prod(2 * d + 1 for d in h.values()) for h in row_half_degrees(S))
 
 
 def _row_basis(h: dict[int, int]) -> list[Mono]:
@@ -398,20 +421,35 @@ class SosCertificate:
     symmetries: list[SignSymmetry]
     seconds: float
     note: str = ""
+    solver: str = "Clarabel"  # "Clarabel" (interior point) or "SCS, N iterations" (first order)
 
 
 def lambda_min_certificate(
-    S: Mat, use_symmetry: bool = True, max_block: int = MAX_BLOCK
+    S: Mat,
+    use_symmetry: bool = True,
+    max_block: int = MAX_BLOCK,
+    max_block_first_order: int = MAX_BLOCK_FIRST_ORDER,
+    progress: Callable[[str], None] | None = None,
+    scs_iters: int = SCS_ITERS,
+    scs_stop_rel: float = SCS_STOP_REL,
+    label: str = "lambda_min_M",
 ) -> SosCertificate | None:
     """A verified lower bound of inf_q lambda_min(S(q)); None when the Gram blocks are too large
-    (:data:`MAX_BLOCK`, :data:`MAX_GRAM`) or the solver fails."""
+    (:data:`MAX_BLOCK_FIRST_ORDER`, :data:`MAX_GRAM`) or the solver fails. Clarabel solves the
+    SDP when every block has at most ``max_block`` rows, SCS (at most ``scs_iters`` iterations,
+    ``progress`` told after every chunk, its lines starting with ``label``) when the largest has
+    at most ``max_block_first_order``."""
     import cvxpy as cp
     import scipy.sparse as sps
 
     t0 = time.perf_counter()
-    layout = gram_layout(S, use_symmetry)
-    if max(layout.block_sizes) > max_block or layout.size > MAX_GRAM:
+    if gram_size(S) > MAX_GRAM:
         return None
+    layout = gram_layout(S, use_symmetry)
+    largest = max(layout.block_sizes)
+    if largest > max(max_block, max_block_first_order) or layout.size > MAX_GRAM:
+        return None
+    first_order = largest > max_block
     prob = _build(S, layout)
     K = len(prob.keys)
     # right-hand side: the coefficients of S; t enters the constant term of the diagonal
@@ -432,14 +470,20 @@ def lambda_min_certificate(
         # flat index a * nb + b is row-major: vec(Q.T) in column-major order = vec(Q) (symmetric)
         expr = expr + A @ cp.vec(Qb, order="F")
     problem = cp.Problem(cp.Maximize(t), [expr == b])
+    solver = "Clarabel"
     try:
-        problem.solve(
-            solver=cp.CLARABEL,
-            tol_gap_abs=SDP_TOL,
-            tol_gap_rel=SDP_TOL,
-            tol_feas=SDP_TOL,
-            max_iter=200,
-        )
+        if first_order:
+            kind = "matrix SOS" if len(S) > 1 else "SOS"
+            what = f"{label} ({kind}, SCS, Gram blocks {layout.block_sizes})"
+            solver = _solve_scs(problem, scs_iters, scs_stop_rel, lambda: t.value, what, progress)
+        else:
+            problem.solve(
+                solver=cp.CLARABEL,
+                tol_gap_abs=SDP_TOL,
+                tol_gap_rel=SDP_TOL,
+                tol_feas=SDP_TOL,
+                max_iter=200,
+            )
     except Exception:  # noqa: BLE001 - solver failure: no certificate
         return None
     if t.value is None or any(Q.value is None for Q in Qs):
@@ -469,7 +513,56 @@ def lambda_min_certificate(
         blocks=layout.block_sizes,
         symmetries=layout.symmetries,
         seconds=time.perf_counter() - t0,
+        solver=solver,
     )
+
+
+def _solve_scs(problem, iters: int, stop_rel: float, t_value, label: str, progress) -> str:
+    """Solve ``problem`` with SCS (direct QDLDL factorisation, not MKL: the same iterates on
+    every run) in chunks of :data:`SCS_CHUNK` iterations, each warm-started from the last, until
+    SCS reports convergence, the primal residual is below ``stop_rel`` |t| or ``iters`` are spent
+    (rounded up to whole chunks); the solution is left in the problem's variables. Returns the
+    solver description for the note."""
+    import warnings
+
+    import cvxpy as cp
+    import scs
+    from cvxpy.reductions.solvers.conic_solvers.scs_conif import dims_to_solver_dict
+
+    def unpack() -> None:
+        with warnings.catch_warnings():  # "may be inaccurate": the certificate is verified
+            warnings.simplefilter("ignore", UserWarning)
+            problem.unpack_results(sol, chain, inverse)
+
+    data, chain, inverse = problem.get_problem_data(cp.SCS)
+    cones = dims_to_solver_dict(data["dims"])
+    chunk = min(SCS_CHUNK, iters)
+    settings = dict(eps_abs=SCS_TOL, eps_rel=SCS_TOL, verbose=False, max_iters=chunk)
+    engine = scs.SCS(
+        {"A": data["A"], "b": data["b"], "c": data["c"]},
+        cones,
+        linear_solver=scs.LinearSolver.QDLDL,
+        **settings,
+    )
+    sol = engine.solve()
+    done = int(sol["info"]["iter"])
+    while True:
+        unpack()
+        t_now, res = float(t_value()), float(sol["info"]["res_pri"])
+        if progress is not None:
+            progress(
+                f"{label}: {done}/{iters} iterations, t = {t_now:.7g}, primal residual {res:.2g}"
+            )
+        small = math.isfinite(t_now) and res <= stop_rel * abs(t_now)
+        if sol["info"]["status_val"] == 1 or done >= iters or small:
+            break
+        sol = engine.solve(warm_start=True, x=sol["x"], y=sol["y"], s=sol["s"])
+        done += int(sol["info"]["iter"])
+    if sol["info"]["status_val"] == 1:
+        return f"SCS, {done} iterations, converged"
+    if small:
+        return f"SCS, {done} iterations, residual below {stop_rel:g} |t|"
+    return f"SCS, {done} iterations"
 
 
 def _residual_bound(
@@ -517,6 +610,7 @@ __all__ = [
     "GramLayout",
     "SignSymmetry",
     "SosCertificate",
+    "gf2_nullspace",
     "gram_layout",
     "lambda_min_certificate",
     "psd_exact",

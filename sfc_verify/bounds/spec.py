@@ -48,6 +48,9 @@ class ConstantSpec:
     domain: dict[int, tuple[float, float]] = field(default_factory=dict)
     #: work budget (:class:`sfc_verify.bounds.search.Work`): boxes, outer deadline, client, progress
     work: Any = None
+    #: book entries of n >= 3 arms: at most this many scalar SOS certificates for the entries the
+    #: branch and bound leaves above the target (:mod:`sfc_verify.bounds.sos_book`; 0: none)
+    sos_entries: int = 0
 
     @property
     def max_boxes(self) -> int:

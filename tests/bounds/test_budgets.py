@@ -89,14 +89,27 @@ def test_a_binding_wall_clock_budget_says_so(ur5_3):
 
 @pytest.mark.slow
 def test_dask_workers_give_the_serial_result(ur5_3):
+    from distributed import get_task_stream
+
+    from sfc_verify.bounds.robot_constants import CLUSTER_ORDER
     from sfc_verify.parallel import dask_client
 
     traj = paper_trajectory(3)
     serial = robot_constants(ur5_3, traj, rel_tol=0.01, max_boxes=BOXES)
+    lines: list[str] = []
     with dask_client(2, None) as client:
         assert client is not None
-        par = robot_constants(ur5_3, traj, rel_tol=0.01, max_boxes=BOXES, client=client)
+        with get_task_stream(client) as stream:
+            par = robot_constants(
+                ur5_3, traj, rel_tol=0.01, max_boxes=BOXES, client=client, progress=lines.append
+            )
     assert json.dumps(_strip(serial.to_dict())) == json.dumps(_strip(par.to_dict()))
+    # one task per robot constant, run on both workers, their progress forwarded to the client
+    ran = {t["key"].split("-")[2]: t["worker"] for t in stream.data if "sfc-verify-" in t["key"]}
+    assert set(ran) == set(CLUSTER_ORDER)
+    assert len(set(ran.values())) == 2
+    assert any(ln.startswith("k_C2 (interval): round") for ln in lines)
+    assert any(ln.startswith("k_C2: bounding") for ln in lines)
 
 
 def test_progress_names_constant_method_and_gap(ur5_3):
@@ -137,3 +150,25 @@ def test_huge_trajectory_amplitude_leaves_everything_derived_uncertified():
             r = rc.get(name, v)
             assert not r.certified, (name, v, r)
             assert "not certified" in r.note or "uncertified" in r.note
+
+
+def test_the_constants_are_computed_on_one_blas_thread(ur5_3, monkeypatch):
+    """As in every Dask task (see _constant_task): a multi-threaded BLAS would change the SDP
+    solvers' iterates, hence a certificate's last bits, with the worker count."""
+    import importlib
+
+    from threadpoolctl import threadpool_info
+
+    rcm = importlib.import_module("sfc_verify.bounds.robot_constants")  # (the package's
+    # robot_constants attribute is the function)
+
+    seen: list[int] = []
+    inner = rcm._robot_constant
+
+    def spy(*args, **kwargs):
+        seen.extend(i["num_threads"] for i in threadpool_info())
+        return inner(*args, **kwargs)
+
+    monkeypatch.setattr(rcm, "_robot_constant", spy)
+    rcm.robot_constants(ur5_3, None, rel_tol=0.05, max_boxes=200)
+    assert seen and set(seen) == {1}

@@ -10,17 +10,7 @@ from flint import arb
 from sfc_verify.bounds.eig2 import EigenMaxObjective, metzler_lambda_max
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.polyfam import PolyFamily, factor_range
-from sfc_verify.bounds.trigpoly import TrigPoly, cs_point, pruning
-from sfc_verify.resources import resolve_urdf
-from sfc_verify.robot.model import RobotModel
-
-
-@pytest.fixture(scope="module")
-def ur5():
-    robot = RobotModel.from_urdf(resolve_urdf("ur5_6dof"))
-    with pruning(1e-14):
-        P = RobotPolys.from_tree(robot.tree)
-    return robot, P
+from sfc_verify.bounds.trigpoly import TrigPoly, cs_point
 
 
 def test_pruned_lift_matches_pinocchio_and_tails_cover_the_difference(ur5):

@@ -92,6 +92,20 @@ def test_all_present_certified_and_book_at_least_tight(arm):
 
 
 @pytest.mark.slow
+def test_tight_k_M_of_the_6dof_arm_within_five_percent_by_the_frobenius_sos(arm):
+    """Issue 10: on the 6-DOF UR5 the Frobenius norm of dM/dq is within 0.3 % of tight k_M, and
+    its square has a 625-row SOS Gram in blocks of at most 188: the upper end is that verified
+    certificate, the gap at most 5 % (it was 85 % with coefficient sums)."""
+    robot, _, rc = arm
+    r = rc.get("k_M", "tight")
+    if robot.n < 4:
+        assert "scalar SOS of its square" not in r.note  # n <= 3 keeps its own search
+        return
+    assert r.certified and r.method == "sos" and "scalar SOS of its square" in r.note, r.note
+    assert r.rel_gap <= 0.05, r
+
+
+@pytest.mark.slow
 def test_lambda_min_within_one_percent_by_the_matrix_sos(arm):
     """Issue 10: lambda_min{M} to 1 % (lower end certified, upper end attained) on the UR5 arms,
     with a small box budget: the lower end is the verified matrix SOS certificate."""

@@ -1,9 +1,10 @@
-"""Soundness on the paper's arm and on an example-robot-data arm without sign symmetries (SO-100,
-gripper held: 5 joints, the matrix SOS in one Gram block): no value found by an estimator
+"""Soundness on the paper's arm and on two example-robot-data arms: SO-100 (gripper held: 5 joints,
+no sign symmetries, the matrix SOS in one Gram block) and Kinova (6 joints, the lambda_min and
+lambda_max certificates from SCS on blocks of 40-144 rows): no value found by an estimator
 independent of the product's search (Pinocchio, 10^4 random q plus local refinement with SciPy;
 BFGS over free vectors for the multilinear maps) lies outside a certified enclosure. The bundled
 UR5 arms have the same checks in test_larger_arms.py. Z1 and xArm7 are not run here: their
-constants take many minutes (see the closing note of issue 10). Slow (small work budgets here;
+constants take minutes (see the closing notes of issue 10). Slow (small work budgets here;
 soundness does not depend on the budget)."""
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 
 SAMPLES = 10_000
-ERD = {"so100": "so100.urdf"}
+ERD = {"so100": "so100.urdf", "kinova": "kinova.urdf"}
 #: Joints held as a user would (the grippers).
 LOCK = {"so100": {"gripper": 0.0}}
 
@@ -38,7 +39,7 @@ def erd_urdf(name: str) -> Path | None:
     return None
 
 
-ARMS = ["cicese_2dof", "so100"]
+ARMS = ["cicese_2dof", "so100", "kinova"]
 
 
 def load(name: str) -> RobotModel:
