@@ -109,11 +109,18 @@ def test_latex_compiles_with_pdflatex(full):
 
 def _masked(text: str, chaotic: set[str]) -> str:
     """The report text with its generation time and the run-derived cells of chaotic closed loops
-    (and their empirical k_omega) masked."""
+    (and their empirical k_omega) masked: the rows that name the controller and the rows below
+    them that continue its table entry with an empty first cell (joints 2..n)."""
     text = re.sub(r"generated \d{4}-\d\d-\d\dT[\d:]+\+00:00", "generated <time>", text)
     out = []
+    owner = ""  # the controller of the current table row: continuation rows leave its cell empty
     for line in text.split("\n"):
-        if any(c in line for c in chaotic) or "NN residual" in line:
+        cell = re.match(r"^\|?\s*([^|&]*?)\s*[|&]", line)
+        if cell is None:
+            owner = ""
+        elif cell.group(1):
+            owner = cell.group(1)
+        if any(c in line for c in chaotic) or owner in chaotic or "NN residual" in line:
             line = re.sub(r"[-−]?\d[\d.e+−-]*", "<n>", line)
             line = re.sub(r"(in band|not in band|NOT settled|settled).*", "<verdict>", line)
         out.append(line)
