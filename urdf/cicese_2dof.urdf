@@ -13,8 +13,10 @@
   value, so the asymmetry is given in the scenario file (sim/paper_cicese.toml, [plant.coulomb]).
   Actuator limits (<limit effort>): 150 N m and 15 N m.
   Not published: the inertia about the two axes normal to y (set equal to the axial value so the
-  tensor is physically valid; no analysis uses it) and the velocity limits (velocity="0": read as
-  "not given" and warned about, so no check of the trajectory against a made-up limit).
+  tensor is physically valid; no analysis uses it) and the velocity limits (velocity="0", the
+  URDF specification requires the attribute: read as "not given" and warned about when this file is
+  used alone; the bundled scenarios sim/paper_cicese*.toml state them as not known with
+  [robot.joints.NAME] velocity = "none", so no check of the trajectory against a made-up limit).
   Both joints are continuous: the paper's trajectory takes q2 beyond pi.
 -->
 <robot name="cicese_2dof">

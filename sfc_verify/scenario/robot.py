@@ -10,7 +10,8 @@ Keys::
 
     [robot.joints.shoulder]      # per-joint values replacing the URDF's
     effort_N_m = 150.0
-    velocity = 3.14              # angle_unit per s
+    velocity = 3.14              # angle_unit per s; "none": stated as not known (not published),
+                                 # which replaces a URDF placeholder 0 without a warning
     position_limits = [-3.14, 3.14]   # angle_unit
     viscous_N_m_s_per_rad = 0.5  # the model's F_v (used by the analysis)
     coulomb_N_m = 1.0            # the model's F_c
@@ -21,6 +22,7 @@ Locks and the tip may also come from the command line (``--lock NAME=VALUE`` in 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -123,9 +125,7 @@ def _joint_overrides(value: Any, source: Path, scale: float) -> dict[str, dict[s
         if "effort_N_m" in table:
             o["effort"] = number(table["effort_N_m"], source, f"{where}.effort_N_m", positive=True)
         if "velocity" in table:
-            o["velocity"] = (
-                number(table["velocity"], source, f"{where}.velocity", positive=True) * scale
-            )
+            o["velocity"] = _velocity(table["velocity"], source, f"{where}.velocity", scale)
         if "position_limits" in table:
             lim = table["position_limits"]
             key = f"{where}.position_limits"
@@ -148,6 +148,17 @@ def _joint_overrides(value: Any, source: Path, scale: float) -> dict[str, dict[s
             )
         out[name] = o
     return out
+
+
+def _velocity(value: Any, source: Path, key: str, scale: float) -> float:
+    """A joint's velocity limit (rad/s, or m/s for prismatic joints) from ``value`` in
+    ``angle_unit``/s; the string ``"none"`` states that no limit is known (inf: the trajectory is
+    not checked against one), so a URDF's placeholder ``velocity="0"`` is not warned about."""
+    if value == "none":
+        return math.inf
+    if isinstance(value, str):
+        raise InputError(source, key, f'expected a number > 0 or "none", got {value!r}')
+    return number(value, source, key, positive=True) * scale
 
 
 def load_robot(spec: RobotSpec, source: Path) -> RobotModel:

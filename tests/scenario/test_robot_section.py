@@ -58,6 +58,8 @@ def test_overrides_replace_the_urdf_values_and_reach_the_analysis(tmp_path):
         ({"joint1": {"effort_N_m": -1.0}}, "robot.joints.joint1.effort_N_m", "must be > 0"),
         ({"joint1": {"position_limits": [1, -1]}}, "robot.joints.joint1.position_limits", "below"),
         ({"joint1": 3}, "robot.joints.joint1", "must be a table"),
+        ({"joint1": {"velocity": "unknown"}}, "robot.joints.joint1.velocity", '"none"'),
+        ({"joint1": {"velocity": 0.0}}, "robot.joints.joint1.velocity", "must be > 0"),
     ],
 )
 def test_bad_overrides_name_the_key(tmp_path, joints, key, fragment):
@@ -82,6 +84,26 @@ def test_placeholder_warning_is_dropped_when_the_scenario_gives_the_value(tmp_pa
     raw["robot"]["joints"] = {"joint1": {"effort_N_m": 1.0}}
     codes = [w.code for w in scenario_from_table(raw, tmp_path / "s.toml").robot.warnings]
     assert codes.count("urdf.placeholder-effort") == 1
+
+
+def test_velocity_none_states_an_unknown_limit_without_the_placeholder_warning(tmp_path):
+    """The bundled URDF carries velocity="0" (unpublished): alone it is warned about; the
+    scenario's velocity = "none" states the limit as not known (inf) and the warning goes."""
+    codes = [
+        w.code for w in scenario(tmp_path, {"urdf": "cicese_2dof"}).robot.warnings
+    ]  # no [robot.joints]: the URDF's placeholders
+    assert codes.count("urdf.placeholder-velocity") == 2
+    sc = scenario(tmp_path, {"urdf": "cicese_2dof", "joints": {"joint1": {"velocity": "none"}}})
+    assert math.isinf(sc.robot.joints[0].velocity)
+    codes = [w.code for w in sc.robot.warnings]
+    assert codes.count("urdf.placeholder-velocity") == 1
+
+
+def test_every_bundled_scenario_loads_without_a_warning_about_the_bundled_urdf(tmp_path):
+    for path in sorted(sim_dir().glob("paper_cicese*.toml")):
+        sc = scenario_from_table(tomllib.loads(path.read_text()), path)
+        assert not [w.code for w in sc.warnings if w.code.startswith("urdf.")], path.name
+        assert all(math.isinf(j.velocity) for j in sc.robot.joints)
 
 
 def _arm_only(robot: dict, n: int) -> dict:
