@@ -16,6 +16,7 @@ from sfc_verify.outdir import atomic_file, check_output_dir
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.starter import KINDS, design
+from sfc_verify.warn import InputWarning
 
 HELP = "write a complete, commented starting scenario for a URDF arm"
 DESCRIPTION = """Write a scenario for the arm of --urdf (reduced with --lock / --tip as for the
@@ -65,7 +66,10 @@ def run(args: argparse.Namespace) -> int:
     robot = RobotModel.from_urdf(urdf, lock, tip)
     warn.emit(robot.warnings)
     print(f"sfc-verify: designing a starting scenario for {robot.name} ...", file=sys.stderr)
-    st = design(robot, args.trajectory)
+    st = design(robot, args.trajectory, pd_gains=_pd_gains)
+    warn.emit(
+        tuple(InputWarning.of("init", "controllers.pd_ff", f, "init.pd-limit") for f in st.findings)
+    )
     ref = str(urdf.resolve())
     if out is not None:
         rel = os.path.relpath(urdf.resolve(), out.resolve().parent)
@@ -101,6 +105,14 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return 0
+
+
+def _pd_gains(robot: RobotModel, traj, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
+    """K_p, K_v from the PD+FF sufficient conditions (:mod:`sfc_verify.stability.pdff_design`)."""
+    from sfc_verify.stability.pdff_design import design_gains
+
+    g = design_gains(robot, traj, inertia)
+    return g.kp, g.kv, g.rule
 
 
 def _write_atomic(path: Path, text: str) -> None:

@@ -14,14 +14,23 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
   down until its certified peak speed is at most 60 % of v_i (``--trajectory`` paper | fourier |
   quintic | samples);
 - initial state: at rest, 0.1 r_i (at most 0.1 rad) away from q_d(0), towards the middle of the
-  range (a zero initial error with the plant equal to the model would make the simulation trivial);
+  range (a zero initial error with the plant equal to the model would make the simulation trivial),
+  reduced where the PD+FF torque there, K_p,i e0_i + max_t |tau_d,i(t)|, would exceed 80 % of the
+  effort limit (so the run starts inside the region the saturation-free analysis describes); a
+  joint whose feedforward alone, max_t |tau_d,i|, reaches 80 % of its limit is a finding
+  (``findings``): no gains fit there;
 - SFC: the paper's table shape (five sets per input, three singletons). Outputs: Y2 = twice the
   torque the joint needs (G_i + M_i 20 rad/s^2 + its URDF Coulomb friction + viscous friction at
   v_i), at most the effort limit; Y1 = 1.5 G_i kept within [0.2, 0.5] Y2. Partitions: P1 such that
   the slopes at the origin, Y1 / P1, give a 20 rad/s critically damped loop on M_i (error P1 in
   [0.005, 0.5] rad, rate P1 in [0.05, 5] rad/s), then the paper's proportions (error 1 : 5 : 15,
   rate 1 : 2 : 7);
-- PD+FF: K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth);
+- PD+FF (``sfc-verify init``): gains from the classical PD+FF sufficient conditions
+  (:mod:`sfc_verify.stability.pdff_design`, given as ``pd_gains``): the same K_p on every joint,
+  1.3 x the smallest lambda_min{K_p} that meets (P63)-(P80) for some gamma on sampled constants
+  x 1.5 (so lambda_min{K_p} > k_h2 >= k_g: gravity cannot win), K_v,i + F_v,i at least the damping
+  the conditions need, raised towards a 0.7 damping ratio; without ``pd_gains`` (the fallback):
+  K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth);
 - SFC+ANN: the paper's L = 20, gamma = 0.4 1/s, R = 2.6, F = 2.2; Delta_i = 0.005 Y2 (the paper's
   0.69 N m on a 150 N m joint);
 - step: the largest of 1, 2, 2.5, 5 x 10^k s at most 0.5 / |lambda|_max, lambda the eigenvalues of
@@ -33,6 +42,7 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -121,6 +131,8 @@ class Starter:
     coulomb: np.ndarray
     notes: dict[str, str]
     samples_csv: np.ndarray | None = None  #: (rows, 1 + n) for kind "samples"
+    #: what the limits do not allow (joint, limit, value needed): comments and warnings of init
+    findings: tuple[str, ...] = ()
 
 
 def _nice_step(limit: float) -> float:
@@ -196,8 +208,28 @@ def fastest_rate(robot: Any, kp: np.ndarray, kv: np.ndarray, configurations: np.
     return lam
 
 
-def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
-    """The starting values for ``robot`` (a RobotModel) with a trajectory of ``kind``."""
+#: PD+FF gain rule: (robot, trajectory, M_i) -> (K_p, K_v, the rule in words)
+PDRule = Callable[[Any, Any, np.ndarray], tuple[np.ndarray, np.ndarray, str]]
+TORQUE_SHARE = 0.8  #: the initial PD+FF torque stays within this share of the effort limit
+
+
+def feedforward_peak(robot: Any, traj: Any, count: int = LOOP_SAMPLES) -> np.ndarray:
+    """max_t |tau_d,i(t)| (N m), tau_d = M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d, at
+    ``count`` instants of the sample window (sampled)."""
+    t = np.linspace(0.0, traj.sample_window_s(), count)
+    q, dq, ddq = traj(t)
+    tau = [
+        robot.inverse_dynamics(q[:, k], dq[:, k], ddq[:, k]) + robot.viscous * dq[:, k]
+        for k in range(len(t))
+    ]
+    return np.max(np.abs(np.array(tau)), axis=0)
+
+
+def design(
+    robot: Any, kind: str = "paper", seed: int = 0, pd_gains: PDRule | None = None
+) -> Starter:
+    """The starting values for ``robot`` (a RobotModel) with a trajectory of ``kind``;
+    ``pd_gains`` chooses K_p, K_v (the fallback rule without it: see the module docstring)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}")
     sc = arm_scales(robot, seed)
@@ -229,6 +261,28 @@ def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
     rate = p1r[:, None] * np.array([0.0, 1.0, 2.0, 7.0])
     kp = sc.inertia * PD_BANDWIDTH**2
     kv = 2.0 * sc.inertia * PD_BANDWIDTH
+    pd_rule = f"K_p = M_ii w^2, K_v = 2 M_ii w, w = {PD_BANDWIDTH:g} rad/s"
+    findings: list[str] = []
+    e0_rule = "0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"
+    if pd_gains is not None:
+        kp, kv, pd_rule = pd_gains(robot, traj, sc.inertia)
+        ff = feedforward_peak(robot, traj)
+        room = TORQUE_SHARE * sc.effort - ff
+        names = [j.name for j in robot.joints]
+        for i in np.flatnonzero(has_effort & (room <= 0)):
+            findings.append(
+                f"joint '{names[i]}': the feedforward alone needs {ff[i]:.4g} N m, at or above "
+                f"{TORQUE_SHARE:g} x its effort limit {sc.effort[i]:.4g} N m: no PD gains keep the "
+                "start unsaturated (slow the trajectory down)"
+            )
+        fits = np.where(has_effort & (room > 0), room / kp, np.inf)
+        shrink = has_effort & (room > 0) & (np.abs(q0 - qd0) > fits)
+        if shrink.any():
+            q0 = np.where(shrink, qd0 + towards * fits, q0)
+            e0_rule += (
+                f"; reduced on joint(s) {', '.join(names[i] for i in np.flatnonzero(shrink))} so "
+                f"that K_p e0 + max|tau_d| <= {TORQUE_SHARE:g} x the effort limit"
+            )
     delta = 0.005 * Y2
     Ke = np.maximum(kp, Y1 / err[:, 1])
     Kde = np.maximum(kv, Y1 / rate[:, 1]) + viscous
@@ -236,6 +290,8 @@ def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
     step = min(MAX_STEP_S, _nice_step(0.5 / lam))
     horizon = max(10.0, math.ceil(duration + 5.0))
     notes = {
+        "pd": pd_rule,
+        "q0": e0_rule,
         "step": f"0.5 / |lambda|_max = {0.5 / lam:.3g} s, |lambda|_max = {lam:.4g} 1/s",
         "sampled": f"M_ii and |g_i| maxima over {SAMPLES + 1} seeded configurations (sampled)",
     }
@@ -256,4 +312,5 @@ def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
         coulomb=coulomb,
         notes=notes,
         samples_csv=samples,
+        findings=tuple(findings),
     )

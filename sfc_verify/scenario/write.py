@@ -14,7 +14,6 @@ import numpy as np
 from sfc_verify.scenario.load import SCHEMA
 from sfc_verify.scenario.starter import (
     DESIGN_ACCELERATION,
-    PD_BANDWIDTH,
     SFC_BANDWIDTH,
     SPAN_SHARE,
     SPEED_SHARE,
@@ -148,8 +147,13 @@ def scenario_toml(
 
     w("\n# ---- closed-loop simulation (sfc-verify simulate) ----\n")
     w("[controllers.pd_ff]                   # PD + feedforward, eq. (17)\n")
-    w(_line("kp_N_m_per_rad", _vec(st.kp), f"K_p = M_ii w^2, w = {PD_BANDWIDTH:g} rad/s"))
-    w(_line("kv_N_m_s_per_rad", _vec(st.kv), "K_v = 2 M_ii w (critical damping)"))
+    for k, line in enumerate(textwrap.wrap(st.notes["pd"], 94)):
+        w(f"# {'  ' if k else ''}{line}\n")
+    for finding in st.findings:
+        for k, line in enumerate(textwrap.wrap("FINDING: " + finding, 94)):
+            w(f"# {'  ' if k else ''}{line}\n")
+    w(_line("kp_N_m_per_rad", _vec(st.kp), "K_p (N m/rad), the rule above"))
+    w(_line("kv_N_m_s_per_rad", _vec(st.kv), "K_v (N m s/rad), the rule above"))
     w("\n[controllers.sfc_ff]                  # SFC + feedforward: [sfc] plus the feedforward\n")
     w("\n[controllers.sfc_nn]                  # SFC + adaptive NN, eqs. (33)-(36)\n")
     w(_line("hidden_neurons", "20", "L, the paper's"))
@@ -195,7 +199,7 @@ def scenario_toml(
     )
     w(_line("integrator", '"rk4"', 'fixed-step RK4 ("dopri5" also available)'))
     w(_line("angle_unit", '"rad"', "unit of q0, dq0_per_s and convergence_band"))
-    w(_line("q0", _vec(st.q0), "rad: 0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"))
+    w(_line("q0", _vec(st.q0), "rad: " + st.notes["q0"]))
     w(_line("dq0_per_s", _vec(np.zeros(n)), "rad/s: at rest"))
     w(_line("steady_from_s", _num(st.horizon_s / 2), "s: start of the steady-state window"))
     w(_line("controller_rate_hz", '"none"', "continuous controller (a rate in Hz: ZOH)"))

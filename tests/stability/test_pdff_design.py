@@ -1,0 +1,73 @@
+"""PD+FF gains of ``sfc-verify init`` (stability/pdff_design.py): they meet the PD+FF conditions on
+the inflated sampled estimates they were designed on, K_p is above the gravity stiffness, and the
+starter keeps the initial PD+FF torque inside the effort limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from robot_corpus import BY_ID
+
+from sfc_verify.robot.model import RobotModel
+from sfc_verify.scenario.starter import TORQUE_SHARE, design, feedforward_peak
+from sfc_verify.stability import pdff
+from sfc_verify.stability.conditions import Quantity
+from sfc_verify.stability.pdff_design import design_gains, estimate_constants
+
+
+def _inputs(est, kp, kv, fv) -> dict[str, Quantity]:
+    D = kv + fv
+    vals = dict(
+        lambda_min_M=est.lambda_min_M,
+        lambda_max_M=est.lambda_max_M,
+        k_C1=est.k_C1,
+        k_h1=est.k_h1,
+        k_h2=est.k_h2,
+        qd_dot_max=est.qd_dot_max,
+        lambda_min_Kp=kp.min(),
+        lambda_min_D=D.min(),
+        lambda_max_D=D.max(),
+        n=est.n,
+    )
+    return {k: Quantity(k, float(v), pdff.INPUTS[k], "sampled", False) for k, v in vals.items()}
+
+
+def _gains(robot):
+    return lambda r, traj, inertia: (lambda g: (g.kp, g.kv, g.rule))(design_gains(r, traj, inertia))
+
+
+@pytest.mark.parametrize("arm", ["cicese", "so100"])
+def test_designed_gains_meet_the_conditions_on_their_estimates(arm, cicese):
+    if arm == "cicese":
+        robot = cicese
+    else:
+        a = BY_ID["so100"]
+        robot = RobotModel.from_urdf(a.path, a.lock, a.tip)
+    st = design(robot, pd_gains=_gains(robot))
+    g = design_gains(robot, st.trajectory, st.scales.inertia)
+    assert np.allclose(st.kp, g.kp) and np.allclose(st.kv, g.kv)
+    for est in (g.estimates, g.estimates.inflated()):
+        gs = pdff.feasible_gamma(_inputs(est, g.kp, g.kv, robot.viscous))
+        assert gs.intervals, gs.explanation
+    # gravity cannot win: K_p above the largest gravity stiffness sampled
+    est = estimate_constants(robot, st.trajectory)
+    assert g.kp.min() > est.k_g
+    # the start is inside the effort limits (the analysis ignores saturation)
+    ff = feedforward_peak(robot, st.trajectory)
+    qd0 = st.trajectory(0.0)[0]
+    torque = g.kp * np.abs(st.q0 - qd0) + ff
+    lim = robot.effort_limit
+    assert np.all(torque[np.isfinite(lim)] <= TORQUE_SHARE * lim[np.isfinite(lim)] * (1 + 1e-9))
+    assert np.all(np.abs(st.q0 - qd0) > 0)
+
+
+def test_the_old_bandwidth_rule_lets_gravity_win_on_so100():
+    """What issue 20 found: K_p = M_i (10 rad/s)^2 is below the gravity stiffness of SO-100's
+    shoulder lift, so (P78a) fails; the designed gains fix that."""
+    a = BY_ID["so100"]
+    robot = RobotModel.from_urdf(a.path, a.lock, a.tip)
+    st = design(robot)  # the fallback rule
+    est = estimate_constants(robot, st.trajectory)
+    assert st.kp.min() < est.k_h2
+    st2 = design(robot, pd_gains=_gains(robot))
+    assert st2.kp.min() > est.k_h2
