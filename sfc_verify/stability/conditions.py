@@ -197,7 +197,7 @@ def evaluate(q: dict[str, Quantity]) -> list[Condition]:
     names63 = ("gamma", "lambda_min_M", "lambda_min_AB", "lambda_max_M")
     g63 = math.sqrt(v["lambda_min_M"] * v["lambda_min_AB"]) / v["lambda_max_M"]
     out.append(
-        _cond(
+        make_condition(
             "63",
             "Lyapunov function positive definite",
             r"0 < \gamma < "
@@ -211,7 +211,7 @@ def evaluate(q: dict[str, Quantity]) -> list[Condition]:
     )
     names78a = ("lambda_min_A", "k_h2")
     out.append(
-        _cond(
+        make_condition(
             "78a",
             "a > 0",
             r"\lambda_{\min}\{A\} > k_{h2}",
@@ -224,7 +224,7 @@ def evaluate(q: dict[str, Quantity]) -> list[Condition]:
     )
     names78b = ("lambda_min_Fv", "gamma", "n", "k_C1", "lambda_max_M", "k_h1")
     rhs78b = float(g * e + v["k_h1"])
-    c78b = _cond(
+    c78b = make_condition(
         "78b",
         "d - gamma e > 0",
         r"\lambda_{\min}\{F_v\} > \gamma\,(n\,k_{C1} + \lambda_{\max}\{M\}) + k_{h1}",
@@ -271,7 +271,7 @@ def evaluate(q: dict[str, Quantity]) -> list[Condition]:
         )
     else:
         out.append(
-            _cond(
+            make_condition(
                 "80",
                 "det Q3 > 0",
                 latex80,
@@ -285,7 +285,8 @@ def evaluate(q: dict[str, Quantity]) -> list[Condition]:
     return out
 
 
-def _cond(cid, title, latex, lhs, rhs, rel, uses, certified, note="") -> Condition:
+def make_condition(cid, title, latex, lhs, rhs, rel, uses, certified, note="") -> Condition:
+    """A condition ``lhs rel rhs`` with its margin and status (holds when the margin is > 0)."""
     margin = (lhs - rhs) if rel == ">" else (rhs - lhs)
     rel_margin = margin / abs(rhs) if rhs not in (0.0,) and math.isfinite(rhs) else math.nan
     status = "holds" if margin > 0 else "fails"

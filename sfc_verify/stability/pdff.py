@@ -70,7 +70,7 @@ from sfc_verify.stability.conditions import (
     GammaSet,
     Quantity,
     Verdict,
-    _cond,
+    make_condition,
     variant_status,
 )
 
@@ -304,7 +304,7 @@ def evaluate(q: dict[str, Quantity], g: float) -> list[Condition]:
     names63 = ("gamma", "lambda_min_M", "lambda_min_Kp", "lambda_max_M")
     g63 = math.sqrt(v["lambda_min_M"] * v["lambda_min_Kp"]) / v["lambda_max_M"]
     out.append(
-        _cond(
+        make_condition(
             "P63",
             "Lyapunov function positive definite",
             r"0 < \gamma < \frac{\sqrt{\lambda_{\min}\{M\}\,\lambda_{\min}\{K_p\}}}"
@@ -318,7 +318,7 @@ def evaluate(q: dict[str, Quantity], g: float) -> list[Condition]:
     )
     names78a = ("lambda_min_Kp", "k_h2")
     out.append(
-        _cond(
+        make_condition(
             "P78a",
             "a > 0",
             r"\lambda_{\min}\{K_p\} > k_{h2}",
@@ -330,7 +330,7 @@ def evaluate(q: dict[str, Quantity], g: float) -> list[Condition]:
         )
     )
     names78b = ("lambda_min_D", "gamma", "n", "k_C1", "lambda_max_M", "k_h1")
-    c78b = _cond(
+    c78b = make_condition(
         "P78b",
         "d - gamma e > 0",
         r"\lambda_{\min}\{K_v + F_v\} > \gamma\,(n\,k_{C1} + \lambda_{\max}\{M\}) + k_{h1}",
@@ -366,7 +366,7 @@ def evaluate(q: dict[str, Quantity], g: float) -> list[Condition]:
         )
     else:
         out.append(
-            _cond(
+            make_condition(
                 "P80",
                 "det Q > 0",
                 latex80,
