@@ -1,7 +1,8 @@
 """The whole verification of one scenario, stage by stage, into one typed :class:`Record`.
 
 scenario (parsed once) -> SFC (guidelines, constants) -> robot constants (book, tight) -> conditions
-(63), (78a), (78b), (80) per variant -> feasible gamma set -> robust failures -> what-if ->
+(63), (78a), (78b), (80) per variant -> feasible gamma set -> the baseline PD+FF's conditions
+(P63)-(P80) on the same constants -> robust failures -> what-if ->
 simulation (optional) -> Delta vs empirical k_omega -> record. Each stage is a function of typed
 inputs; the renderers (Markdown, LaTeX, JSON) read the record and compute nothing themselves.
 """
@@ -49,7 +50,7 @@ from sfc_verify.resources import display_path
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.load import LoadedScenario, load_scenario
 from sfc_verify.simulation.metrics import KOmega
-from sfc_verify.stability import whatif
+from sfc_verify.stability import pdff, whatif
 from sfc_verify.stability.conditions import (
     LooseBound,
     Quantity,
@@ -168,6 +169,9 @@ def verify(
             loose=loose_bounds(
                 constants, sc.analysis.max_boxes if max_boxes is None else max_boxes
             ),
+        ),
+        baseline=pdff.baseline(
+            constants, sc.controllers.pd_ff.kp, sc.controllers.pd_ff.kv, viscous
         ),
         warnings=[_warning_info(w) for w in unique(sc.warnings + whatif_warnings(sc, what))],
         robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),

@@ -24,6 +24,7 @@ from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation.run import SimulationResult
 from sfc_verify.stability.conditions import Condition, GammaSet, Quantity, Verdict
 from sfc_verify.stability.inputs import RobustFailures
+from sfc_verify.stability.pdff import Baseline
 from sfc_verify.stability.whatif import TradeoffRow, WhatIf
 
 SCHEMA = "sfc-verify/report/1"
@@ -287,6 +288,8 @@ class Record(JsonRecord):
     conditions: dict[str, list[Condition]]
     gamma_set: dict[str, GammaSet]
     verdict: Verdict
+    #: the baseline PD+FF's own sufficient conditions and verdict (:mod:`sfc_verify.stability.pdff`)
+    baseline: Baseline
     #: what is legal but suspicious (the arm, the trajectory, the SFC, the plant, the simulation
     #: settings, the what-if answers): :mod:`sfc_verify.warn`
     warnings: list[WarningInfo]

@@ -29,7 +29,10 @@ for the scenario's gains, with margins, the feasible set of gamma and the verdic
   fails     some condition does not hold (exit 1)
   unproven  they hold only on constants that are not all certified, or the fuzzy controller is not
             sectorial (--allow-non-sectorial) (exit 1)
-Bad input (scenario, URDF, a fuzzy controller that breaks a design guideline) exits 2."""
+The baseline PD+FF (K_p, K_v of [controllers.pd_ff]) gets its own verdict from its classical
+sufficient conditions (P63)-(P80) on the same constants (JSON key "baseline"); the exit code is the
+SFC+ANN verdict's. Bad input (scenario, URDF, a fuzzy controller that breaks a design guideline)
+exits 2."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -111,5 +114,19 @@ def run(args: argparse.Namespace) -> int:
                 f"  Delta: lambda_min = {num(dc.lambda_min_Delta)} N m vs k_omega "
                 f"({r.what}) = {num(r.k_omega_empirical)} N m: {r.status}"
             )
+    b = rec.baseline
+    print(
+        f"  baseline PD+FF (K_p, K_v of [controllers.pd_ff]; {b.variant} constants, gamma = "
+        f"{num(b.per_variant[b.variant].gamma)} 1/s: {b.per_variant[b.variant].gamma_rule}):"
+    )
+    for c in b.conditions:
+        print(
+            f"    ({c.id:>4}) {c.display_status:<20} lhs {num(c.lhs):>12} {c.relation} rhs "
+            f"{num(c.rhs):>12}   margin {num(c.margin, 4):>11}"
+        )
+    intervals = [list(iv) for iv in b.gamma_set.intervals]
+    print(f"    feasible gamma: {intervals or 'none'} 1/s — {b.gamma_set.explanation}")
+    print(f"    ({b.assumptions})")
     print(f"verdict: {rec.verdict.status.upper()} — {rec.verdict.reason}")
+    print(f"baseline PD+FF verdict: {b.verdict.status.upper()} — {b.verdict.reason}")
     return exit_code(rec.verdict.status)

@@ -28,6 +28,7 @@ def build_document(rec: Record, figures: dict[str, str] | None = None) -> Docume
             sections.robot_constants(rec, figures),
             sections.conditions(rec),
             sections.gamma_set(rec),
+            sections.baseline(rec),
             sections.what_if(rec),
             sections.delta(rec),
             sections.simulation(rec, figures),

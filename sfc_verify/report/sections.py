@@ -84,6 +84,16 @@ def verdict(rec: Record) -> Section:
             [[k, x] for k, x in v.per_variant.items()],
         )
     )
+    b = rec.baseline
+    s.blocks.append(
+        Para(
+            f"Baseline PD+FF (the paper's eq. (17) with the scenario's K_p, K_v), by its own "
+            f"sufficient conditions (P63)-(P80) on the same constants: "
+            f"{STATUS_WORD.get(b.verdict.status, b.verdict.status)}. {b.verdict.reason}. Like the "
+            f"paper's, this analysis ignores torque saturation (section 'Baseline PD+FF').",
+            strong=True,
+        )
+    )
     if not rec.sfc.sectorial:
         s.blocks.append(
             Para(
@@ -409,6 +419,51 @@ def gamma_set(rec: Record) -> Section:
                 f"{num(gs.gamma_63)}; {g78}; {r80} (where (78b) holds). Method: {gs.method}."
             )
         )
+    return s
+
+
+def baseline(rec: Record) -> Section:
+    """The baseline PD+FF's own conditions (:mod:`sfc_verify.stability.pdff`)."""
+    b = rec.baseline
+    s = Section("Baseline PD+FF")
+    s.blocks.append(
+        Para(
+            f"Theorem: {b.theorem}. gamma is the proof's free parameter (the controller has "
+            f"none). Verdict: {STATUS_WORD.get(b.verdict.status, b.verdict.status)}. "
+            f"{b.verdict.reason}. Assumptions: {b.assumptions}."
+        )
+    )
+    for var, r in b.per_variant.items():
+        gs = r.gamma_set
+        iv = " ∪ ".join(f"({num(lo)}, {num(hi)})" for lo, hi in gs.intervals)
+        s.blocks.append(
+            Table(
+                COND_HEADER,
+                _cond_rows(r.conditions),
+                f"PD+FF conditions with the {var} constants at gamma = {num(r.gamma)} 1/s "
+                f"({r.gamma_rule})",
+            )
+        )
+        s.blocks.append(
+            Para(
+                f"{var} constants: "
+                + (f"gamma ∈ {iv} 1/s" if iv else "no gamma > 0 satisfies all four conditions")
+                + f". {gs.explanation}. Method: {gs.method}."
+            )
+        )
+    for c in b.conditions:
+        s.blocks.append(Math(f"({c.id})\\quad {c.latex}"))
+    q = b.per_variant[b.variant].inputs
+    s.blocks.append(
+        Table(
+            ["input", "value", "unit", "method", "certified", "source"],
+            [
+                [k, num(x.value), x.unit, x.method, "yes" if x.certified else "NO", x.source]
+                for k, x in q.items()
+            ],
+            f"Inputs of the PD+FF conditions ({b.variant} constants)",
+        )
+    )
     return s
 
 
