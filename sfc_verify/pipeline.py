@@ -173,7 +173,14 @@ def verify(
         baseline=pdff.baseline(
             constants, sc.controllers.pd_ff.kp, sc.controllers.pd_ff.kv, viscous
         ),
-        warnings=[_warning_info(w) for w in unique(sc.warnings + whatif_warnings(sc, what))],
+        warnings=[
+            _warning_info(w)
+            for w in unique(
+                structural_warnings(sc, inputs["tight"], what)
+                + sc.warnings
+                + whatif_warnings(sc, what)
+            )
+        ],
         robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),
         whatif=what,
         delta_condition=None if sim is None else delta_condition(sc, sim.k_omega),
@@ -259,6 +266,39 @@ def _displayed(summary: dict) -> dict:
     """The model summary with its warnings' sources displayed as in the record."""
     warnings = [dict(w, source=_displayed_source(w["source"])) for w in summary["warnings"]]
     return dict(summary, warnings=warnings)
+
+
+def structural_warnings(
+    sc: LoadedScenario, q: dict[str, Quantity], what: WhatIfRecord
+) -> tuple[InputWarning, ...]:
+    """Findings of the arm's structure, said first: joints without viscous friction (no URDF
+    ``<dynamics damping>`` and none in [robot.joints]) make (78b), lambda_min{F_v} > gamma (n k_C1
+    + lambda_max{M}) + k_h1, fail for every gamma > 0; with the what-if friction that would be
+    needed (tight constants)."""
+    bare = [j.name for j in sc.robot.joints if j.damping == 0.0]
+    if not bare:
+        return ()
+    need_78b = q["gamma"].value * (q["n"].value * q["k_C1"].value + q["lambda_max_M"].value)
+    need_78b += q["k_h1"].value
+    fr = next((w for w in what.items if w.id == "friction"), None)
+    whatif_text = (
+        f"what-if (all conditions, other factors unchanged): {fr.explanation}"
+        if fr is not None
+        else "no what-if answer"
+    )
+    return (
+        InputWarning.of(
+            "structure",
+            "robot.joints",
+            f"joint(s) {', '.join(repr(n) for n in bare)} have no viscous friction (no URDF "
+            "<dynamics damping>, none in [robot.joints]): lambda_min{F_v} = 0, so SFC+ANN's "
+            "condition (78b) fails for every gamma (it needs lambda_min{F_v} > gamma (n k_C1 + "
+            f"lambda_max{{M}}) + k_h1 = {need_78b:.4g} N m s/rad at gamma = "
+            f"{q['gamma'].value:g} 1/s, tight constants); {whatif_text}. PD+FF's damping comes "
+            "from K_v: its (P78b) is not affected",
+            "structure.no-damping",
+        ),
+    )
 
 
 def whatif_warnings(sc: LoadedScenario, what: WhatIfRecord) -> tuple[InputWarning, ...]:

@@ -92,6 +92,9 @@ def run(args: argparse.Namespace) -> int:
         print(jsonout.dumps(rec.to_dict(), indent=1))
         return exit_code(rec.verdict.status)
     print(f"scenario {rec.scenario.name} ({rec.scenario.path}), arm {rec.arm.robot}")
+    for finding in rec.warnings:
+        if finding.code.startswith("structure."):
+            print(f"  STRUCTURAL FINDING: {finding.message}")
     if not rec.sfc.sectorial:
         print("  WARNING: the fuzzy controller is NOT sectorial (a design guideline fails)")
     for var, conds in rec.conditions.items():

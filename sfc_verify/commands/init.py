@@ -66,10 +66,11 @@ def run(args: argparse.Namespace) -> int:
     robot = RobotModel.from_urdf(urdf, lock, tip)
     warn.emit(robot.warnings)
     print(f"sfc-verify: designing a starting scenario for {robot.name} ...", file=sys.stderr)
-    st = design(robot, args.trajectory, pd_gains=_pd_gains)
-    warn.emit(
-        tuple(InputWarning.of("init", "controllers.pd_ff", f, "init.pd-limit") for f in st.findings)
-    )
+    designed: list = []
+    st = design(robot, args.trajectory, pd_gains=lambda r, t, m: _pd_gains(r, t, m, designed))
+    found = [InputWarning.of("init", "controllers.pd_ff", f, "init.pd-limit") for f in st.findings]
+    found += structural(robot, st, designed[0].estimates.k_h1 if designed else None)
+    warn.emit(tuple(found))
     ref = str(urdf.resolve())
     if out is not None:
         rel = os.path.relpath(urdf.resolve(), out.resolve().parent)
@@ -83,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         tip,
         args.trajectory,
         None if csv_path is None else csv_path.name,
+        tuple(f"{w.element}: {w.problem}" for w in found if w.code != "init.pd-limit"),
     )
     if out is None:
         sys.stdout.write(text)
@@ -107,12 +109,55 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _pd_gains(robot: RobotModel, traj, inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
-    """K_p, K_v from the PD+FF sufficient conditions (:mod:`sfc_verify.stability.pdff_design`)."""
+def _pd_gains(
+    robot: RobotModel, traj, inertia: np.ndarray, keep: list
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """K_p, K_v from the PD+FF sufficient conditions (:mod:`sfc_verify.stability.pdff_design`);
+    the design is appended to ``keep``."""
     from sfc_verify.stability.pdff_design import design_gains
 
     g = design_gains(robot, traj, inertia)
+    keep.append(g)
     return g.kp, g.kv, g.rule
+
+
+def structural(robot: RobotModel, st, k_h1: float | None) -> list[InputWarning]:
+    """What the arm's structure decides before any gain is chosen: joints without viscous
+    friction ((78b) of SFC+ANN fails for every gamma) and joints that look like a gripper's
+    (a suggested --lock)."""
+    out = []
+    bare = [j.name for j in robot.joints if j.damping == 0.0]
+    if bare:
+        need = (
+            f" (it needs lambda_min{{F_v}} > k_h1, about {k_h1:.3g} N m s/rad on sampled "
+            "constants, and more for gamma > 0; `sfc-verify check` gives the what-if value)"
+            if k_h1 is not None
+            else ""
+        )
+        out.append(
+            InputWarning.of(
+                "init",
+                "robot.joints",
+                f"joint(s) {', '.join(repr(n) for n in bare)} have no <dynamics damping> "
+                f"(F_v = 0): SFC+ANN's condition (78b) fails for every gamma{need}; give "
+                "[robot.joints.NAME] viscous_N_m_s_per_rad if the arm has viscous friction. PD+FF "
+                "takes its damping from K_v",
+                "structure.no-damping",
+            )
+        )
+    from sfc_verify.scenario.starter import gripper_like
+
+    for name, value, why in gripper_like(robot, st.scales):
+        out.append(
+            InputWarning.of(
+                "init",
+                f"joint '{name}'",
+                f"looks like a gripper joint ({why}): to leave it out of the arm, run init "
+                f"again with --lock {name}={value:g}",
+                "init.gripper-like",
+            )
+        )
+    return out
 
 
 def _write_atomic(path: Path, text: str) -> None:

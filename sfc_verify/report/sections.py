@@ -75,6 +75,9 @@ def _sim_caption(stem: str) -> str:
 def verdict(rec: Record) -> Section:
     v = rec.verdict
     s = Section("Verdict")
+    for w in rec.warnings:
+        if w.code.startswith("structure."):
+            s.blocks.append(Para(f"Structural finding: {w.message}.", strong=True))
     s.blocks.append(
         Para(f"Verdict: {STATUS_WORD.get(v.status, v.status)}. {v.reason}.", strong=True)
     )

@@ -213,6 +213,35 @@ PDRule = Callable[[Any, Any, np.ndarray], tuple[np.ndarray, np.ndarray, str]]
 TORQUE_SHARE = 0.8  #: the initial PD+FF torque stays within this share of the effort limit
 
 
+GRIPPER_WORDS = ("gripper", "finger", "jaw")
+GRIPPER_INERTIA_SHARE = 1e-3  #: a joint moving less than this share of the largest M_ii
+
+
+def gripper_like(robot: Any, scales: ArmScales) -> list[tuple[str, float, str]]:
+    """Joints that look like a gripper's, with a value to hold them at (rad: 0, or the middle of
+    the position range when 0 is outside it) and why: a name containing gripper / finger / jaw,
+    or a joint whose inertia M_ii (median over the sampled configurations) is below
+    GRIPPER_INERTIA_SHARE of the arm's largest. (Prismatic and mimic joints are refused unless
+    locked: the URDF intake says so with the --lock to give.)"""
+    mii = np.median(np.diagonal(scales.M_samples, axis1=1, axis2=2), axis=0)
+    out = []
+    for i, j in enumerate(robot.joints):
+        words = [w for w in GRIPPER_WORDS if w in j.name.lower()]
+        why = []
+        if words:
+            why.append(f"its name contains '{words[0]}'")
+        if mii[i] < GRIPPER_INERTIA_SHARE * mii.max():
+            why.append(
+                f"it moves M_ii = {mii[i]:.3g} kg m^2, below {GRIPPER_INERTIA_SHARE:g} x the "
+                f"arm's largest {mii.max():.3g}"
+            )
+        if why:
+            lo, hi = scales.lower[i], scales.upper[i]
+            value = 0.0 if (not scales.limited[i] or lo <= 0.0 <= hi) else 0.5 * (lo + hi)
+            out.append((j.name, float(value), " and ".join(why)))
+    return out
+
+
 def feedforward_peak(robot: Any, traj: Any, count: int = LOOP_SAMPLES) -> np.ndarray:
     """max_t |tau_d,i(t)| (N m), tau_d = M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d, at
     ``count`` instants of the sample window (sampled)."""

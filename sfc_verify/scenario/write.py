@@ -64,8 +64,10 @@ def scenario_toml(
     tip: str | None,
     kind: str,
     samples_file: str | None = None,
+    findings: tuple[str, ...] = (),
 ) -> str:
-    """The scenario text (see the module docstring)."""
+    """The scenario text (see the module docstring); ``findings`` (what the arm's structure
+    decides, said by init) are commented right after the header."""
     n = robot.n
     names = [j.name for j in robot.joints]
     sc = st.scales
@@ -76,6 +78,9 @@ def scenario_toml(
     w("# sfc_verify/scenario/starter.py) from the arm's own limits, inertia and gravity; none is\n")
     w("# tuned. Units are SI and radians. Next: `sfc-verify check --scenario THIS_FILE`, then\n")
     w("# `sfc-verify report --scenario THIS_FILE`.\n")
+    for finding in findings:
+        for k, line in enumerate(textwrap.wrap("FINDING: " + finding, 94)):
+            w(f"# {'  ' if k else ''}{line}\n")
     w(_line("schema", json.dumps(SCHEMA), "the scenario format"))
     w(_line("name", json.dumps(f"{robot.name}-starter"), "a name for the reports"))
     w(

@@ -1,0 +1,90 @@
+"""Structural findings said first: an arm without viscous friction makes (78b) fail for every
+gamma (init, check and the report's first lines say so, with the friction needed); joints that
+look like a gripper's get a suggested --lock from init."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+from robot_corpus import BY_ID
+from toml_support import dumps
+
+from sfc_verify.cli import main
+from sfc_verify.resources import sim_dir
+from sfc_verify.scenario.starter import ArmScales, gripper_like
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_init_suggests_locking_the_gripper_and_says_damping_is_missing(tmp_path, capsys):
+    arm = BY_ID["so100"]  # no <dynamics damping>, a joint named "gripper"
+    out = tmp_path / "so100.toml"
+    assert main(["init", "--urdf", str(arm.path), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "--lock gripper=0" in err
+    assert "no <dynamics damping>" in err and "(78b) fails for every gamma" in err
+    head = out.read_text().split("schema =")[0]
+    assert "FINDING: joint 'gripper': looks like a gripper joint" in head
+    assert "FINDING: robot.joints:" in head
+    # locked as suggested: no gripper finding any more
+    assert (
+        main(["init", "--urdf", str(arm.path), "--lock", "gripper=0", "--force", "--out", str(out)])
+        == 0
+    )
+    assert "--lock gripper" not in capsys.readouterr().err
+
+
+def test_a_joint_moving_almost_nothing_looks_like_a_gripper():
+    class J:
+        def __init__(self, name):
+            self.name = name
+
+    class R:
+        joints = [J("shoulder"), J("elbow"), J("tool")]
+
+    M = np.array([np.diag([2.0, 0.5, 1e-4])] * 3)
+    scales = ArmScales(
+        lower=np.array([-1.0, -1.0, 0.2]),
+        upper=np.array([1.0, 1.0, 0.6]),
+        limited=np.array([True, True, True]),
+        velocity=np.ones(3),
+        velocity_given=np.ones(3, bool),
+        effort=np.ones(3),
+        inertia=np.ones(3),
+        gravity=np.ones(3),
+        M_samples=M,
+    )
+    found = gripper_like(R(), scales)
+    assert [(n, v) for n, v, _ in found] == [("tool", 0.4)]  # 0 is outside [0.2, 0.6]: the middle
+    assert "below 0.001 x the arm's largest" in found[0][2]
+
+
+def test_check_and_report_say_first_that_no_damping_rules_out_78b(tmp_path, capsys):
+    raw = tomllib.loads((sim_dir() / "paper_cicese.toml").read_text())
+    raw["robot"]["urdf"] = "cicese_2dof"
+    for j in ("joint1", "joint2"):
+        raw["robot"]["joints"][j]["viscous_N_m_s_per_rad"] = 0.0
+    raw["plant"]["viscous_N_m_s_per_rad"] = [0.0, 0.0]
+    path = tmp_path / "bare.toml"
+    path.write_text(dumps(raw))
+    assert main(["check", "--scenario", str(path)]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("  STRUCTURAL FINDING: joint(s) 'joint1', 'joint2' have no viscous")
+    assert "(78b) fails for every gamma" in lines[1] and "what-if" in lines[1]
+    assert (
+        main(["report", "--scenario", str(path), "--out", str(tmp_path / "r"), "--no-simulate"])
+        == 0
+    )
+    capsys.readouterr()
+    rec = json.loads((tmp_path / "r" / "sfc-verify-report.json").read_text())
+    assert rec["warnings"][0]["code"] == "structure.no-damping"
+    assert {c["id"]: c for c in rec["conditions"]["tight"]}["78b"]["status"] == "fails"
+    md = (tmp_path / "r" / "sfc-verify-report.md").read_text()
+    first = md.split("## Verdict", 1)[1].strip().splitlines()[0]
+    assert first.startswith("**Structural finding: joint(s) 'joint1', 'joint2' have no viscous")
+    # the bundled arm has damping: no such finding in the committed report of the default
+    rec = json.loads((REPO / "reports" / "sfc-verify-report.json").read_text())
+    assert not [w for w in rec["warnings"] if w["code"].startswith("structure.")]
