@@ -39,6 +39,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=KINDS,
         help="trajectory kind (default: %(default)s)",
     )
+    p.add_argument(
+        "--constants",
+        default=None,
+        metavar="FILE",
+        help="design the PD+FF gains on the certified constants of FILE (the JSON of `sfc-verify "
+        "bounds --json` or `check --json` on a scenario init wrote for the same arm and options) "
+        "instead of sampled estimates",
+    )
     p.add_argument("--out", default=None, metavar="FILE", help="scenario file to write (TOML)")
     p.add_argument("--force", action="store_true", help="replace an existing --out file")
     p.set_defaults(func=run)
@@ -66,8 +74,13 @@ def run(args: argparse.Namespace) -> int:
     robot = RobotModel.from_urdf(urdf, lock, tip)
     warn.emit(robot.warnings)
     print(f"sfc-verify: designing a starting scenario for {robot.name} ...", file=sys.stderr)
+    given = None if args.constants is None else _constants(Path(args.constants), robot)
     designed: list = []
-    st = design(robot, args.trajectory, pd_gains=lambda r, t, m: _pd_gains(r, t, m, designed))
+    st = design(
+        robot, args.trajectory, pd_gains=lambda r, t, m: _pd_gains(r, t, m, designed, given)
+    )
+    if given is not None:
+        _same_trajectory(Path(args.constants), given[0], st.trajectory)
     found = [InputWarning.of("init", "controllers.pd_ff", f, "init.pd-limit") for f in st.findings]
     found += structural(robot, st, designed[0].estimates.k_h1 if designed else None)
     warn.emit(tuple(found))
@@ -109,14 +122,64 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _constants(path: Path, robot: RobotModel):
+    """(constants, where from) of a bounds / check JSON file for ``robot``: the variant (tight or
+    book) whose constants need the smaller K_p; InputError when the file is not such a record, is
+    for another arm, or its constants are not all certified."""
+    import json
+
+    from sfc_verify.stability.pdff_design import from_bounds_record, required_kp
+
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise InputError("--constants", str(path), f"not a readable JSON file ({e})") from None
+    if isinstance(record, dict) and record.get("schema") == "sfc-verify/report/1":
+        record = record.get("constants")
+    try:
+        if record["robot"] != robot.name or int(record["dof"]) != robot.n:
+            raise InputError(
+                "--constants",
+                str(path),
+                f"constants of {record['robot']} ({record['dof']} joints), not of {robot.name} "
+                f"({robot.n} joints)",
+            )
+        options = [(from_bounds_record(record, v), v) for v in ("tight", "book")]
+    except (KeyError, TypeError, ValueError):
+        raise InputError(
+            "--constants", str(path), "not the JSON of `sfc-verify bounds --json` / `check --json`"
+        ) from None
+    usable = [(est, v) for (est, cert), v in options if cert]
+    if not usable:
+        raise InputError("--constants", str(path), "its constants are not all certified")
+    fv_max = float(np.max(robot.viscous)) if robot.n else 0.0
+    est, variant = min(usable, key=lambda o: required_kp(o[0], fv_max)[0])
+    return est, f"the certified {variant} constants of {path.name}"
+
+
+def _same_trajectory(path: Path, est, traj) -> None:
+    """InputError when the certified sup ||dq_d|| of the file is below the one of the trajectory
+    init designed (the file is for another trajectory)."""
+    t = np.linspace(0.0, float(traj.sample_window_s()), 4000)
+    speed = float(np.max(np.linalg.norm(traj(t)[1], axis=0)))
+    if est.qd_dot_max < speed * (1 - 1e-9) or est.qd_dot_max > 1.5 * speed:
+        raise InputError(
+            "--constants",
+            str(path),
+            f"its ||dq_d||_M = {est.qd_dot_max:.6g} rad/s is not that of the trajectory init "
+            f"designs ({speed:.6g} rad/s sampled): constants of another trajectory (run init with "
+            "the same options as for the scenario they were computed on)",
+        )
+
+
 def _pd_gains(
-    robot: RobotModel, traj, inertia: np.ndarray, keep: list
+    robot: RobotModel, traj, inertia: np.ndarray, keep: list, given=None
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """K_p, K_v from the PD+FF sufficient conditions (:mod:`sfc_verify.stability.pdff_design`);
     the design is appended to ``keep``."""
     from sfc_verify.stability.pdff_design import design_gains
 
-    g = design_gains(robot, traj, inertia)
+    g = design_gains(robot, traj, inertia, given=given)
     keep.append(g)
     return g.kp, g.kv, g.rule
 
@@ -129,7 +192,7 @@ def structural(robot: RobotModel, st, k_h1: float | None) -> list[InputWarning]:
     bare = [j.name for j in robot.joints if j.damping == 0.0]
     if bare:
         need = (
-            f" (it needs lambda_min{{F_v}} > k_h1, about {k_h1:.3g} N m s/rad on sampled "
+            f" (it needs lambda_min{{F_v}} > k_h1, about {k_h1:.3g} N m s/rad on the design's "
             "constants, and more for gamma > 0; `sfc-verify check` gives the what-if value)"
             if k_h1 is not None
             else ""

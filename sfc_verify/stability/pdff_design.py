@@ -76,6 +76,32 @@ class Estimates:
         )
 
 
+NAMES = (
+    "lambda_min_M",
+    "lambda_max_M",
+    "k_C1",
+    "k_M",
+    "k_C2",
+    "k_g",
+    "g_max",
+    "qd_dot_max",
+    "qd_ddot_max",
+    "k_h1",
+    "k_h2",
+)
+
+
+def from_bounds_record(record: dict[str, Any], variant: str) -> tuple[Estimates, bool]:
+    """The constants of a ``sfc-verify bounds --json`` record (``constants`` of ``check --json``)
+    for one variant, each its ``value`` (the rigorous end when certified), and whether all the
+    ones the PD+FF conditions use are certified. KeyError / TypeError on another shape."""
+    c = record["constants"]
+    vals = {k: float(c[k][variant]["value"]) for k in NAMES}
+    used = ("lambda_min_M", "lambda_max_M", "k_C1", "k_h1", "k_h2", "qd_dot_max")
+    certified = all(bool(c[k][variant]["certified"]) for k in used)
+    return Estimates(**vals, n=int(record["dof"])), certified
+
+
 def _flat_norm(blocks: list[np.ndarray]) -> float:
     return float(np.linalg.norm(np.hstack(blocks), 2))
 
@@ -156,15 +182,27 @@ def required_kp(est: Estimates, d_max_floor: float) -> tuple[float, float, float
     return best, float(D[i, j]), float(GAMMAS[i])
 
 
-def design_gains(robot: Any, trajectory: Any, inertia: np.ndarray, seed: int = 0) -> PDGains:
+def design_gains(
+    robot: Any,
+    trajectory: Any,
+    inertia: np.ndarray,
+    seed: int = 0,
+    given: tuple[Estimates, str] | None = None,
+) -> PDGains:
     """K_p and K_v for ``robot`` (a RobotModel) on ``trajectory``: lambda_min{K_p} = MARGIN x
     :func:`required_kp` on the inflated estimates (the same K_p on every joint: only its
     smallest entry enters the conditions); D_i = K_v,i + F_v,i = the largest of the design's
     damping, F_v,i and 2 DAMPING_RATIO sqrt(K_p,i M_i) (``inertia``: M_i, kg m^2), the resulting
     lambda_max{D} fed back into (P80) (at most 8 rounds; without the damping-ratio floor when they
-    do not settle)."""
-    est = estimate_constants(robot, trajectory, seed)
-    inf = est.inflated()
+    do not settle). ``given``: (constants, where from) to design on instead of the sampled
+    estimates, used as they are (certified bounds need no safety factor)."""
+    if given is None:
+        est = estimate_constants(robot, trajectory, seed)
+        inf = est.inflated()
+        basis = f"sampled constants x {SAFETY}"
+    else:
+        est, basis = given
+        inf = est
     fv = np.asarray(robot.viscous, dtype=float)
     need, D_req, gam = required_kp(inf, float(fv.max()))
     kp_u = MARGIN * need
@@ -188,9 +226,9 @@ def design_gains(robot: Any, trajectory: Any, inertia: np.ndarray, seed: int = 0
     kv = np.maximum(D - fv, 1e-6 * D_req)
     rule = (
         f"K_p,i = {kp_u:.4g} N m/rad >= {MARGIN} x {need:.4g}, the smallest lambda_min{{K_p}} "
-        f"meeting the PD+FF conditions (P63)-(P80) for some gamma on sampled constants x "
-        f"{SAFETY} (k_h2 {est.k_h2:.4g} -> {inf.k_h2:.4g} N m, k_h1 {est.k_h1:.4g} -> "
-        f"{inf.k_h1:.4g} N m s/rad); K_v,i + F_v,i >= {D_req:.4g} N m s/rad (P78b, P80 at gamma "
+        f"meeting the PD+FF conditions (P63)-(P80) for some gamma on {basis} (k_h2 "
+        f"{est.k_h2:.4g} -> {inf.k_h2:.4g} N m, k_h1 {est.k_h1:.4g} -> {inf.k_h1:.4g} "
+        f"N m s/rad); K_v,i + F_v,i >= {D_req:.4g} N m s/rad (P78b, P80 at gamma "
         f"= {gam:.3g} 1/s)"
         + (f", raised to {2 * DAMPING_RATIO:g} sqrt(K_p,i M_i)" if settled else "")
     )

@@ -52,3 +52,32 @@ def test_the_report_states_the_baseline_and_that_it_ignores_saturation(tmp_path,
     verdict = md.split("## Inputs")[0]
     assert "Baseline PD+FF" in verdict and "ignores torque saturation" in verdict
     assert "## Baseline PD+FF" in md and "(P78a)" in md
+
+
+def test_init_designs_on_certified_constants_with_constants(tmp_path, capsys):
+    """init --constants: the gains from the certified constants of a bounds record of the same
+    arm and trajectory prove PD+FF; another arm's record, or a file that is no record, exit 2."""
+    arm = BY_ID["double_pendulum"]
+    first = tmp_path / "a.toml"
+    assert main(["init", "--urdf", str(arm.path), "--out", str(first)]) == 0
+    capsys.readouterr()
+    assert main(["bounds", "--scenario", str(first), "--json"]) == 0
+    bounds = tmp_path / "bounds.json"
+    bounds.write_text(capsys.readouterr().out)
+    second = tmp_path / "b.toml"
+    argv = ["init", "--urdf", str(arm.path), "--constants", str(bounds), "--out", str(second)]
+    assert main(argv) == 0
+    text = second.read_text()
+    assert "on the certified" in text and "bounds.json" in text
+    capsys.readouterr()
+    main(["check", "--scenario", str(second), "--json"])
+    b = json.loads(capsys.readouterr().out)["baseline"]
+    assert b["verdict"]["status"] == "proven", b["verdict"]["reason"]
+    other = BY_ID["asr_twodofs"]
+    argv = ["init", "--urdf", str(other.path), "--constants", str(bounds)]
+    assert main(argv) == 2
+    assert "--constants" in capsys.readouterr().err
+    junk = tmp_path / "junk.json"
+    junk.write_text("[1, 2]")
+    assert main(["init", "--urdf", str(arm.path), "--constants", str(junk)]) == 2
+    assert "not the JSON of" in capsys.readouterr().err
