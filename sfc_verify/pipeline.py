@@ -274,7 +274,40 @@ def structural_warnings(
     """Findings of the arm's structure, said first: joints without viscous friction (no URDF
     ``<dynamics damping>`` and none in [robot.joints]) make (78b), lambda_min{F_v} > gamma (n k_C1
     + lambda_max{M}) + k_h1, fail for every gamma > 0; with the what-if friction that would be
-    needed (tight constants)."""
+    needed (tight constants); (78a) out of reach of SFC outputs within the torque limits."""
+    out = _no_damping(sc, q, what) + _78a_torque_limit(sc, q)
+    return out
+
+
+def _78a_torque_limit(sc: LoadedScenario, q: dict[str, Quantity]) -> tuple[InputWarning, ...]:
+    """(78a) lambda_min{A} > k_h2 is out of reach of SFC outputs within the torque limits when
+    k_h2 >= 2 min_i effort_i: Property 7 at |q~| -> infinity gives alpha_i <= |phi(q~, .) -
+    phi(0, .)| <= 2 max|phi_i| = 2 Y2_i, and Y2_i <= effort_i for an output the actuator can
+    give."""
+    eff = np.array([j.effort for j in sc.robot.joints])
+    if not np.any(np.isfinite(eff)):
+        return ()
+    i = int(np.argmin(eff))
+    k_h2 = q["k_h2"].value
+    if not (q["k_h2"].certified and k_h2 >= 2.0 * eff[i]):
+        return ()
+    return (
+        InputWarning.of(
+            "structure",
+            "condition (78a)",
+            f"lambda_min{{A}} > k_h2 = {k_h2:.4g} N m (tight, certified) cannot hold with SFC "
+            f"outputs within the torque limits: alpha_i <= 2 Y2_i <= 2 effort_i (Property 7 as "
+            f"|q~| -> infinity), and joint '{sc.robot.joints[i].name}' has {eff[i]:.4g} N m, so "
+            f"lambda_min{{A}} <= {2 * eff[i]:.4g} N m; only a smaller k_h2 (a slower trajectory "
+            "does not remove its gravity part) or tighter bounds could change this",
+            "structure.78a-torque-limit",
+        ),
+    )
+
+
+def _no_damping(
+    sc: LoadedScenario, q: dict[str, Quantity], what: WhatIfRecord
+) -> tuple[InputWarning, ...]:
     bare = [j.name for j in sc.robot.joints if j.damping == 0.0]
     if not bare:
         return ()
