@@ -1,7 +1,8 @@
 """The whole verification of one scenario, stage by stage, into one typed :class:`Record`.
 
 scenario (parsed once) -> SFC (guidelines, constants) -> robot constants (book, tight) -> conditions
-(63), (78a), (78b), (80) per variant -> feasible gamma set -> robust failures -> what-if ->
+(63), (78a), (78b), (80) per variant -> feasible gamma set -> the baseline PD+FF's conditions
+(P63)-(P80) on the same constants -> robust failures -> what-if ->
 simulation (optional) -> Delta vs empirical k_omega -> record. Each stage is a function of typed
 inputs; the renderers (Markdown, LaTeX, JSON) read the record and compute nothing themselves.
 """
@@ -49,7 +50,7 @@ from sfc_verify.resources import display_path
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.load import LoadedScenario, load_scenario
 from sfc_verify.simulation.metrics import KOmega
-from sfc_verify.stability import whatif
+from sfc_verify.stability import pdff, whatif
 from sfc_verify.stability.conditions import (
     LooseBound,
     Quantity,
@@ -169,7 +170,17 @@ def verify(
                 constants, sc.analysis.max_boxes if max_boxes is None else max_boxes
             ),
         ),
-        warnings=[_warning_info(w) for w in unique(sc.warnings + whatif_warnings(sc, what))],
+        baseline=pdff.baseline(
+            constants, sc.controllers.pd_ff.kp, sc.controllers.pd_ff.kv, viscous
+        ),
+        warnings=[
+            _warning_info(w)
+            for w in unique(
+                structural_warnings(sc, inputs["tight"], what)
+                + sc.warnings
+                + whatif_warnings(sc, what)
+            )
+        ],
         robust_failures=robust_failures(constants, sfc_consts, viscous, gamma),
         whatif=what,
         delta_condition=None if sim is None else delta_condition(sc, sim.k_omega),
@@ -255,6 +266,72 @@ def _displayed(summary: dict) -> dict:
     """The model summary with its warnings' sources displayed as in the record."""
     warnings = [dict(w, source=_displayed_source(w["source"])) for w in summary["warnings"]]
     return dict(summary, warnings=warnings)
+
+
+def structural_warnings(
+    sc: LoadedScenario, q: dict[str, Quantity], what: WhatIfRecord
+) -> tuple[InputWarning, ...]:
+    """Findings of the arm's structure, said first: joints without viscous friction (no URDF
+    ``<dynamics damping>`` and none in [robot.joints]) make (78b), lambda_min{F_v} > gamma (n k_C1
+    + lambda_max{M}) + k_h1, fail for every gamma > 0; with the what-if friction that would be
+    needed (tight constants); (78a) out of reach of SFC outputs within the torque limits."""
+    out = _no_damping(sc, q, what) + _78a_torque_limit(sc, q)
+    return out
+
+
+def _78a_torque_limit(sc: LoadedScenario, q: dict[str, Quantity]) -> tuple[InputWarning, ...]:
+    """(78a) lambda_min{A} > k_h2 is out of reach of SFC outputs within the torque limits when
+    k_h2 >= 2 min_i effort_i: Property 7 at |q~| -> infinity gives alpha_i <= |phi(q~, .) -
+    phi(0, .)| <= 2 max|phi_i| = 2 Y2_i, and Y2_i <= effort_i for an output the actuator can
+    give."""
+    eff = np.array([j.effort for j in sc.robot.joints])
+    if not np.any(np.isfinite(eff)):
+        return ()
+    i = int(np.argmin(eff))
+    k_h2 = q["k_h2"].value
+    if not (q["k_h2"].certified and k_h2 >= 2.0 * eff[i]):
+        return ()
+    return (
+        InputWarning.of(
+            "structure",
+            "condition (78a)",
+            f"lambda_min{{A}} > k_h2 = {k_h2:.4g} N m (tight, certified) cannot hold with SFC "
+            f"outputs within the torque limits: alpha_i <= 2 Y2_i <= 2 effort_i (Property 7 as "
+            f"|q~| -> infinity), and joint '{sc.robot.joints[i].name}' has {eff[i]:.4g} N m, so "
+            f"lambda_min{{A}} <= {2 * eff[i]:.4g} N m; only a smaller k_h2 (a slower trajectory "
+            "does not remove its gravity part) or tighter bounds could change this",
+            "structure.78a-torque-limit",
+        ),
+    )
+
+
+def _no_damping(
+    sc: LoadedScenario, q: dict[str, Quantity], what: WhatIfRecord
+) -> tuple[InputWarning, ...]:
+    bare = [j.name for j in sc.robot.joints if j.damping == 0.0]
+    if not bare:
+        return ()
+    need_78b = q["gamma"].value * (q["n"].value * q["k_C1"].value + q["lambda_max_M"].value)
+    need_78b += q["k_h1"].value
+    fr = next((w for w in what.items if w.id == "friction"), None)
+    whatif_text = (
+        f"what-if (all conditions, other factors unchanged): {fr.explanation}"
+        if fr is not None
+        else "no what-if answer"
+    )
+    return (
+        InputWarning.of(
+            "structure",
+            "robot.joints",
+            f"joint(s) {', '.join(repr(n) for n in bare)} have no viscous friction (no URDF "
+            "<dynamics damping>, none in [robot.joints]): lambda_min{F_v} = 0, so SFC+ANN's "
+            "condition (78b) fails for every gamma (it needs lambda_min{F_v} > gamma (n k_C1 + "
+            f"lambda_max{{M}}) + k_h1 = {need_78b:.4g} N m s/rad at gamma = "
+            f"{q['gamma'].value:g} 1/s, tight constants); {whatif_text}. PD+FF's damping comes "
+            "from K_v: its (P78b) is not affected",
+            "structure.no-damping",
+        ),
+    )
 
 
 def whatif_warnings(sc: LoadedScenario, what: WhatIfRecord) -> tuple[InputWarning, ...]:
