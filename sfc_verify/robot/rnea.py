@@ -115,6 +115,7 @@ def rnea(
     cos: Callable[[Scalar], Scalar],
     number: Callable[[float], Scalar] = float,
     gravity: bool = True,
+    scale: Sequence[Scalar] | None = None,
 ) -> list[Scalar]:
     """Joint torques (N m) for joint positions q (rad), velocities dq (rad/s), accelerations ddq
     (rad/s^2).
@@ -124,6 +125,9 @@ def rnea(
         q, dq, ddq: sequences of n scalars of one backend.
         sin, cos: that backend's functions; ``number`` turns a float into its constant.
         gravity: include the gravity term g(q).
+        scale: optional per-body factors s_b (one scalar per body) on mass, first moment and
+            inertia; tau is linear in them (each body's force and moment scale by s_b). None
+            (the default) evaluates exactly the unscaled expressions.
     """
     n = tree.n
     zero = (0.0, 0.0, 0.0)
@@ -157,8 +161,12 @@ def rnea(
         f = tuple(_mul(m, x) for x in a_c)
         Iw = _num_matvec(tree.inertia[i], ws[i], number)
         Idw = _num_matvec(tree.inertia[i], dws[i], number)
+        mom = _vadd(Idw, _cross(ws[i], Iw), _cross(c, f))
+        if scale is not None:
+            f = tuple(_mul(scale[i], x) for x in f)
+            mom = tuple(_mul(scale[i], x) for x in mom)
         forces[i] = f
-        moments[i] = _vadd(Idw, _cross(ws[i], Iw), _cross(c, f))
+        moments[i] = mom
     tau: list[Scalar] = [0.0] * n
     for i in reversed(range(n)):
         ax = tree.axis[i]

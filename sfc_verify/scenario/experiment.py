@@ -320,12 +320,18 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         raise InputError(
             source, f"{w}.divergence_bound", "must exceed the convergence band on every joint"
         )
+    integrator = choice(table.get("integrator", "dopri5"), INTEGRATORS, source, f"{w}.integrator")
+    if integrator == "ros2" and rate is not None:
+        raise InputError(
+            source,
+            f"{w}.integrator",
+            "ros2 integrates a continuous controller only (set controller_rate_hz = 'none', or "
+            "use rk4 / dopri5 for a sampled one)",
+        )
     return SimulationSpec(
         horizon_s=horizon,
         step_s=step,
-        integrator=choice(
-            table.get("integrator", "dopri5"), INTEGRATORS, source, f"{w}.integrator"
-        ),
+        integrator=integrator,
         q0=diag(table.get("q0", 0.0), n, source, f"{w}.q0") * s,
         dq0=diag(table.get("dq0_per_s", 0.0), n, source, f"{w}.dq0_per_s") * s,
         steady_from_s=steady,

@@ -24,10 +24,18 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
 - PD+FF: K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth);
 - SFC+ANN: the paper's L = 20, gamma = 0.4 1/s, R = 2.6, F = 2.2; Delta_i = 0.005 Y2 (the paper's
   0.69 N m on a 150 N m joint);
-- step: the largest of 1, 2, 2.5, 5 x 10^k s at most 0.5 / |lambda|_max, lambda the eigenvalues of
-  the linearised closed loop [[0, I], [-M^-1 K_e, -M^-1 (K_de + F_v)]] at q0 and along q_d, with
-  K_e, K_de the larger of the PD gains and the SFC slopes at the origin (Y1 / P1 in each input); at
-  most 1 ms.
+- step and integrator (:func:`integration_rule`): lambda the eigenvalues of the linearised closed
+  loop [[0, I], [-M^-1 K_e, -M^-1 (K_de + F_v)]] at q0 and along q_d, with K_e, K_de the larger of
+  the PD gains and the SFC slopes at the origin (Y1 / P1 in each input); "nice" = the largest of
+  1, 2, 2.5, 5 x 10^k s not above. Explicit RK4 at nice(0.5 / |lambda|_max), at most 1 ms (its
+  stability limit, h |lambda| < 2.8, with margin), unless that is below the accuracy step of the
+  linearly implicit ROS2 (L-stable, :mod:`sfc_verify.simulation.rosenbrock`): nice(0.1 / |lambda|)
+  over the oscillatory eigenvalues (Im lambda != 0: each ringing mode resolved, about 60 steps
+  per period), at most 0.25 ms (the paper's step: SFC+ANN's exact-sign and adaptive terms
+  chatter at 0.5 and 1 ms on xArm7, 60 N m away from a fine explicit reference, and agree within
+  1 N m at 0.25 ms); real eigenvalues, however fast (a light wrist under viscous friction), are
+  damped correctly by an L-stable step and do not limit it. Then ROS2 at its accuracy step: the
+  step is chosen by accuracy, not by explicit stability.
 """
 
 from __future__ import annotations
@@ -121,6 +129,7 @@ class Starter:
     coulomb: np.ndarray
     notes: dict[str, str]
     samples_csv: np.ndarray | None = None  #: (rows, 1 + n) for kind "samples"
+    integrator: str = "rk4"  #: "rk4" or "ros2", see :func:`integration_rule`
 
 
 def _nice_step(limit: float) -> float:
@@ -196,6 +205,51 @@ def fastest_rate(robot: Any, kp: np.ndarray, kv: np.ndarray, configurations: np.
     return lam
 
 
+#: h |lambda| of ROS2 on the oscillatory eigenvalues of the linearised loop (accuracy, not
+#: stability)
+IMPLICIT_ACCURACY = 0.1
+#: largest ROS2 step (s): SFC+ANN's sign and adaptive terms are resolved there (module docstring)
+IMPLICIT_MAX_STEP_S = 2.5e-4
+
+
+def integration_rule(
+    robot: Any, ke: np.ndarray, kde: np.ndarray, configurations: np.ndarray
+) -> tuple[str, float, float, str]:
+    """(integrator, step (s), |lambda|_max (1/s), the rule as a note) for stiffness gains ``ke``
+    (N m/rad) and damping gains ``kde`` (N m s/rad, without F_v); see the module docstring."""
+    n = robot.n
+    K, D = np.diag(ke), np.diag(kde + robot.viscous)
+    lam = np.concatenate(
+        [
+            np.linalg.eigvals(np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ D]]))
+            for Mi in (np.linalg.inv(robot.M(q)) for q in configurations)
+        ]
+    )
+    fastest = float(np.max(np.abs(lam)))
+    explicit = min(MAX_STEP_S, _nice_step(0.5 / fastest))
+    osc = np.abs(lam[np.abs(lam.imag) > 1e-9 * np.abs(lam)])
+    w_osc = float(np.max(osc)) if osc.size else 0.0
+    implicit = IMPLICIT_MAX_STEP_S
+    if w_osc > 0:
+        implicit = min(implicit, _nice_step(IMPLICIT_ACCURACY / w_osc))
+    if implicit > explicit:
+        return (
+            "ros2",
+            implicit,
+            fastest,
+            f"ROS2 (linearly implicit, L-stable) for accuracy: <= {IMPLICIT_ACCURACY:g} / "
+            f"{w_osc:.4g} 1/s (fastest oscillatory mode), <= {IMPLICIT_MAX_STEP_S * 1e3:g} ms; "
+            "explicit RK4 would need "
+            f"<= 0.5 / {fastest:.4g} 1/s = {0.5 / fastest:.3g} s (real stiff mode)",
+        )
+    return (
+        "rk4",
+        explicit,
+        fastest,
+        f"0.5 / |lambda|_max = {0.5 / fastest:.3g} s, |lambda|_max = {fastest:.4g} 1/s",
+    )
+
+
 def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
     """The starting values for ``robot`` (a RobotModel) with a trajectory of ``kind``."""
     if kind not in KINDS:
@@ -232,11 +286,10 @@ def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
     delta = 0.005 * Y2
     Ke = np.maximum(kp, Y1 / err[:, 1])
     Kde = np.maximum(kv, Y1 / rate[:, 1]) + viscous
-    lam = fastest_rate(robot, Ke, Kde - viscous, along)
-    step = min(MAX_STEP_S, _nice_step(0.5 / lam))
+    integrator, step, lam, step_note = integration_rule(robot, Ke, Kde - viscous, along)
     horizon = max(10.0, math.ceil(duration + 5.0))
     notes = {
-        "step": f"0.5 / |lambda|_max = {0.5 / lam:.3g} s, |lambda|_max = {lam:.4g} 1/s",
+        "step": step_note,
         "sampled": f"M_ii and |g_i| maxima over {SAMPLES + 1} seeded configurations (sampled)",
     }
     return Starter(
@@ -256,4 +309,5 @@ def design(robot: Any, kind: str = "paper", seed: int = 0) -> Starter:
         coulomb=coulomb,
         notes=notes,
         samples_csv=samples,
+        integrator=integrator,
     )

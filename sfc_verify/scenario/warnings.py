@@ -9,7 +9,7 @@
   then track exactly from t = 0);
 - ``simulation.step-too-large``: the step is above 1 / |lambda|_max of the closed loop linearised
   at rest (PD gains and SFC slopes on M(q) at q0 and along q_d): explicit Runge-Kutta steps lose
-  accuracy there and diverge beyond about 2.8 / |lambda|_max.
+  accuracy there and diverge beyond about 2.8 / |lambda|_max (not for ``ros2``, L-stable).
 
 Plus the arm's own warnings (:attr:`RobotModel.warnings`, from the URDF intake). Sections absent
 from the scenario are not checked.
@@ -187,7 +187,7 @@ def simulation_warnings(sc: Any) -> list[InputWarning]:
     except InputError:
         pass  # no [sfc]: the PD gains alone
     lam = fastest_rate(robot, kp, kv, configurations_along(sc.trajectory, sim.q0))
-    if lam > 0 and sim.step_s * lam > STEP_FACTOR:
+    if lam > 0 and sim.step_s * lam > STEP_FACTOR and sim.integrator != "ros2":  # ROS2: L-stable
         out.append(
             InputWarning.of(
                 sc.path,

@@ -186,14 +186,24 @@ def scenario_toml(
 
     w("\n[simulation]\n")
     w(_line("horizon_s", _num(st.horizon_s), "s"))
-    w(
-        _line(
-            "step_s",
-            _num(st.step_s),
-            f"s: <= 0.5 / {st.fastest_rate:.4g} 1/s (the closed loop's fastest rate), <= 1 ms",
+    if st.integrator == "ros2":
+        w(_line("step_s", _num(st.step_s), f"s: {st.notes['step']}"))
+        w(
+            _line(
+                "integrator",
+                '"ros2"',
+                "linearly implicit Rosenbrock (stiff arm: viscous friction on light links)",
+            )
         )
-    )
-    w(_line("integrator", '"rk4"', 'fixed-step RK4 ("dopri5" also available)'))
+    else:
+        w(
+            _line(
+                "step_s",
+                _num(st.step_s),
+                f"s: <= 0.5 / {st.fastest_rate:.4g} 1/s (the closed loop's fastest rate), <= 1 ms",
+            )
+        )
+        w(_line("integrator", '"rk4"', 'fixed-step RK4 ("dopri5" also available)'))
     w(_line("angle_unit", '"rad"', "unit of q0, dq0_per_s and convergence_band"))
     w(_line("q0", _vec(st.q0), "rad: 0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"))
     w(_line("dq0_per_s", _vec(np.zeros(n)), "rad/s: at rest"))

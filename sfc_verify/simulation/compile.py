@@ -37,6 +37,7 @@ from sfc_verify.simulation.loop import (
     continuous_rhs,
     exact_sign,
 )
+from sfc_verify.simulation.rosenbrock import ros2_unit
 from sfc_verify.simulation.setup import Setup
 from sfc_verify.simulation.spec import SimulationSpec
 
@@ -105,6 +106,10 @@ def unit_function(
 
     p is the plant and gain block of P only (the reference weights are used by the slow log
     alone): a short p saves copying the rest into every step."""
+    if sim.integrator == "ros2":  # linearly implicit (stiff arms), see rosenbrock.py
+        if sim.controller_rate_hz is not None:
+            raise ValueError("ros2 integrates a continuous controller only")
+        return ros2_unit(loop, sim.step_s)[0], 1
     n = loop.n
     npl = loop.n_step
     x, t, p = ca.SX.sym("x", 2 * n + loop.nz), ca.SX.sym("t"), ca.SX.sym("p", npl)
@@ -166,6 +171,13 @@ def _discrete_period(
     zn = rnd(s.z + period * dz) if loop.nz else s.z
     xn, y = ca.cse([ca.vertcat(xp, zn), ca.horzcat(*ys)])
     return s.function(xn, y), K
+
+
+def compact_dynamics(sim: SimulationSpec) -> bool:
+    """Whether the kernel uses the compact RNEA dynamics (:mod:`sfc_verify.robot.scaled_dynamics`):
+    with the Rosenbrock step (``ros2``) only, so that the explicit steps (the paper's scenarios)
+    keep their expressions, and their results, bit for bit."""
+    return sim.integrator == "ros2"
 
 
 #: Steps per chunk of the nested unrolling (the slow log, omega and weight norms, is taken once per
@@ -268,9 +280,11 @@ def _grid(sim: SimulationSpec) -> tuple[int, int, int]:
     return K, units, _chunk(units, max(1, CHUNK_STEPS // K))
 
 
-def _outer(setup: Setup, controller: str, sim: SimulationSpec, sgn: Callable) -> ca.Function:
+def _outer(
+    setup: Setup, controller: str, sim: SimulationSpec, sgn: Callable, compact: bool
+) -> ca.Function:
     """The whole run as one CasADi Function (x0, t grid, P) -> (X, Y, S), not compiled."""
-    loop = closed_loop(setup, controller, sgn=sgn, float32=sim.controller_float32)
+    loop = closed_loop(setup, controller, sgn=sgn, float32=sim.controller_float32, compact=compact)
     unit, K = unit_function(loop, sim, setup.experiment.controllers.sfc_nn.hidden)
     K2, units, chunk = _grid(sim)
     if K != K2:
@@ -306,13 +320,18 @@ def _graph_sources() -> list[str]:
     ]
 
 
-def kernel_build_key(setup: Setup, controller: str, sim: SimulationSpec) -> str | None:
+def kernel_build_key(
+    setup: Setup, controller: str, sim: SimulationSpec, compact: bool | None = None
+) -> str | None:
     """Everything the kernel's graph is built from (see :mod:`sfc_verify.simulation.cache`); None
-    when an input cannot be keyed (the kernel is then cached by its generated code only)."""
+    when an input cannot be keyed (the kernel is then cached by its generated code only).
+    ``compact``: as for :func:`compile_simulation` (None: :func:`compact_dynamics`)."""
     nn = setup.experiment.controllers.sfc_nn
+    extra = [] if compact is None or compact == compact_dynamics(sim) else [["compact", compact]]
     try:
         return digest(
             "kernel-build",
+            *extra,
             controller,
             setup.robot.tree,
             np.asarray(setup.robot.viscous, dtype=float),
@@ -330,7 +349,11 @@ def kernel_build_key(setup: Setup, controller: str, sim: SimulationSpec) -> str 
 
 
 def compile_simulation(
-    setup: Setup, controller: str, sim: SimulationSpec | None = None, sgn: Callable = exact_sign
+    setup: Setup,
+    controller: str,
+    sim: SimulationSpec | None = None,
+    sgn: Callable = exact_sign,
+    compact: bool | None = None,
 ) -> Compiled:
     """The unrolled closed loop of ``controller`` for ``sim`` (default: the scenario's), compiled
     with the system C compiler (through the kernel cache of ``setup``) or interpreted.
@@ -338,8 +361,13 @@ def compile_simulation(
     Every gain, plant parameter and the initial state are inputs of the kernel (see
     :func:`sfc_verify.simulation.run.parameter_vector`), so one kernel serves every value; only the
     arm, the trajectory, the fuzzy partitions, the NN structure, the integrator and the step are
-    compiled in."""
+    compiled in. ``compact``: the arm's dynamics by the scaled RNEA (None: with ``ros2`` only, see
+    :func:`compact_dynamics`; True with an explicit method: e.g. a fine-step reference that compiles
+    in seconds)."""
     sim = sim or setup.experiment.simulation
+    use_compact = compact_dynamics(sim) if compact is None else compact
+    if sim.integrator == "ros2" and not use_compact:
+        raise ValueError("ros2 needs the compact dynamics")
     compiler = c_compiler()
     use_jit = sim.jit == "on" or (sim.jit == "auto" and compiler is not None)
     if sim.jit == "on" and compiler is None:
@@ -351,7 +379,7 @@ def compile_simulation(
     info = None
 
     def make() -> ca.Function:
-        outer = _outer(setup, controller, sim, sgn)
+        outer = _outer(setup, controller, sim, sgn, use_compact)
         xs = ca.MX.sym("x", outer.size1_in(0))
         ts = ca.MX.sym("t", 1, units)
         Ps = ca.MX.sym("P", outer.size1_in(2))
@@ -359,7 +387,7 @@ def compile_simulation(
 
     if use_jit:
         assert compiler is not None
-        key = kernel_build_key(setup, controller, sim) if sgn is exact_sign else None
+        key = kernel_build_key(setup, controller, sim, compact) if sgn is exact_sign else None
         cache = setup.cache if key is not None else Cache(setup.cache.root, enabled=False)
         fn, info = cache.kernel(key or "", name, make, JIT_FLAGS, compiler)
         build, compile_time = info.build_time_s, info.compile_time_s

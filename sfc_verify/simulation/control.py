@@ -76,6 +76,14 @@ def desired_torque(dyn, viscous: np.ndarray, qd: Sym, dqd: Sym, ddqd: Sym) -> Sy
     )
 
 
+def desired_torque_rnea(inverse_dynamics, viscous: np.ndarray, qd: Sym, dqd: Sym, ddqd: Sym) -> Sym:
+    """tau_d(x_d) of eq. (47) by the recursive Newton-Euler algorithm: RNEA(q_d, dq_d, ddq_d) +
+    F_v dq_d (N m); the same torque as :func:`desired_torque` in O(n) operations (round-off
+    differs). ``inverse_dynamics``: ScaledDynamics.inverse_dynamics (q, dq, ddq, s)."""
+    n = qd.shape[0]
+    return inverse_dynamics(qd, dqd, ddqd, ca.DM.ones(n)) + ca.DM(viscous) * dqd
+
+
 #: Blocks of the gain vector (see :func:`gains_vector`), with their sizes for n joints and L
 #: neurons.
 GAIN_BLOCKS = ("kp", "kv", "sfc_scale", "gamma", "delta", "r", "f")

@@ -36,6 +36,12 @@ PLANT_PARAMS = (
     "effort_limit",
 )
 
+#: Floor of |dq| (rad/s) in the secant slope F_c / max(|dq|, floor) of the Coulomb friction that
+#: the Rosenbrock step's Jacobian holds
+#: (:mod:`sfc_verify.simulation.rosenbrock`); chosen on xArm7's init scenario (PD+FF) against a
+#: fine explicit reference: 1e-5 and 1e-3 rad/s agreed worse than 1e-2.
+COULOMB_SECANT_FLOOR_RAD_S = 1e-2
+
 
 def exact_sign(x):
     return ca.sign(x)
@@ -50,25 +56,37 @@ def _blocks(p, n: int) -> dict:
     return {name: p[i * n : (i + 1) * n] for i, name in enumerate(PLANT_PARAMS)}
 
 
-def plant_terms(setup: Setup, q, dq, p, sgn: Callable):
-    """(M_p, C_p dq + g_p + F_v dq + f_c, f_c) of the plant with parameters p (SX)."""
+def plant_terms(setup: Setup, q, dq, p, sgn: Callable, compact: bool = False):
+    """(M_p, C_p dq + g_p + F_v dq + f_c, f_c) of the plant with parameters p (SX).
+
+    ``compact``: M_p and C_p dq + g_p from the scaled RNEA
+    (:mod:`sfc_verify.robot.scaled_dynamics`) instead of the sum of per-body models with their
+    Christoffel symbols: the same plant, far fewer operations, different round-off."""
     n = setup.n
     pb = _blocks(p, n)
     s = pb["mass_scale"]
-    M = sum(s[b] * body.M(q) for b, body in enumerate(setup.bodies))
-    h = sum(
-        s[b] * (ca.mtimes(body.C(q, dq), dq) + body.g(q)) for b, body in enumerate(setup.bodies)
-    )
+    if compact:
+        sd = setup.scaled
+        M = sd.mass_matrix(q, s)
+        h = sd.inverse_dynamics(q, dq, ca.SX.zeros(n), s)
+    else:
+        M = sum(s[b] * body.M(q) for b, body in enumerate(setup.bodies))
+        h = sum(
+            s[b] * (ca.mtimes(body.C(q, dq), dq) + body.g(q)) for b, body in enumerate(setup.bodies)
+        )
     sg = sgn(dq)
     a, c = pb["coulomb_positive"], pb["coulomb_negative"]
     fc = 0.5 * (a + c) * sg + 0.5 * (a - c) * sg**2  # a for dq > 0, -c for dq < 0, 0 at 0
     return M, h + pb["viscous"] * dq + fc, fc
 
 
-def plant_desired_torque(setup: Setup, qd, dqd, ddqd, p):
-    """tau_d of the plant (its own M, C, g, F_v) along x_d: what an ideal NN would learn."""
+def plant_desired_torque(setup: Setup, qd, dqd, ddqd, p, compact: bool = False):
+    """tau_d of the plant (its own M, C, g, F_v) along x_d: what an ideal NN would learn
+    (``compact``: by the scaled RNEA, see :func:`plant_terms`)."""
     pb = _blocks(p, setup.n)
     s = pb["mass_scale"]
+    if compact:
+        return setup.scaled.inverse_dynamics(qd, dqd, ddqd, s) + pb["viscous"] * dqd
     tau = sum(
         s[b] * (ca.mtimes(body.M(qd), ddqd) + ca.mtimes(body.C(qd, dqd), dqd) + body.g(qd))
         for b, body in enumerate(setup.bodies)
@@ -95,13 +113,24 @@ class LoopSymbols:
     #: entries of P a step uses: the plant and the gains (the rest, the reference weights, only
     #: feed the slow log)
     n_step: int = 0
+    #: (t, q, dq, tau_cmd, P) -> (M_p, F) with M_p ddq = F (saturation, eta, friction inside)
+    plant: ca.Function | None = None
+    #: (t, q, dq, z, P) -> (D, K): D = F_v - d sat(tau)/d dq, K = -d sat(tau)/d q (n x n each),
+    #: the linear damping and stiffness of plant friction and controller, for the Rosenbrock step
+    #: (:mod:`sfc_verify.simulation.rosenbrock`)
+    damping: ca.Function | None = None
 
 
 def closed_loop(
-    setup: Setup, controller: str, sgn: Callable = exact_sign, float32: bool = False
+    setup: Setup,
+    controller: str,
+    sgn: Callable = exact_sign,
+    float32: bool = False,
+    compact: bool = False,
 ) -> LoopSymbols:
     """Build the controller, plant and logging Functions of ``controller`` ("pd-ff", "sfc-ff",
-    "sfc-nn")."""
+    "sfc-nn"); ``compact``: the arm's dynamics by the scaled RNEA (see :func:`plant_terms`) in the
+    plant, the controllers' tau_d (eq. 47) and the slow log."""
     if controller not in CONTROLLERS:
         raise InputError(
             "--controller", controller, f"unknown controller (one of {', '.join(CONTROLLERS)})"
@@ -162,7 +191,13 @@ def closed_loop(
                     tanh=control.tanh_via_exp,
                 )
     else:
-        tau_d = rnd(control.desired_torque(setup.dyn, setup.robot.viscous, qdm, dqdm, ddqdm))
+        tau_d = rnd(
+            control.desired_torque_rnea(
+                setup.scaled.inverse_dynamics, setup.robot.viscous, qdm, dqdm, ddqdm
+            )
+            if compact
+            else control.desired_torque(setup.dyn, setup.robot.viscous, qdm, dqdm, ddqdm)
+        )
         tau = rnd(
             control.pd_ff(gains.kp, gains.kv, e, de, tau_d)
             if controller == "pd-ff"
@@ -177,11 +212,28 @@ def closed_loop(
     lim = pb["effort_limit"]
     tau_app = ca.fmin(ca.fmax(tau_in, -lim), lim) if exp.plant.saturation else tau_in
     eta = pb["disturbance_amplitude"] * ca.sin(2 * math.pi * pb["disturbance_frequency"] * t)
-    M, rest, fc = plant_terms(setup, q, dq, p_plant, sgn)
-    ddq = ca.solve(M, tau_app + eta - rest)
+    M, rest, fc = plant_terms(setup, q, dq, p_plant, sgn, compact)
+    force = tau_app + eta - rest
+    ddq = ca.solve(M, force)
     accel = ca.Function(
         "accel", [t, q, dq, tau_in, P], [ddq], ["t", "q", "dq", "tau", "P"], ["ddq"]
     )
+    plant = damping = None
+    if compact:  # the Rosenbrock step's pieces (the explicit steps use ``accel`` only)
+        plant = ca.Function(
+            "plant", [t, q, dq, tau_in, P], [M, force], ["t", "q", "dq", "tau", "P"], ["M", "F"]
+        )
+        # linear damping and stiffness of the viscous friction and the applied torque
+        tau_c = ctrl(t, q, dq, z, P)[0]
+        tau_c_app = ca.fmin(ca.fmax(tau_c, -lim), lim) if exp.plant.saturation else tau_c
+        # + the secant slope of the Coulomb friction, F_c / max(|dq|, floor): see rosenbrock.py
+        f_c = 0.5 * (pb["coulomb_positive"] + pb["coulomb_negative"])
+        secant = f_c / ca.fmax(ca.fabs(dq), COULOMB_SECANT_FLOOR_RAD_S)
+        D = ca.diag(pb["viscous"] + secant) - ca.jacobian(tau_c_app, dq)
+        K = -ca.jacobian(tau_c_app, q)
+        damping = ca.Function(
+            "damping", [t, q, dq, z, P], [D, K], ["t", "q", "dq", "z", "P"], ["D", "K"]
+        )
     # --- logs: [e, de, tau_cmd] every step; [omega_nn, |V|_F, |W|_F] once per chunk
     y = ca.vertcat(qd - q, dqd - dq, tau_in)
     log = ca.Function("log", [t, q, dq, tau_in], [y], ["t", "q", "dq", "tau"], ["y"])
@@ -189,7 +241,7 @@ def closed_loop(
         V, W = control.unpack_weights(z, n, nn.hidden)
         Vr, Wr = control.unpack_weights(p_ref, n, nn.hidden)
         omega = control.nn_residual(
-            plant_desired_torque(setup, qd, dqd, ddqd, p_plant),
+            plant_desired_torque(setup, qd, dqd, ddqd, p_plant, compact),
             control.nn_input(qd, dqd, ddqd, layout),
             V,
             W,
@@ -204,7 +256,19 @@ def closed_loop(
         "slow_log", [t, q, dq, z, P], [ca.vertcat(omega, *norms)], ["t", "q", "dq", "z", "P"], ["w"]
     )
     return LoopSymbols(
-        controller, n, nz, np_, ctrl, accel, log, slow, int(y.shape[0]), nn_law, npl + ngain
+        controller,
+        n,
+        nz,
+        np_,
+        ctrl,
+        accel,
+        log,
+        slow,
+        int(y.shape[0]),
+        nn_law,
+        npl + ngain,
+        plant,
+        damping,
     )
 
 

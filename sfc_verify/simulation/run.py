@@ -189,6 +189,11 @@ class IntegrationInfo(JsonRecord):
     casadi_version: str
     #: controller -> how its compiled kernel was obtained ("hit", "built", "not cached (...)", ...)
     kernel_cache: dict[str, str] | None = omit_if_none(default=None)
+    #: the linearly implicit method in words and why its step (ros2 only)
+    method_detail: str | None = omit_if_none(default=None)
+    step_rule: str | None = omit_if_none(default=None)
+    #: "compact RNEA" or "expanded (Christoffel symbols, one model per body)" (ros2 only)
+    dynamics: str | None = omit_if_none(default=None)
 
 
 @dataclass
@@ -272,7 +277,28 @@ def integration_record(sim: SimulationSpec, compiled: Sequence[Compiled]) -> Int
         casadi_version=str(getattr(ca, "__version__", "unknown")),
         kernel_cache={c.controller: c.cache.status for c in compiled if c.cache is not None}
         or None,
+        **(_ros2_record() if sim.integrator == "ros2" else {}),
     )
+
+
+def _ros2_record() -> dict[str, str]:
+    """The ``method_detail``, ``step_rule`` and ``dynamics`` of a ROS2 integration record."""
+    from sfc_verify.scenario.starter import IMPLICIT_ACCURACY, IMPLICIT_MAX_STEP_S
+
+    return {
+        "method_detail": (
+            "ROS2: two-stage Rosenbrock W-method (Verwer et al. 1999), L-stable, order 2; "
+            "linearly implicit in the viscous friction, the Coulomb friction's secant slope and "
+            "the controller's slopes d sat(tau)/d(q, dq); sign terms explicit (exact)"
+        ),
+        "step_rule": (
+            "not limited by the closed loop's stiff real rates (L-stable): the step is the "
+            f"scenario's, chosen for accuracy (sfc-verify init: h |lambda| <= {IMPLICIT_ACCURACY:g}"
+            " on the oscillatory eigenvalues of the linearised loop, at most "
+            f"{IMPLICIT_MAX_STEP_S * 1e3:g} ms for SFC+ANN's sign and adaptive terms)"
+        ),
+        "dynamics": "compact RNEA with per-body scales (one model, O(n))",
+    }
 
 
 def run_scenario(

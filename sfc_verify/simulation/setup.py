@@ -20,6 +20,7 @@ import numpy as np
 from sfc_verify.fuzzy.spec import SFCSpec
 from sfc_verify.robot.casadi_dynamics import CasadiDynamics, build_casadi_dynamics
 from sfc_verify.robot.model import RobotModel
+from sfc_verify.robot.scaled_dynamics import ScaledDynamics, build_scaled_dynamics
 from sfc_verify.scenario.load import LoadedScenario, load_scenario
 from sfc_verify.simulation.cache import Cache, digest, source_digest
 from sfc_verify.simulation.pretrain import Pretrained, pretrain
@@ -47,6 +48,11 @@ class Setup:
     def dyn(self) -> CasadiDynamics:
         """The controller's model (URDF)."""
         return build_casadi_dynamics(self.robot.tree)
+
+    @functools.cached_property
+    def scaled(self) -> ScaledDynamics:
+        """The compact model with per-body scales (RNEA; the plant of the Rosenbrock path)."""
+        return build_scaled_dynamics(self.robot.tree)
 
     @functools.cached_property
     def bodies(self) -> tuple[CasadiDynamics, ...]:

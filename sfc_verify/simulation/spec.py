@@ -13,7 +13,8 @@ import numpy as np
 
 #: The three controllers of the paper's comparison: PD+FF (17), SFC+FF (ref. [10]), SFC+ANN (33).
 CONTROLLERS = ("pd-ff", "sfc-ff", "sfc-nn")
-INTEGRATORS = ("rk4", "dopri5")
+#: "ros2": the linearly implicit Rosenbrock W-method for stiff arms (simulation.rosenbrock)
+INTEGRATORS = ("rk4", "dopri5", "ros2")
 #: Hidden-layer activations: "tanh" (the paper, section 6.4) and "mexican_hat",
 #: sigma(x) = (1 - x^2) exp(-x^2 / 2) (the authors' Simulink model).
 ACTIVATIONS = ("tanh", "mexican_hat")
@@ -103,7 +104,7 @@ class PlantSpec:
 class SimulationSpec:
     horizon_s: float  #: simulated time (s); paper 10
     step_s: float  #: fixed integration step (s); paper 0.25 ms
-    integrator: str  #: "dopri5" (paper) or "rk4"
+    integrator: str  #: "dopri5" (paper), "rk4" or "ros2" (linearly implicit, stiff arms)
     q0: np.ndarray  #: initial joint angles (rad); paper 0
     dq0: np.ndarray  #: initial joint velocities (rad/s); paper 0
     steady_from_s: float  #: start of the steady-state window (s); paper 5
