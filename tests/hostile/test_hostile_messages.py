@@ -131,8 +131,9 @@ def test_control_characters_in_the_scenario_name_reach_no_report_raw(tmp_path):
 
 @pytest.mark.parametrize("name", ["newline", "cr", "tab"])
 def test_warnings_about_a_hostile_joint_name_stay_on_their_lines(tmp_path, monkeypatch, name):
-    """A legal arm whose joint 2 is named with a line break, under the bundled scenario (whose
-    trajectory exceeds joint 2's velocity limit: a warning names the joint). Every line on stderr
+    """A legal arm whose joint 2 is named with a line break, under the bundled scenario without
+    its joint-2 override (the URDF's placeholder velocity limit is warned about: a warning names
+    the joint). Every line on stderr
     is an ``sfc-verify:`` message, warnings included."""
     from hostile.hostile_support import unwarned
 
@@ -143,6 +144,10 @@ def test_warnings_about_a_hostile_joint_name_stay_on_their_lines(tmp_path, monke
     text = re.sub(
         r'(?m)^urdf = ".*?"', lambda _m: f'urdf = "{urdf.as_posix()}"', bundled_scenario_text()
     )
+    # without the bundled scenario's override of joint 2 (velocity = "none"), the URDF's
+    # placeholder velocity="0" of the renamed joint is warned about: a warning naming it
+    text, dropped = re.subn(r"(?m)^\[robot\.joints\.joint2\]\n[^\[]*?\n(?=\[)", "", text)
+    assert dropped == 1
     for argv in (
         ["model", "--urdf", urdf],
         ["check", "--scenario", write_scenario(tmp_path, text)],
