@@ -47,6 +47,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "bounds --json` or `check --json` on a scenario init wrote for the same arm and options) "
         "instead of sampled estimates",
     )
+    p.add_argument(
+        "--certify",
+        action="store_true",
+        help="compute the certified constants of the designed scenario (as `check` does: minutes "
+        "for 6 joints) and design the PD+FF gains on them, so that `check` proves PD+FF where "
+        "the sampled estimates fall short of loose certified bounds",
+    )
     p.add_argument("--out", default=None, metavar="FILE", help="scenario file to write (TOML)")
     p.add_argument("--force", action="store_true", help="replace an existing --out file")
     p.set_defaults(func=run)
@@ -74,13 +81,24 @@ def run(args: argparse.Namespace) -> int:
     robot = RobotModel.from_urdf(urdf, lock, tip)
     warn.emit(robot.warnings)
     print(f"sfc-verify: designing a starting scenario for {robot.name} ...", file=sys.stderr)
-    given = None if args.constants is None else _constants(Path(args.constants), robot)
+    if args.constants is not None and args.certify:
+        raise InputError("--certify", "", "give either --certify or --constants FILE")
+    given = None
+    if args.constants is not None:
+        given = _constants(_read_record(Path(args.constants)), Path(args.constants).name, robot)
     designed: list = []
     st = design(
         robot, args.trajectory, pd_gains=lambda r, t, m: _pd_gains(r, t, m, designed, given)
     )
     if given is not None:
-        _same_trajectory(Path(args.constants), given[0], st.trajectory)
+        _same_trajectory(args.constants, given[0], st.trajectory)
+    if args.certify:
+        record = _certified_record(robot, st, urdf, lock, tip, args.trajectory, out)
+        given = _constants(record, "the designed scenario (--certify)", robot)
+        designed.clear()
+        st = design(
+            robot, args.trajectory, pd_gains=lambda r, t, m: _pd_gains(r, t, m, designed, given)
+        )
     found = [InputWarning.of("init", "controllers.pd_ff", f, "init.pd-limit") for f in st.findings]
     found += structural(robot, st, designed[0].estimates.k_h1 if designed else None)
     warn.emit(tuple(found))
@@ -122,18 +140,49 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _constants(path: Path, robot: RobotModel):
-    """(constants, where from) of a bounds / check JSON file for ``robot``: the variant (tight or
-    book) whose constants need the smaller K_p; InputError when the file is not such a record, is
-    for another arm, or its constants are not all certified."""
+def _read_record(path: Path):
     import json
 
-    from sfc_verify.stability.pdff_design import from_bounds_record, required_kp
-
     try:
-        record = json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as e:
         raise InputError("--constants", str(path), f"not a readable JSON file ({e})") from None
+
+
+def _certified_record(robot, st, urdf: Path, lock, tip, kind: str, out: Path | None) -> dict:
+    """The certified constants (``sfc-verify bounds --json`` record) of the scenario designed so
+    far, computed as ``check`` computes them (the scenario's [analysis] settings)."""
+    import tomllib
+
+    from sfc_verify.commands.common import progress_printer
+    from sfc_verify.pipeline import scenario_constants
+    from sfc_verify.scenario.load import scenario_from_table
+    from sfc_verify.scenario.write import scenario_toml
+
+    text = scenario_toml(robot, st, str(urdf.resolve()), lock, tip, kind, None)
+    raw = tomllib.loads(text)
+    if kind == "samples":  # the CSV is not written yet: certify the trajectory it samples
+        raise InputError("--certify", "samples", "not available with --trajectory samples")
+    source = (out if out is not None else Path.cwd() / "init.toml").resolve()
+    sc = scenario_from_table(raw, source)
+    print("sfc-verify: --certify: computing the certified constants ...", file=sys.stderr)
+    constants = scenario_constants(
+        sc,
+        workers=sc.analysis.workers,
+        scheduler=sc.analysis.scheduler,
+        max_boxes=sc.analysis.max_boxes,
+        progress=progress_printer(),
+    )
+    return constants.to_dict()
+
+
+def _constants(record, label: str, robot: RobotModel):
+    """(constants, where from) of a bounds / check JSON record for ``robot``: the variant (tight
+    or book) whose constants need the smaller K_p; InputError when it is not such a record, is for
+    another arm, or its constants are not all certified."""
+    from sfc_verify.stability.pdff_design import from_bounds_record, required_kp
+
+    path = label
     if isinstance(record, dict) and record.get("schema") == "sfc-verify/report/1":
         record = record.get("constants")
     try:
@@ -154,10 +203,10 @@ def _constants(path: Path, robot: RobotModel):
         raise InputError("--constants", str(path), "its constants are not all certified")
     fv_max = float(np.max(robot.viscous)) if robot.n else 0.0
     est, variant = min(usable, key=lambda o: required_kp(o[0], fv_max)[0])
-    return est, f"the certified {variant} constants of {path.name}"
+    return est, f"the certified {variant} constants of {label}"
 
 
-def _same_trajectory(path: Path, est, traj) -> None:
+def _same_trajectory(path: str, est, traj) -> None:
     """InputError when the certified sup ||dq_d|| of the file is below the one of the trajectory
     init designed (the file is for another trajectory)."""
     t = np.linspace(0.0, float(traj.sample_window_s()), 4000)

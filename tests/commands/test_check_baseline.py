@@ -81,3 +81,16 @@ def test_init_designs_on_certified_constants_with_constants(tmp_path, capsys):
     junk.write_text("[1, 2]")
     assert main(["init", "--urdf", str(arm.path), "--constants", str(junk)]) == 2
     assert "not the JSON of" in capsys.readouterr().err
+
+
+def test_init_certify_designs_on_the_certified_constants(tmp_path, capsys):
+    arm = BY_ID["asr_twodofs"]
+    out = tmp_path / "c.toml"
+    assert main(["init", "--urdf", str(arm.path), "--certify", "--out", str(out)]) == 0
+    assert "scenario (--certify)" in out.read_text()
+    capsys.readouterr()
+    main(["check", "--scenario", str(out), "--json"])
+    b = json.loads(capsys.readouterr().out)["baseline"]
+    assert b["verdict"]["status"] == "proven", b["verdict"]["reason"]
+    argv = ["init", "--urdf", str(arm.path), "--certify", "--constants", str(out)]
+    assert main(argv) == 2
