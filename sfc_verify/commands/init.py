@@ -152,19 +152,16 @@ def _read_record(path: Path):
 def _certified_record(robot, st, urdf: Path, lock, tip, kind: str, out: Path | None) -> dict:
     """The certified constants (``sfc-verify bounds --json`` record) of the scenario designed so
     far, computed as ``check`` computes them (the scenario's [analysis] settings)."""
-    import tomllib
-
     from sfc_verify.commands.common import progress_printer
     from sfc_verify.pipeline import scenario_constants
-    from sfc_verify.scenario.load import scenario_from_table
+    from sfc_verify.scenario.load import scenario_from_text
     from sfc_verify.scenario.write import scenario_toml
 
     text = scenario_toml(robot, st, str(urdf.resolve()), lock, tip, kind, None)
-    raw = tomllib.loads(text)
     if kind == "samples":  # the CSV is not written yet: certify the trajectory it samples
         raise InputError("--certify", "samples", "not available with --trajectory samples")
     source = (out if out is not None else Path.cwd() / "init.toml").resolve()
-    sc = scenario_from_table(raw, source)
+    sc = scenario_from_text(text, source)
     print("sfc-verify: --certify: computing the certified constants ...", file=sys.stderr)
     constants = scenario_constants(
         sc,
