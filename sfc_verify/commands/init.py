@@ -101,6 +101,8 @@ def run(args: argparse.Namespace) -> int:
         )
     found = [InputWarning.of("init", "controllers.pd_ff", f, "init.pd-limit") for f in st.findings]
     found += structural(robot, st, designed[0].estimates.k_h1 if designed else None)
+    if designed:
+        found += torque_findings(robot, st, designed[0].estimates.k_h2)
     warn.emit(tuple(found))
     ref = str(urdf.resolve())
     if out is not None:
@@ -228,6 +230,42 @@ def _pd_gains(
     g = design_gains(robot, traj, inertia, given=given)
     keep.append(g)
     return g.kp, g.kv, g.rule
+
+
+def torque_findings(robot: RobotModel, st, k_h2: float) -> list[InputWarning]:
+    """What the effort limits rule out, with the design's k_h2: SFC+ANN's (78a) when k_h2 >= 2
+    min_i effort_i (alpha_i <= 2 Y2_i <= 2 effort_i, Property 7 as |q~| -> infinity); and where
+    PD+FF's K_p saturates (the analysis, like the paper's, assumes it does not)."""
+    eff = np.array([j.effort for j in robot.joints])
+    if not np.any(np.isfinite(eff)):
+        return []
+    i = int(np.argmin(eff))
+    name = robot.joints[i].name
+    out = []
+    if k_h2 >= 2.0 * eff[i]:
+        out.append(
+            InputWarning.of(
+                "init",
+                "condition (78a)",
+                f"SFC+ANN's (78a) lambda_min{{A}} > k_h2 (about {k_h2:.4g} N m on the design's "
+                "constants) cannot be met by SFC outputs within the torque limits: alpha_i <= 2 "
+                f"Y2_i <= 2 effort_i, and joint '{name}' has {eff[i]:.4g} N m (it would need "
+                f"{k_h2 / 2:.4g} N m)",
+                "structure.78a-torque-limit",
+            )
+        )
+    kp = float(st.kp[i])
+    out.append(
+        InputWarning.of(
+            "init",
+            "controllers.pd_ff",
+            f"PD+FF's K_p = {kp:.4g} N m/rad (what its conditions need) saturates joint '{name}' "
+            f"({eff[i]:.4g} N m) beyond an error of about {eff[i] / kp:.3g} rad: the PD+FF "
+            "analysis, like the paper's, ignores saturation",
+            "init.pd-saturation",
+        )
+    )
+    return out
 
 
 def structural(robot: RobotModel, st, k_h1: float | None) -> list[InputWarning]:

@@ -110,3 +110,20 @@ def test_78a_out_of_reach_of_the_torque_limits_is_a_structural_finding(tmp_path)
     path.write_text(dumps(raw))
     rec = verify(path).record
     assert not [w for w in rec.warnings if w.code == "structure.78a-torque-limit"]
+
+
+def test_init_says_what_the_torque_limits_rule_out(tmp_path, capsys):
+    """UR5: the design's k_h2 (~216 N m) is above 2 x 28 N m (the wrists), so no SFC within the
+    limits meets (78a); PD+FF's K_p saturates the wrists beyond a small error. SO-100 (35 N m
+    limits, k_h2 ~2.5 N m): no (78a) finding."""
+    out = tmp_path / "ur5.toml"
+    assert main(["init", "--urdf", str(BY_ID["ur5"].path), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "(78a) lambda_min{A} > k_h2" in err and "joint 'wrist_1_joint' has 28 N m" in err
+    assert "saturates joint 'wrist_1_joint'" in err
+    head = out.read_text().split("schema =")[0]
+    assert "FINDING: condition (78a)" in head and "FINDING: controllers.pd_ff" in head
+    arm = BY_ID["so100"]
+    argv = ["init", "--urdf", str(arm.path), "--lock", "gripper=0", "--out", str(tmp_path / "s")]
+    assert main(argv) == 0
+    assert "(78a) lambda_min{A} > k_h2" not in capsys.readouterr().err
