@@ -259,7 +259,7 @@ def torque_findings(robot: RobotModel, st, k_h2: float) -> list[InputWarning]:
         InputWarning.of(
             "init",
             "controllers.pd_ff",
-            f"PD+FF's K_p = {kp:.4g} N m/rad (what its conditions need) saturates joint '{name}' "
+            f"PD+FF's K_p = {kp:.4g} N m/rad (the scenario's) saturates joint '{name}' "
             f"({eff[i]:.4g} N m) beyond an error of about {eff[i] / kp:.3g} rad: the PD+FF "
             "analysis, like the paper's, ignores saturation",
             "init.pd-saturation",

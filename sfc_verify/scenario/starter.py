@@ -30,7 +30,9 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
   1.3 x the smallest lambda_min{K_p} that meets (P63)-(P80) for some gamma on sampled constants
   x 1.5 (so lambda_min{K_p} > k_h2 >= k_g: gravity cannot win), K_v,i + F_v,i at least the damping
   the conditions need, raised towards a 0.7 damping ratio; without ``pd_gains`` (the fallback):
-  K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth);
+  K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth). Gains
+  whose linearised loop is faster than 0.5 / 1e-5 s (a near-massless joint, a tiny lambda_min{M})
+  are halved until it is not, and that is a finding;
 - SFC+ANN: the paper's L = 20, gamma = 0.4 1/s, R = 2.6, F = 2.2; Delta_i = 0.005 Y2 (the paper's
   0.69 N m on a 150 N m joint);
 - step: the largest of 1, 2, 2.5, 5 x 10^k s at most 0.5 / |lambda|_max, lambda the eigenvalues of
@@ -65,6 +67,7 @@ SPEED_SHARE = 0.6  #: largest share of the velocity limit the trajectory may use
 SPAN_SHARE = 0.4  #: largest share of the position range the trajectory may span
 DEFAULT_SPEED = 2.0  #: rad/s, the speed scale of a joint without a velocity limit
 MAX_STEP_S = 1e-3
+MIN_STEP_S = 1e-5  #: the smallest step init designs for (10 s = 1e6 steps)
 SAMPLES_RATE_HZ = 100.0  #: rate of the CSV written for ``--trajectory samples``
 
 
@@ -242,6 +245,35 @@ def gripper_like(robot: Any, scales: ArmScales) -> list[tuple[str, float, str]]:
     return out
 
 
+def _within_step(
+    robot: Any,
+    kp: np.ndarray,
+    kv: np.ndarray,
+    rule: str,
+    along: np.ndarray,
+    findings: list[str],
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """K_p, K_v scaled down (by halves) until the linearised PD+FF loop's fastest rate is at most
+    0.5 / MIN_STEP_S, with a finding naming the joint, its inertia and the rate the conditions'
+    gains would need: a loop faster than that is beyond any fixed step (or digital controller)
+    this tool simulates in reasonable time and memory."""
+    rate = fastest_rate(robot, kp, kv, along)
+    if rate <= 0.5 / MIN_STEP_S:
+        return kp, kv, rule
+    f = 1.0
+    while f > 1e-12 and fastest_rate(robot, f * kp, f * kv, along) > 0.5 / MIN_STEP_S:
+        f *= 0.5
+    i = int(np.argmin(np.median([np.diag(robot.M(q)) for q in along], axis=0)))
+    findings.append(
+        f"the PD+FF conditions need K_p = {kp.min():.4g} N m/rad and K_v + F_v >= {kv.min():.4g} "
+        f"N m s/rad on every joint; on joint '{robot.joints[i].name}' (the lightest) that is a "
+        f"loop of rate {rate:.3g} 1/s, beyond a step of {MIN_STEP_S:g} s: K_p and K_v scaled by "
+        f"{f:g} "
+        "(`sfc-verify check` then says which PD+FF condition fails)"
+    )
+    return f * kp, f * kv, rule + f"; then scaled by {f:g} to keep the step >= {MIN_STEP_S:g} s"
+
+
 def feedforward_peak(robot: Any, traj: Any, count: int = LOOP_SAMPLES) -> np.ndarray:
     """max_t |tau_d,i(t)| (N m), tau_d = M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d, at
     ``count`` instants of the sample window (sampled)."""
@@ -295,6 +327,7 @@ def design(
     e0_rule = "0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"
     if pd_gains is not None:
         kp, kv, pd_rule = pd_gains(robot, traj, sc.inertia)
+        kp, kv, pd_rule = _within_step(robot, kp, kv, pd_rule, along, findings)
         ff = feedforward_peak(robot, traj)
         room = TORQUE_SHARE * sc.effort - ff
         names = [j.name for j in robot.joints]

@@ -71,3 +71,19 @@ def test_the_old_bandwidth_rule_lets_gravity_win_on_so100():
     assert st.kp.min() < est.k_h2
     st2 = design(robot, pd_gains=_gains(robot))
     assert st2.kp.min() > est.k_h2
+
+
+def test_gains_too_stiff_for_the_step_are_scaled_down_and_said():
+    """Kinova: the conditions' gains on its near-massless last joint make a loop of ~1e6 1/s
+    (a 5e-7 s step: 2e7 steps, beyond memory); init scales them to a 1e-5 s step and says so."""
+    from sfc_verify.scenario.starter import MIN_STEP_S, configurations_along, fastest_rate
+
+    a = BY_ID["kinova"]
+    robot = RobotModel.from_urdf(a.path, a.lock, a.tip)
+    st = design(robot, pd_gains=_gains(robot))
+    along = configurations_along(st.trajectory, st.q0)
+    assert fastest_rate(robot, st.kp, st.kv, along) <= 0.5 / MIN_STEP_S
+    assert st.step_s >= MIN_STEP_S
+    assert any("scaled by" in f and "j2s6s200_joint_6" in f for f in st.findings)
+    g = design_gains(robot, st.trajectory, st.scales.inertia)
+    assert fastest_rate(robot, g.kp, g.kv, along) > 0.5 / MIN_STEP_S  # what the conditions asked
