@@ -29,6 +29,7 @@ from sfc_verify.simulation.spec import (
     INPUT_LAYOUTS,
     INTEGRATORS,
     PRETRAIN_METHODS,
+    PRETRAIN_SOLVERS,
     ControllerSpec,
     PDFFGains,
     PlantSpec,
@@ -92,7 +93,9 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
     )
     pre = subtable(nn.get("pretrain"), source, f"{w}.pretrain")
     wp = f"{w}.pretrain"
-    check_keys(pre, {"method", "seed", "samples", "horizon_s", "iterations", "ridge"}, source, wp)
+    check_keys(
+        pre, {"method", "seed", "samples", "horizon_s", "iterations", "ridge", "solver"}, source, wp
+    )
     d = PretrainSpec()
     pretrain = PretrainSpec(
         method=choice(pre.get("method", d.method), PRETRAIN_METHODS, source, f"{wp}.method"),
@@ -109,6 +112,7 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
             MAX_PRETRAIN_ITERATIONS,
         ),
         ridge=number(pre.get("ridge", d.ridge), source, f"{wp}.ridge", nonneg=True),
+        solver=choice(pre.get("solver", d.solver), PRETRAIN_SOLVERS, source, f"{wp}.solver"),
     )
     hidden = integer(nn["hidden_neurons"], source, f"{w}.hidden_neurons", 1, MAX_HIDDEN)
     sfc_nn = SFCNNParams(

@@ -165,6 +165,7 @@ def scenario_toml(
     w(_line("horizon_s", _num(st.horizon_s), "s, the simulated horizon"))
     w(_line("iterations", "100", "Levenberg-Marquardt iterations"))
     w(_line("ridge", "1e-06", "Tikhonov weight of the least-squares start"))
+    w(_line("solver", '"normal-equations"', 'LM by J^T J (BLAS): seconds; "minpack": minutes'))
 
     all_limits = bool(np.all(np.isfinite(sc.effort)))
     w("\n[plant]                               # the simulated arm = the URDF's (no deviation)\n")

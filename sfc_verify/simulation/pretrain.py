@@ -9,8 +9,9 @@ Procedure ("offline-fit"), deterministic for a given seed:
    the samples (so that every pre-activation has unit variance), numpy ``default_rng(seed)``;
 3. W by ridge least squares on sigma(X V) (Tikhonov weight ``ridge`` times the number of samples),
    sigma the controller's activation (tanh or the Mexican hat);
-4. ``iterations`` Levenberg-Marquardt iterations on (V, W) jointly (SciPy ``least_squares``,
-   analytic Jacobian) minimising the sum over samples and joints of (W^T sigma(V^T x_d) - tau_d)^2.
+4. ``iterations`` Levenberg-Marquardt iterations on (V, W) jointly (analytic Jacobian) minimising
+   the sum over samples and joints of (W^T sigma(V^T x_d) - tau_d)^2: SciPy's ``least_squares``
+   (MINPACK, ``solver = "minpack"``) or :func:`lm_normal` (``solver = "normal-equations"``).
 The adaptive laws (35)-(36) then continue on-line from these weights. The fitted (V, W) also serve
 as the reference ("ideal") weights of the empirical omega(t) (eq. 52), so W~(0) = V~(0) = 0. "none"
 keeps the random V of step 2 and W = 0 (the reference weights are still the fit).
@@ -98,6 +99,47 @@ def _residual_and_jac(theta: np.ndarray, X: np.ndarray, T: np.ndarray, L: int, a
     return E.reshape(-1), J
 
 
+def lm_normal(fun_jac, theta0: np.ndarray, max_nfev: int) -> tuple[np.ndarray, int]:
+    """Levenberg-Marquardt on the normal equations: (x, function evaluations).
+
+    Minimises |r(x)|^2 with (r, J) = ``fun_jac(x)``. Each trial step solves (J^T J + mu D) dx =
+    -J^T r by Cholesky, D = the running maximum of diag(J^T J) (Marquardt's scaling, as MINPACK);
+    the step is accepted when it lowers the cost, mu then shrinks by max(1/3, 1 - (2 rho - 1)^3)
+    (rho = actual / predicted reduction), otherwise mu grows by nu = 2, 4, 8, ... (Nielsen's
+    update); it stops after ``max_nfev`` evaluations of r (MINPACK's count) or once no step lowers
+    the cost any more (mu > 1e200). J^T J costs m p^2 flops in BLAS against MINPACK's 2 m p^2 in
+    an unblocked QR: 8 s instead of 156 s for xArm7 (p = 580 unknowns, m = 3500 residuals)."""
+    from scipy.linalg import LinAlgError, cho_factor, cho_solve
+
+    x = np.array(theta0, dtype=float)
+    r, J = fun_jac(x)
+    nfev = 1
+    cost = float(r @ r)
+    A, g = J.T @ J, J.T @ r
+    D = np.maximum(np.diag(A).copy(), 1e-12 * max(1.0, float(np.max(np.diag(A)))))
+    mu, nu = 1e-3 * float(np.max(D)), 2.0
+    while nfev < max_nfev and mu < 1e200:  # mu that large: no step is left at this precision
+        D = np.maximum(D, np.diag(A))
+        try:
+            dx = -cho_solve(cho_factor(A + mu * np.diag(D)), g)
+        except LinAlgError:
+            mu, nu = mu * nu, nu * 2.0
+            continue
+        predicted = float(-(dx @ g) + mu * (dx * D) @ dx)  # = -2 dx.g - dx.A.dx > 0
+        r_new, J_new = fun_jac(x + dx)
+        nfev += 1
+        cost_new = float(r_new @ r_new)
+        rho = (cost - cost_new) / predicted if predicted > 0 else -1.0
+        if cost_new < cost:
+            x, r, J, cost = x + dx, r_new, J_new, cost_new
+            A, g = J.T @ J, J.T @ r
+            mu *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+            nu = 2.0
+        else:
+            mu, nu = mu * nu, nu * 2.0
+    return x, nfev
+
+
 def pretrain(
     spec: PretrainSpec,
     hidden: int,
@@ -127,19 +169,24 @@ def pretrain(
     rms_ls = np.sqrt(np.mean((H @ W - T) ** 2, axis=0))
     nfev = 0
     if spec.iterations > 0:
-        from scipy.optimize import least_squares  # 0.5 s to import: only when fitting
-
         theta0 = np.concatenate([V.reshape(-1, order="F"), W.reshape(-1, order="F")])
-        res = least_squares(
-            lambda th: _residual_and_jac(th, X, T, L, act)[0],
-            theta0,
-            jac=lambda th: _residual_and_jac(th, X, T, L, act)[1],
-            method="lm",
-            max_nfev=spec.iterations,
-        )
-        V = res.x[: N1 * L].reshape(N1, L, order="F")
-        W = res.x[N1 * L :].reshape(L, n, order="F")
-        nfev = int(res.nfev)
+        if spec.solver == "normal-equations":
+            theta, nfev = lm_normal(
+                lambda th: _residual_and_jac(th, X, T, L, act), theta0, spec.iterations
+            )
+        else:
+            from scipy.optimize import least_squares  # 0.5 s to import: only when fitting
+
+            res = least_squares(
+                lambda th: _residual_and_jac(th, X, T, L, act)[0],
+                theta0,
+                jac=lambda th: _residual_and_jac(th, X, T, L, act)[1],
+                method="lm",
+                max_nfev=spec.iterations,
+            )
+            theta, nfev = res.x, int(res.nfev)
+        V = theta[: N1 * L].reshape(N1, L, order="F")
+        W = theta[N1 * L :].reshape(L, n, order="F")
     E = activation_numpy(act, X @ V)[0] @ W - T
     record = {
         "method": spec.method,
@@ -162,6 +209,7 @@ def pretrain(
         **({} if act == "tanh" else {"activation": act}),
         **({} if layout == "bias_last" else {"input_layout": layout}),
         "iterations": spec.iterations,
+        **({} if spec.solver == "minpack" else {"solver": spec.solver}),
         "function_evaluations": nfev,
         "ridge": spec.ridge,
         "target_rms_N_m": np.sqrt(np.mean(T**2, axis=0)).tolist(),

@@ -22,6 +22,10 @@ ACTIVATIONS = ("tanh", "mexican_hat")
 #: [1; q_d; dq_d; ddq_d] (the authors' Simulink model).
 INPUT_LAYOUTS = ("bias_last", "bias_first")
 PRETRAIN_METHODS = ("offline-fit", "none")
+#: Levenberg-Marquardt implementations of the pre-training fit: "minpack" (SciPy's least_squares,
+#: method "lm": QR of the m x p Jacobian per iteration, 1.5 s per iteration for 7 joints) and
+#: "normal-equations" (J^T J by BLAS and a Cholesky solve, :func:`pretrain.lm_normal`).
+PRETRAIN_SOLVERS = ("minpack", "normal-equations")
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,7 @@ class PretrainSpec:
     horizon_s: float = 10.0  #: time window of the fit (s)
     iterations: int = 100  #: Levenberg-Marquardt iterations on (V, W) after the least-squares start
     ridge: float = 1e-6  #: Tikhonov weight of the linear least-squares start for W
+    solver: str = "minpack"  #: one of PRETRAIN_SOLVERS (the paper's scenarios: minpack)
 
 
 @dataclass(frozen=True)
