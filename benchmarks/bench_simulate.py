@@ -1,5 +1,12 @@
-"""Speed of the closed-loop simulation (issue 6). Run: PYTHONPATH=. python
-benchmarks/bench_simulate.py [--quick]
+"""Speed of the closed-loop simulation (issues 6 and 24). Run: PYTHONPATH=. python
+benchmarks/bench_simulate.py [--quick] [--arms] [--arms-only]
+
+``--arms`` (issue 24), per arm (the bundled 2-DOF default and init scenarios of example-robot-data's
+xArm7, UR5 and Panda): the integrator and step, the steps, each controller's kernel build (graph +
+C) and compile time, the cost per step of the compiled PD+FF and SFC+ANN loops (best of 3 runs)
+and its ratio to Pinocchio's own ``pinocchio.aba`` for that arm (called from Python: includes the
+~1 us call overhead), and the wall time of ``sfc-verify simulate`` cold (empty cache folder) and
+warm as ratios to ``sfc-verify model --urdf`` of the same arm, all measured in this run.
 
 Measures, in one process on the same machine:
   * compile time (build + JIT) of the SFC+ANN loop, RK4 and DOPRI5;
@@ -13,7 +20,9 @@ Prints numbers and ratios; asserts nothing (speed is not a unit test).
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
 import sys
 import time
 from dataclasses import replace
@@ -111,5 +120,103 @@ def main(quick: bool = False) -> None:
     )
 
 
+ARMS = {  # name: (URDF relative to example-robot-data's robots/, locks)
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", {}),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", {}),
+    "panda": (
+        "panda_description/urdf/panda.urdf",
+        {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0},
+    ),
+}
+
+
+def _cli(args: list[str], cache: str) -> tuple[float, str]:
+    """(wall time (s), standard output) of ``sfc-verify args`` in a subprocess with the cache
+    folder ``cache``."""
+    env = dict(os.environ, SFC_VERIFY_CACHE_DIR=cache)
+    w = time.perf_counter()
+    out = subprocess.run(
+        [sys.executable, "-m", "sfc_verify", *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    if out.returncode not in (0, 1):  # 1: a verdict (not converged), not a failure
+        raise RuntimeError(f"sfc-verify {' '.join(args)} exited {out.returncode}")
+    return time.perf_counter() - w, out.stdout
+
+
+def _aba_us(urdf: Path | None, locks: dict) -> float:
+    """Pinocchio's aba on the arm of ``urdf`` (None: the bundled 2-DOF), microseconds per call."""
+    import pinocchio as pin
+
+    from sfc_verify.resources import resolve_urdf
+    from sfc_verify.robot.model import RobotModel
+
+    robot = RobotModel.from_urdf(urdf or resolve_urdf("cicese_2dof"), locks or None)
+    model, data = robot.model, robot.data
+    rng = np.random.default_rng(0)
+    qs = [pin.randomConfiguration(model) for _ in range(100)]
+    vs = [rng.uniform(-1, 1, model.nv) for _ in range(100)]
+    w = time.perf_counter()
+    for _ in range(20):
+        for q, v in zip(qs, vs, strict=True):
+            pin.aba(model, data, q, v, v)
+    return (time.perf_counter() - w) / 2000 * 1e6
+
+
+def arms(quick: bool = False) -> None:
+    """The per-arm table of the module docstring."""
+    import tempfile
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+    import robot_corpus
+
+    from sfc_verify.simulation.cache import Cache
+
+    tmp = Path(tempfile.mkdtemp(prefix="bench-sim-"))
+    rows: list[tuple[str, Path | None, Path | None, dict]] = [("2-DOF default", None, None, {})]
+    for name, (rel, locks) in list(ARMS.items())[: 1 if quick else None]:
+        urdf = robot_corpus.robots_dir() / rel
+        scen = tmp / f"{name}.toml"
+        lock_args = [a for k, v in locks.items() for a in ("--lock", f"{k}={v}")]
+        _cli(["init", "--urdf", str(urdf), *lock_args, "--out", str(scen)], str(tmp / "c0"))
+        print(f"{name}: init scenario {scen}")
+        rows.append((name, urdf, scen, locks))
+    for name, urdf, scen, locks in rows:
+        cache = tempfile.mkdtemp(dir=tmp, prefix="cache-")
+        lock_args = [a for k, v in locks.items() for a in ("--lock", f"{k}={v}")]
+        model_args = ["model", *(["--urdf", str(urdf), *lock_args] if urdf else [])]
+        sim_args = ["simulate", *(["--scenario", str(scen)] if scen else [])]
+        t_model = _cli(model_args, cache)[0]
+        t_cold, cold_json = _cli([*sim_args, "--json"], cache)
+        t_warm = _cli(sim_args, cache)[0]
+        integ = json.loads(cold_json)["integration"]
+        setup = load_setup(scen, cache=Cache(Path(cache)))
+        sim = setup.experiment.simulation
+        print(
+            f"{name}: n = {setup.n}, {sim.integrator} at {sim.step_s * 1e3:g} ms, {sim.steps} "
+            f"steps; model {t_model:.2f} s; simulate cold {t_cold:.1f} s "
+            f"({t_cold / t_model:.0f}x model), warm {t_warm:.1f} s ({t_warm / t_model:.1f}x)"
+        )
+        aba = _aba_us(urdf, locks)
+        for ctrl in ("pd-ff", "sfc-ff", "sfc-nn"):
+            c = compile_simulation(setup, ctrl)  # from the cache of the cold run
+            x0 = initial_state(setup, ctrl)
+            P = parameter_vector(setup, controller=ctrl)
+            wall, _ = best(lambda c=c, x0=x0, P=P: c.run(x0, P), 3)
+            per = wall / sim.steps * 1e6
+            print(
+                f"  {ctrl}: build {integ['build_time_s'][ctrl]:.2f} s, compile "
+                f"{integ['compile_time_s'][ctrl]:.2f} s "
+                f"({c.compiler}); {per:.2f} us/step = {per / aba:.1f}x pinocchio.aba "
+                f"({aba:.2f} us)"
+            )
+
+
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    if "--arms-only" not in sys.argv:
+        main(quick="--quick" in sys.argv)
+    if "--arms" in sys.argv or "--arms-only" in sys.argv:
+        arms(quick="--quick" in sys.argv)

@@ -44,6 +44,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -57,6 +58,12 @@ CACHE_ENV = "SFC_VERIFY_CACHE_DIR"
 LAYOUT = 1
 #: Age (s) after which a build folder in tmp/ is considered left behind by a killed process.
 STALE_TMP_S = 86400.0
+
+
+#: Held while a thread builds CasADi graphs, generates C or loads a kernel (CasADi's symbolic layer
+#: is not documented as thread-safe): kernels of several controllers are built in threads
+#: (:func:`sfc_verify.simulation.run.compile_all`) whose C compilers run in parallel outside it.
+GRAPH_LOCK = threading.RLock()
 
 
 def warn(message: str) -> None:
@@ -422,24 +429,28 @@ class Cache:
         tools = toolchain(flags, compiler)
         index = self._dir("index") / f"{digest('build', build_key, tools)}.json"
         t0 = time.perf_counter()
-        fn, code_key, corrupt = self._indexed(index, name)
+        with GRAPH_LOCK:
+            fn, code_key, corrupt = self._indexed(index, name)
         if fn is not None:
             hit = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
             return fn, KernelInfo("hit", code_key, hit, load_time_s=time.perf_counter() - t0)
         with _lock(self._dir("locks") / f"{index.stem}.lock"):
-            fn, code_key, c2 = self._indexed(index, name)  # built meanwhile by another process?
+            with GRAPH_LOCK:
+                fn, code_key, c2 = self._indexed(index, name)  # built meanwhile elsewhere?
             corrupt = corrupt or c2
             if fn is not None:
                 hit = str(self._kernel_paths(code_key)[0])  # type: ignore[arg-type]
                 return fn, KernelInfo("hit", code_key, hit, load_time_s=time.perf_counter() - t0)
             with self.build_folder() as folder:
                 self._say(f"building the {name} kernel (cached for later runs) ...")
-                t1 = time.perf_counter()
-                src = generate_c(make(), folder, name)
+                with GRAPH_LOCK:
+                    t1 = time.perf_counter()
+                    src = generate_c(make(), folder, name)
+                    build_s = time.perf_counter() - t1
                 code_key = digest("kernel", src.read_text(), tools)
-                build_s = time.perf_counter() - t1
                 so, meta_p = self._kernel_paths(code_key)
-                fn, c3 = self._load_kernel(code_key, name)  # same code from another build key
+                with GRAPH_LOCK:
+                    fn, c3 = self._load_kernel(code_key, name)  # same code, other build key
                 corrupt = corrupt or c3
                 compile_s = 0.0
                 t3 = time.perf_counter()
@@ -456,7 +467,8 @@ class Cache:
                     }
                     atomic_write(meta_p, json.dumps(meta, indent=1).encode())
                     t3 = time.perf_counter()
-                    fn, _ = self._load_kernel(code_key, name)
+                    with GRAPH_LOCK:
+                        fn, _ = self._load_kernel(code_key, name)
                     if fn is None:
                         raise CompileError(f"the freshly compiled kernel {so} does not load")
                 atomic_write(index, json.dumps({"code_key": code_key}).encode())
@@ -472,13 +484,15 @@ class Cache:
 
         with self.build_folder() as folder:
             self._say(f"building the {name} kernel (not cached) ...")
-            t1 = time.perf_counter()
-            src = generate_c(make(), folder, name)
-            t2 = time.perf_counter()
+            with GRAPH_LOCK:
+                t1 = time.perf_counter()
+                src = generate_c(make(), folder, name)
+                t2 = time.perf_counter()
             out = folder / f"{name}.so"
             compile_shared(src, out, compiler, flags)
             t3 = time.perf_counter()
-            fn = ca.external(name, str(out))  # loaded: the file may go (POSIX keeps the mapping)
+            with GRAPH_LOCK:  # loaded: the file may go (POSIX keeps the mapping)
+                fn = ca.external(name, str(out))
             why = "disabled (--no-cache)" if not self.enabled else "cache folder not writable"
             return fn, KernelInfo(
                 f"not cached ({why})", None, None, t2 - t1, t3 - t2, time.perf_counter() - t3

@@ -29,7 +29,7 @@ import numpy as np
 
 from sfc_verify.errors import InputError
 from sfc_verify.simulation import control
-from sfc_verify.simulation.cache import Cache, KernelInfo, digest
+from sfc_verify.simulation.cache import GRAPH_LOCK, Cache, KernelInfo, digest
 from sfc_verify.simulation.integrators import lowrank_rk_step, rk_step
 from sfc_verify.simulation.loop import (
     LoopSymbols,
@@ -392,9 +392,10 @@ def compile_simulation(
         fn, info = cache.kernel(key or "", name, make, JIT_FLAGS, compiler)
         build, compile_time = info.build_time_s, info.compile_time_s
     else:
-        t0 = time.perf_counter()
-        fn = make()
-        build, compile_time = time.perf_counter() - t0, 0.0
+        with GRAPH_LOCK:
+            t0 = time.perf_counter()
+            fn = make()
+            build, compile_time = time.perf_counter() - t0, 0.0
     tgrid = np.arange(units) * (K * sim.step_s)
     t_log = np.arange(units * K) * sim.step_s
     t_slow = tgrid[::chunk]

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sfc_verify.simulation.cache import GRAPH_LOCK
 from sfc_verify.simulation.control import activation_numpy
 from sfc_verify.simulation.spec import PretrainSpec
 from sfc_verify.trajectory.base import Trajectory
@@ -154,7 +155,8 @@ def pretrain(
     t0 = time.perf_counter()
     n = dyn.n
     _, X = sample_inputs(traj, spec.horizon_s, spec.samples)
-    T = desired_torques(dyn, np.asarray(viscous, dtype=float), X)
+    with GRAPH_LOCK:  # CasADi evaluations, maybe beside kernel builds (run.compile_all)
+        T = desired_torques(dyn, np.asarray(viscous, dtype=float), X)
     X = to_layout(X, layout)
     act = activation
     N1, L = X.shape[1], hidden
@@ -171,9 +173,15 @@ def pretrain(
     if spec.iterations > 0:
         theta0 = np.concatenate([V.reshape(-1, order="F"), W.reshape(-1, order="F")])
         if spec.solver == "normal-equations":
-            theta, nfev = lm_normal(
-                lambda th: _residual_and_jac(th, X, T, L, act), theta0, spec.iterations
-            )
+            from threadpoolctl import threadpool_limits
+
+            # one BLAS thread: OpenBLAS's threads spin against the simulation's and other work
+            # on a loaded machine (a 580 x 580 Cholesky took 0.5 s instead of 5 ms), and the bits
+            # do not depend on the core count
+            with threadpool_limits(1, "blas"):
+                theta, nfev = lm_normal(
+                    lambda th: _residual_and_jac(th, X, T, L, act), theta0, spec.iterations
+                )
         else:
             from scipy.optimize import least_squares  # 0.5 s to import: only when fitting
 

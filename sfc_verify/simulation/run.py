@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from sfc_verify.errors import InputError
 from sfc_verify.jsonout import JsonRecord, omit_if_none
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation import control
+from sfc_verify.simulation.cache import GRAPH_LOCK
 from sfc_verify.simulation.compile import JIT_FLAGS, Compiled, compile_simulation, run_all
 from sfc_verify.simulation.metrics import (
     ControllerMetrics,
@@ -301,6 +303,29 @@ def _ros2_record() -> dict[str, str]:
     }
 
 
+def compile_all(
+    setup: Setup, controllers: Sequence[str], sim: SimulationSpec | None = None
+) -> list[Compiled]:
+    """:func:`compile_simulation` of every controller, in threads: each builds its CasADi graph and
+    C code in turn (under :data:`cache.GRAPH_LOCK`) and the C compilers then run in parallel; the
+    SFC+ANN pre-training (NumPy, one BLAS thread; its CasADi evaluations under the lock) runs
+    beside them. Same kernels and weights as one after the other (each is built from the same
+    inputs; xArm7's cold run: 45 s instead of 128 s, the same output)."""
+    if len(controllers) <= 1 and "sfc-nn" not in controllers:
+        return [compile_simulation(setup, c, sim) for c in controllers]
+    with ThreadPoolExecutor(len(controllers) + 1) as pool:
+        futures = [pool.submit(compile_simulation, setup, c, sim) for c in controllers]
+        if "sfc-nn" in controllers:
+
+            def weights() -> None:
+                with GRAPH_LOCK:  # the model's CasADi Functions (the NumPy fit runs outside)
+                    setup.dyn  # noqa: B018 - fills the cached property
+                setup.pretrained  # noqa: B018 - fills the cached property
+
+            pool.submit(weights).result()  # re-raises its failure (the kernels go on meanwhile)
+        return [f.result() for f in futures]
+
+
 def run_scenario(
     scenario: LoadedScenario | str | Path | None = None,
     controllers: Sequence[str] = CONTROLLERS,
@@ -324,7 +349,7 @@ def run_scenario(
             "simulation.steady_from_s",
             f"{sim.steady_from_s:g} must lie in [0, horizon_s = {sim.horizon_s:g})",
         )
-    comps = [compile_simulation(setup, c, sim) for c in controllers]
+    comps = compile_all(setup, controllers, sim)
     shifts = [k * SENSITIVITY_SHIFT_RAD for k in range(sensitivity_runs + 1)]
     # the nominal run is k = 0 of the sensitivity runs: all made in one batch per controller
     # the longest runs (SFC+ANN) start first in the shared pool of threads
