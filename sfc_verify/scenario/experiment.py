@@ -26,6 +26,7 @@ from sfc_verify.scenario.fields import (
 )
 from sfc_verify.simulation.spec import (
     ACTIVATIONS,
+    DYNAMICS,
     INPUT_LAYOUTS,
     INTEGRATORS,
     PRETRAIN_METHODS,
@@ -246,6 +247,7 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
             "jit",
             "convergence_band",
             "divergence_bound",
+            "dynamics",
         },
         source,
         w,
@@ -344,4 +346,5 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         jit=choice(table.get("jit", "auto"), ("auto", "on", "off"), source, f"{w}.jit"),
         convergence_band=band,
         divergence_bound=bound,
+        dynamics=choice(table.get("dynamics", "expanded"), DYNAMICS, source, f"{w}.dynamics"),
     )

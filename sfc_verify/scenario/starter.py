@@ -28,14 +28,15 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
   loop [[0, I], [-M^-1 K_e, -M^-1 (K_de + F_v)]] at q0 and along q_d, with K_e, K_de the larger of
   the PD gains and the SFC slopes at the origin (Y1 / P1 in each input); "nice" = the largest of
   1, 2, 2.5, 5 x 10^k s not above. Explicit RK4 at nice(0.5 / |lambda|_max), at most 1 ms (its
-  stability limit, h |lambda| < 2.8, with margin), unless that is below the accuracy step of the
-  linearly implicit ROS2 (L-stable, :mod:`sfc_verify.simulation.rosenbrock`): nice(0.1 / |lambda|)
-  over the oscillatory eigenvalues (Im lambda != 0: each ringing mode resolved, about 60 steps
-  per period), at most 0.25 ms (the paper's step: SFC+ANN's exact-sign and adaptive terms
-  chatter at 0.5 and 1 ms on xArm7, 60 N m away from a fine explicit reference, and agree within
-  1 N m at 0.25 ms); real eigenvalues, however fast (a light wrist under viscous friction), are
-  damped correctly by an L-stable step and do not limit it. Then ROS2 at its accuracy step: the
-  step is chosen by accuracy, not by explicit stability.
+  stability limit, h |lambda| < 2.8, with margin), unless that is below half the accuracy step
+  of the linearly implicit ROS2 (L-stable, :mod:`sfc_verify.simulation.rosenbrock`):
+  nice(0.1 / |lambda|) over the oscillatory eigenvalues (Im lambda != 0: each ringing mode
+  resolved, about 60 steps per period), at most 0.25 ms (the paper's step: SFC+ANN's exact-sign
+  and adaptive terms chatter at 0.5 and 1 ms on xArm7, 60 N m away from a fine explicit
+  reference, and agree within 1 N m at 0.25 ms); real eigenvalues, however fast (a light wrist
+  under viscous friction), are damped correctly by an L-stable step and do not limit it. Then
+  ROS2 at its accuracy step: the step is chosen by accuracy, not by explicit stability. Either
+  way ``dynamics = "compact"`` (the O(n) recursive Newton-Euler kernels).
 """
 
 from __future__ import annotations
@@ -232,7 +233,7 @@ def integration_rule(
     implicit = IMPLICIT_MAX_STEP_S
     if w_osc > 0:
         implicit = min(implicit, _nice_step(IMPLICIT_ACCURACY / w_osc))
-    if implicit > explicit:
+    if implicit >= 2.0 * explicit:  # fewer steps by 2x at least: worth the implicit step
         return (
             "ros2",
             implicit,

@@ -205,6 +205,7 @@ def scenario_toml(
             )
         )
         w(_line("integrator", '"rk4"', 'fixed-step RK4 ("dopri5" also available)'))
+    w(_line("dynamics", '"compact"', 'RNEA in the kernels (O(n); "expanded": Christoffel)'))
     w(_line("angle_unit", '"rad"', "unit of q0, dq0_per_s and convergence_band"))
     w(_line("q0", _vec(st.q0), "rad: 0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"))
     w(_line("dq0_per_s", _vec(np.zeros(n)), "rad/s: at rest"))

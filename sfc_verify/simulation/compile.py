@@ -175,9 +175,9 @@ def _discrete_period(
 
 def compact_dynamics(sim: SimulationSpec) -> bool:
     """Whether the kernel uses the compact RNEA dynamics (:mod:`sfc_verify.robot.scaled_dynamics`):
-    with the Rosenbrock step (``ros2``) only, so that the explicit steps (the paper's scenarios)
-    keep their expressions, and their results, bit for bit."""
-    return sim.integrator == "ros2"
+    with ``[simulation] dynamics = "compact"`` (what init writes) or the Rosenbrock step (``ros2``);
+    the default "expanded" keeps the paper's scenarios' expressions, and results, bit for bit."""
+    return sim.integrator == "ros2" or sim.dynamics == "compact"
 
 
 #: Steps per chunk of the nested unrolling (the slow log, omega and weight norms, is taken once per
@@ -327,7 +327,7 @@ def kernel_build_key(
     when an input cannot be keyed (the kernel is then cached by its generated code only).
     ``compact``: as for :func:`compile_simulation` (None: :func:`compact_dynamics`)."""
     nn = setup.experiment.controllers.sfc_nn
-    extra = [] if compact is None or compact == compact_dynamics(sim) else [["compact", compact]]
+    extra = [["compact", True]] if (compact_dynamics(sim) if compact is None else compact) else []
     try:
         return digest(
             "kernel-build",

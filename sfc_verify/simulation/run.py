@@ -17,7 +17,13 @@ from sfc_verify.jsonout import JsonRecord, omit_if_none
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation import control
 from sfc_verify.simulation.cache import GRAPH_LOCK
-from sfc_verify.simulation.compile import JIT_FLAGS, Compiled, compile_simulation, run_all
+from sfc_verify.simulation.compile import (
+    JIT_FLAGS,
+    Compiled,
+    compact_dynamics,
+    compile_simulation,
+    run_all,
+)
 from sfc_verify.simulation.metrics import (
     ControllerMetrics,
     KOmega,
@@ -194,7 +200,7 @@ class IntegrationInfo(JsonRecord):
     #: the linearly implicit method in words and why its step (ros2 only)
     method_detail: str | None = omit_if_none(default=None)
     step_rule: str | None = omit_if_none(default=None)
-    #: "compact RNEA" or "expanded (Christoffel symbols, one model per body)" (ros2 only)
+    #: "compact RNEA ..." when the kernels use it (omitted for the default expanded dynamics)
     dynamics: str | None = omit_if_none(default=None)
 
 
@@ -280,11 +286,14 @@ def integration_record(sim: SimulationSpec, compiled: Sequence[Compiled]) -> Int
         kernel_cache={c.controller: c.cache.status for c in compiled if c.cache is not None}
         or None,
         **(_ros2_record() if sim.integrator == "ros2" else {}),
+        dynamics=(
+            "compact RNEA with per-body scales (one model, O(n))" if compact_dynamics(sim) else None
+        ),
     )
 
 
 def _ros2_record() -> dict[str, str]:
-    """The ``method_detail``, ``step_rule`` and ``dynamics`` of a ROS2 integration record."""
+    """The ``method_detail`` and ``step_rule`` of a ROS2 integration record."""
     from sfc_verify.scenario.starter import IMPLICIT_ACCURACY, IMPLICIT_MAX_STEP_S
 
     return {
@@ -299,7 +308,6 @@ def _ros2_record() -> dict[str, str]:
             " on the oscillatory eigenvalues of the linearised loop, at most "
             f"{IMPLICIT_MAX_STEP_S * 1e3:g} ms for SFC+ANN's sign and adaptive terms)"
         ),
-        "dynamics": "compact RNEA with per-body scales (one model, O(n))",
     }
 
 

@@ -22,6 +22,7 @@ ACTIVATIONS = ("tanh", "mexican_hat")
 #: [1; q_d; dq_d; ddq_d] (the authors' Simulink model).
 INPUT_LAYOUTS = ("bias_last", "bias_first")
 PRETRAIN_METHODS = ("offline-fit", "none")
+DYNAMICS = ("expanded", "compact")
 #: Levenberg-Marquardt implementations of the pre-training fit: "minpack" (SciPy's least_squares,
 #: method "lm": QR of the m x p Jacobian per iteration, 1.5 s per iteration for 7 joints) and
 #: "normal-equations" (J^T J by BLAS and a Cholesky solve, :func:`pretrain.lm_normal`).
@@ -121,6 +122,10 @@ class SimulationSpec:
     convergence_band: np.ndarray  #: |q~_i| band for the convergence verdict (rad)
     #: a run whose |q~_i| exceeds this (rad), or whose state is not finite, is "diverged"
     divergence_bound: np.ndarray | None = None
+    #: the arm's dynamics in the kernels: "expanded" (Christoffel symbols, one model per body: the
+    #: paper's scenarios, bit for bit) or "compact" (scaled RNEA, O(n): what init writes); ROS2
+    #: always uses "compact"
+    dynamics: str = "expanded"
 
     @property
     def steps(self) -> int:

@@ -119,3 +119,23 @@ def test_ros2_agrees_with_fine_explicit_reference(tmp_path, controller):
     rms_est = np.abs(rms_f - rms_r)
     assert np.all(np.abs(rms - rms_r) <= FACTOR * rms_est + RMS_FLOOR_DEG), (rms, rms_r, rms_f)
     assert rms_r.max() > 10 * RMS_FLOOR_DEG  # the errors compared are not trivially small
+
+
+def test_compact_dynamics_kernel_matches_the_expanded_one():
+    """dynamics = "compact" (RNEA) against the default expanded kernel on the paper's arm: PD+FF
+    over 1 s with RK4, the same run to round-off (1e-9 rad; PD+FF is not chaotic)."""
+    setup = load_setup(None)
+    sim = replace(setup.experiment.simulation, horizon_s=1.0, integrator="rk4")
+    x0, P = initial_state(setup, "pd-ff", sim), parameter_vector(setup, controller="pd-ff")
+    runs = [
+        compile_simulation(setup, "pd-ff", replace(sim, dynamics=d)).run(x0, P)[1]
+        for d in ("expanded", "compact")
+    ]
+    assert np.max(np.abs(runs[0] - runs[1])[:4]) < 1e-9
+    assert np.max(np.abs(runs[0][:2])) > 1e-3  # the error being compared is not zero
+
+
+def test_init_writes_compact_dynamics(tmp_path):
+    text = _xarm7_scenario(tmp_path, 1.0, 0).read_text()
+    assert re.search(r'^dynamics = "compact"', text, re.M)
+    assert load_scenario(tmp_path / "xarm7.toml").experiment.simulation.dynamics == "compact"
