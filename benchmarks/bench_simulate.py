@@ -159,11 +159,14 @@ def _aba_us(urdf: Path | None, locks: dict) -> float:
     rng = np.random.default_rng(0)
     qs = [pin.randomConfiguration(model) for _ in range(100)]
     vs = [rng.uniform(-1, 1, model.nv) for _ in range(100)]
-    w = time.perf_counter()
-    for _ in range(20):
-        for q, v in zip(qs, vs, strict=True):
-            pin.aba(model, data, q, v, v)
-    return (time.perf_counter() - w) / 2000 * 1e6
+    times = []
+    for _ in range(7):  # best of 7 batches of 1000 calls (the machine is shared)
+        w = time.perf_counter()
+        for _ in range(10):
+            for q, v in zip(qs, vs, strict=True):
+                pin.aba(model, data, q, v, v)
+        times.append((time.perf_counter() - w) / 1000 * 1e6)
+    return min(times)
 
 
 def arms(quick: bool = False) -> None:
