@@ -458,6 +458,10 @@ class Cache:
                     out = folder / f"{name}.so"
                     compile_shared(src, out, compiler, flags)
                     compile_s = time.perf_counter() - t3
+                    self._say(
+                        f"compiled the {name} kernel in {compile_s:.1f} s "
+                        f"({src.stat().st_size / 1e3:.0f} kB of C)"
+                    )
                     os.replace(out, so)  # same file system (tmp/ is inside the cache)
                     meta = {
                         "name": name,
@@ -491,6 +495,10 @@ class Cache:
             out = folder / f"{name}.so"
             compile_shared(src, out, compiler, flags)
             t3 = time.perf_counter()
+            self._say(
+                f"compiled the {name} kernel in {t3 - t2:.1f} s ({src.stat().st_size / 1e3:.0f} kB "
+                "of C)"
+            )
             with GRAPH_LOCK:  # loaded: the file may go (POSIX keeps the mapping)
                 fn = ca.external(name, str(out))
             why = "disabled (--no-cache)" if not self.enabled else "cache folder not writable"
