@@ -26,9 +26,11 @@ from sfc_verify.scenario.fields import (
 )
 from sfc_verify.simulation.spec import (
     ACTIVATIONS,
+    DYNAMICS,
     INPUT_LAYOUTS,
     INTEGRATORS,
     PRETRAIN_METHODS,
+    PRETRAIN_SOLVERS,
     ControllerSpec,
     PDFFGains,
     PlantSpec,
@@ -92,7 +94,9 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
     )
     pre = subtable(nn.get("pretrain"), source, f"{w}.pretrain")
     wp = f"{w}.pretrain"
-    check_keys(pre, {"method", "seed", "samples", "horizon_s", "iterations", "ridge"}, source, wp)
+    check_keys(
+        pre, {"method", "seed", "samples", "horizon_s", "iterations", "ridge", "solver"}, source, wp
+    )
     d = PretrainSpec()
     pretrain = PretrainSpec(
         method=choice(pre.get("method", d.method), PRETRAIN_METHODS, source, f"{wp}.method"),
@@ -109,6 +113,7 @@ def parse_controllers(table: dict, n: int, source: Path) -> ControllerSpec:
             MAX_PRETRAIN_ITERATIONS,
         ),
         ridge=number(pre.get("ridge", d.ridge), source, f"{wp}.ridge", nonneg=True),
+        solver=choice(pre.get("solver", d.solver), PRETRAIN_SOLVERS, source, f"{wp}.solver"),
     )
     hidden = integer(nn["hidden_neurons"], source, f"{w}.hidden_neurons", 1, MAX_HIDDEN)
     sfc_nn = SFCNNParams(
@@ -242,6 +247,7 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
             "jit",
             "convergence_band",
             "divergence_bound",
+            "dynamics",
         },
         source,
         w,
@@ -340,4 +346,5 @@ def parse_simulation(table: dict, n: int, source: Path) -> SimulationSpec:
         jit=choice(table.get("jit", "auto"), ("auto", "on", "off"), source, f"{w}.jit"),
         convergence_band=band,
         divergence_bound=bound,
+        dynamics=choice(table.get("dynamics", "expanded"), DYNAMICS, source, f"{w}.dynamics"),
     )

@@ -174,6 +174,7 @@ def scenario_toml(
     w(_line("horizon_s", _num(st.horizon_s), "s, the simulated horizon"))
     w(_line("iterations", "100", "Levenberg-Marquardt iterations"))
     w(_line("ridge", "1e-06", "Tikhonov weight of the least-squares start"))
+    w(_line("solver", '"normal-equations"', 'LM by J^T J (BLAS): seconds; "minpack": minutes'))
 
     all_limits = bool(np.all(np.isfinite(sc.effort)))
     w("\n[plant]                               # the simulated arm = the URDF's (no deviation)\n")
@@ -213,6 +214,7 @@ def scenario_toml(
             )
         )
         w(_line("integrator", '"rk4"', 'fixed-step RK4 ("dopri5" also available)'))
+    w(_line("dynamics", '"compact"', 'RNEA in the kernels (O(n); "expanded": Christoffel)'))
     w(_line("angle_unit", '"rad"', "unit of q0, dq0_per_s and convergence_band"))
     w(_line("q0", _vec(st.q0), "rad: " + st.notes["q0"]))
     w(_line("dq0_per_s", _vec(np.zeros(n)), "rad/s: at rest"))

@@ -29,7 +29,7 @@ import numpy as np
 
 from sfc_verify.errors import InputError
 from sfc_verify.simulation import control
-from sfc_verify.simulation.cache import Cache, KernelInfo, digest
+from sfc_verify.simulation.cache import GRAPH_LOCK, Cache, KernelInfo, digest
 from sfc_verify.simulation.integrators import lowrank_rk_step, rk_step
 from sfc_verify.simulation.loop import (
     LoopSymbols,
@@ -175,9 +175,9 @@ def _discrete_period(
 
 def compact_dynamics(sim: SimulationSpec) -> bool:
     """Whether the kernel uses the compact RNEA dynamics (:mod:`sfc_verify.robot.scaled_dynamics`):
-    with the Rosenbrock step (``ros2``) only, so that the explicit steps (the paper's scenarios)
-    keep their expressions, and their results, bit for bit."""
-    return sim.integrator == "ros2"
+    with ``[simulation] dynamics = "compact"`` (what init writes) or the Rosenbrock step (``ros2``);
+    the default "expanded" keeps the paper's scenarios' expressions, and results, bit for bit."""
+    return sim.integrator == "ros2" or sim.dynamics == "compact"
 
 
 #: Steps per chunk of the nested unrolling (the slow log, omega and weight norms, is taken once per
@@ -327,7 +327,7 @@ def kernel_build_key(
     when an input cannot be keyed (the kernel is then cached by its generated code only).
     ``compact``: as for :func:`compile_simulation` (None: :func:`compact_dynamics`)."""
     nn = setup.experiment.controllers.sfc_nn
-    extra = [] if compact is None or compact == compact_dynamics(sim) else [["compact", compact]]
+    extra = [["compact", True]] if (compact_dynamics(sim) if compact is None else compact) else []
     try:
         return digest(
             "kernel-build",
@@ -392,9 +392,10 @@ def compile_simulation(
         fn, info = cache.kernel(key or "", name, make, JIT_FLAGS, compiler)
         build, compile_time = info.build_time_s, info.compile_time_s
     else:
-        t0 = time.perf_counter()
-        fn = make()
-        build, compile_time = time.perf_counter() - t0, 0.0
+        with GRAPH_LOCK:
+            t0 = time.perf_counter()
+            fn = make()
+            build, compile_time = time.perf_counter() - t0, 0.0
     tgrid = np.arange(units) * (K * sim.step_s)
     t_log = np.arange(units * K) * sim.step_s
     t_slow = tgrid[::chunk]
