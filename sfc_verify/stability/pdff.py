@@ -4,7 +4,10 @@ paper's baseline, eq. (17)), their margins, the feasible set of gamma and the ve
 The theorem implemented (Santibáñez & Kelly, Robotica 2001, 19, 11-19; Kelly, Santibáñez & Loría,
 *Control of Robot Manipulators in Joint Space*, Springer 2005, the chapter on PD control with
 feedforward), restated with the bounds the paper (section 5) uses for SFC+ANN, so that the two
-verdicts rest on the same constants and the same bounding steps:
+verdicts rest on the same constants and the same bounding steps. The book's printed statement was
+not at hand when this module was written: the conditions below are derived here, term by term,
+from the Lyapunov function and the bound (10); each step is a valid inequality, so they are
+sufficient whatever the book's constants (which may be more or less conservative):
 
     tau = K_p q~ + K_v dq~ + M(q_d) ddq_d + C(q_d, dq_d) dq_d + g(q_d) + F_v dq_d,   q~ = q_d - q,
 
