@@ -2,8 +2,8 @@
 benchmarks/bench_simulate.py [--quick] [--arms] [--arms-only]
 
 ``--arms`` (issue 24), per arm (the bundled 2-DOF default and init scenarios of example-robot-data's
-xArm7, UR5 and Panda): the integrator and step, the steps, each controller's kernel build (graph +
-C) and compile time, the cost per step of the compiled PD+FF and SFC+ANN loops (best of 3 runs)
+xArm7, UR5, Panda and TIAGo's arm): the integrator and step, the steps, each controller's kernel
+build (graph + C) and compile time, the cost per step of each compiled loop (best of 3 runs)
 and its ratio to Pinocchio's own ``pinocchio.aba`` for that arm (called from Python: includes the
 ~1 us call overhead), and the wall time of ``sfc-verify simulate`` cold (empty cache folder) and
 warm as ratios to ``sfc-verify model --urdf`` of the same arm, all measured in this run.
@@ -120,13 +120,15 @@ def main(quick: bool = False) -> None:
     )
 
 
-ARMS = {  # name: (URDF relative to example-robot-data's robots/, locks)
-    "xarm7": ("xarm_description/urdf/xarm7.urdf", {}),
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", {}),
+ARMS = {  # name: (URDF relative to example-robot-data's robots/, locks, tip)
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", {}, None),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", {}, None),
     "panda": (
         "panda_description/urdf/panda.urdf",
         {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0},
+        None,
     ),
+    "tiago_arm": ("tiago_description/robots/tiago.urdf", {"torso_lift_joint": 0.15}, "arm_7_link"),
 }
 
 
@@ -147,14 +149,14 @@ def _cli(args: list[str], cache: str) -> tuple[float, str]:
     return time.perf_counter() - w, out.stdout
 
 
-def _aba_us(urdf: Path | None, locks: dict) -> float:
+def _aba_us(urdf: Path | None, locks: dict, tip: str | None) -> float:
     """Pinocchio's aba on the arm of ``urdf`` (None: the bundled 2-DOF), microseconds per call."""
     import pinocchio as pin
 
     from sfc_verify.resources import resolve_urdf
     from sfc_verify.robot.model import RobotModel
 
-    robot = RobotModel.from_urdf(urdf or resolve_urdf("cicese_2dof"), locks or None)
+    robot = RobotModel.from_urdf(urdf or resolve_urdf("cicese_2dof"), locks or None, tip)
     model, data = robot.model, robot.data
     rng = np.random.default_rng(0)
     qs = [pin.randomConfiguration(model) for _ in range(100)]
@@ -179,17 +181,21 @@ def arms(quick: bool = False) -> None:
     from sfc_verify.simulation.cache import Cache
 
     tmp = Path(tempfile.mkdtemp(prefix="bench-sim-"))
-    rows: list[tuple[str, Path | None, Path | None, dict]] = [("2-DOF default", None, None, {})]
-    for name, (rel, locks) in list(ARMS.items())[: 1 if quick else None]:
+    rows: list[tuple[str, Path | None, Path | None, dict, str | None]] = [
+        ("2-DOF default", None, None, {}, None)
+    ]
+    for name, (rel, locks, tip) in list(ARMS.items())[: 1 if quick else None]:
         urdf = robot_corpus.robots_dir() / rel
         scen = tmp / f"{name}.toml"
-        lock_args = [a for k, v in locks.items() for a in ("--lock", f"{k}={v}")]
-        _cli(["init", "--urdf", str(urdf), *lock_args, "--out", str(scen)], str(tmp / "c0"))
+        arm = [a for k, v in locks.items() for a in ("--lock", f"{k}={v}")]
+        arm += ["--tip", tip] if tip else []
+        _cli(["init", "--urdf", str(urdf), *arm, "--out", str(scen)], str(tmp / "c0"))
         print(f"{name}: init scenario {scen}")
-        rows.append((name, urdf, scen, locks))
-    for name, urdf, scen, locks in rows:
+        rows.append((name, urdf, scen, locks, tip))
+    for name, urdf, scen, locks, tip in rows:
         cache = tempfile.mkdtemp(dir=tmp, prefix="cache-")
         lock_args = [a for k, v in locks.items() for a in ("--lock", f"{k}={v}")]
+        lock_args += ["--tip", tip] if tip else []
         model_args = ["model", *(["--urdf", str(urdf), *lock_args] if urdf else [])]
         sim_args = ["simulate", *(["--scenario", str(scen)] if scen else [])]
         t_model = _cli(model_args, cache)[0]
@@ -203,7 +209,7 @@ def arms(quick: bool = False) -> None:
             f"steps; model {t_model:.2f} s; simulate cold {t_cold:.1f} s "
             f"({t_cold / t_model:.0f}x model), warm {t_warm:.1f} s ({t_warm / t_model:.1f}x)"
         )
-        aba = _aba_us(urdf, locks)
+        aba = _aba_us(urdf, locks, tip)
         for ctrl in ("pd-ff", "sfc-ff", "sfc-nn"):
             c = compile_simulation(setup, ctrl)  # from the cache of the cold run
             x0 = initial_state(setup, ctrl)
