@@ -31,8 +31,9 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
   x 1.5 (so lambda_min{K_p} > k_h2 >= k_g: gravity cannot win), K_v,i + F_v,i at least the damping
   the conditions need, raised towards a 0.7 damping ratio; without ``pd_gains`` (the fallback):
   K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth). Gains
-  whose linearised loop is faster than 0.5 / 1e-5 s (a near-massless joint, a tiny lambda_min{M})
-  are halved until it is not, and that is a finding;
+  for which the step rule below gives less than 1e-5 s (an oscillatory mode of a near-massless
+  joint, a tiny lambda_min{M}; a fast overdamped mode does not count: ROS2 takes it) are halved
+  until it does not, and that is a finding;
 - SFC+ANN: the paper's L = 20, gamma = 0.4 1/s, R = 2.6, F = 2.2; Delta_i = 0.005 Y2 (the paper's
   0.69 N m on a 150 N m joint);
 - step and integrator (:func:`integration_rule`): lambda the eigenvalues of the linearised closed
@@ -263,15 +264,21 @@ def _within_step(
     along: np.ndarray,
     findings: list[str],
 ) -> tuple[np.ndarray, np.ndarray, str]:
-    """K_p, K_v scaled down (by halves) until the linearised PD+FF loop's fastest rate is at most
-    0.5 / MIN_STEP_S, with a finding naming the joint, its inertia and the rate the conditions'
-    gains would need: a loop faster than that is beyond any fixed step (or digital controller)
-    this tool simulates in reasonable time and memory."""
-    rate = fastest_rate(robot, kp, kv, along)
-    if rate <= 0.5 / MIN_STEP_S:
+    """K_p, K_v scaled down (by halves) until the step :func:`integration_rule` chooses for the
+    linearised PD+FF loop is at least MIN_STEP_S, with a finding naming the joint, its inertia and
+    the rate the conditions' gains would need: a loop that needs a smaller step is beyond what
+    this tool simulates in reasonable time and memory. A fast *real* mode (a light joint under
+    the conditions' large damping: overdamped) does not force a scaling: the L-stable ROS2 step
+    integrates it at the step its oscillatory modes need."""
+
+    def step(f: float) -> float:
+        return integration_rule(robot, f * kp, f * kv, along)[1]
+
+    if step(1.0) >= MIN_STEP_S:
         return kp, kv, rule
+    rate = fastest_rate(robot, kp, kv, along)
     f = 1.0
-    while f > 1e-12 and fastest_rate(robot, f * kp, f * kv, along) > 0.5 / MIN_STEP_S:
+    while f > 1e-12 and step(f) < MIN_STEP_S:
         f *= 0.5
     i = int(np.argmin(np.median([np.diag(robot.M(q)) for q in along], axis=0)))
     findings.append(

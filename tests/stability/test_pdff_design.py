@@ -73,17 +73,41 @@ def test_the_old_bandwidth_rule_lets_gravity_win_on_so100():
     assert st2.kp.min() > est.k_h2
 
 
-def test_gains_too_stiff_for_the_step_are_scaled_down_and_said():
-    """Kinova: the conditions' gains on its near-massless last joint make a loop of ~1e6 1/s
-    (a 5e-7 s step: 2e7 steps, beyond memory); init scales them to a 1e-5 s step and says so."""
+def test_a_fast_overdamped_mode_keeps_the_designed_gains_under_ros2():
+    """Kinova: the conditions' gains on its near-massless last joint make an overdamped loop of
+    ~1e6 1/s (explicit RK4 would need a 5e-7 s step: 2e7 steps, beyond memory). That mode is
+    real: the L-stable ROS2 step takes it, so init keeps the gains, picks ROS2 at a step of at
+    least MIN_STEP_S and reports no scaling."""
     from sfc_verify.scenario.starter import MIN_STEP_S, configurations_along, fastest_rate
 
     a = BY_ID["kinova"]
     robot = RobotModel.from_urdf(a.path, a.lock, a.tip)
     st = design(robot, pd_gains=_gains(robot))
     along = configurations_along(st.trajectory, st.q0)
-    assert fastest_rate(robot, st.kp, st.kv, along) <= 0.5 / MIN_STEP_S
+    g = design_gains(robot, st.trajectory, st.scales.inertia)
+    assert fastest_rate(robot, g.kp, g.kv, along) > 0.5 / MIN_STEP_S  # beyond explicit RK4
+    np.testing.assert_array_equal(st.kp, g.kp)
+    assert st.integrator == "ros2" and st.step_s >= MIN_STEP_S
+    assert not any("scaled by" in f for f in st.findings)
+
+
+def test_gains_with_a_fast_oscillatory_mode_are_scaled_down_and_said():
+    """Kinova with a stiff, barely damped PD (K_p = 1e6 N m/rad, K_v = 1e-3 N m s/rad on every
+    joint): its light joints ring at ~1e5 rad/s, which no step of at least MIN_STEP_S resolves;
+    init halves the gains until its step rule gives at least MIN_STEP_S and says so."""
+    from sfc_verify.scenario.starter import MIN_STEP_S, configurations_along, integration_rule
+
+    a = BY_ID["kinova"]
+    robot = RobotModel.from_urdf(a.path, a.lock, a.tip)
+    n = robot.n
+
+    def stiff(r, traj, inertia):
+        return np.full(n, 1e6), np.full(n, 1e-3), "stiff"
+
+    st = design(robot, pd_gains=stiff)
+    along = configurations_along(st.trajectory, st.q0)
+    assert integration_rule(robot, np.full(n, 1e6), np.full(n, 1e-3), along)[1] < MIN_STEP_S
+    assert st.kp.max() < 1e6
+    assert integration_rule(robot, st.kp, st.kv, along)[1] >= MIN_STEP_S
     assert st.step_s >= MIN_STEP_S
     assert any("scaled by" in f and "j2s6s200_joint_6" in f for f in st.findings)
-    g = design_gains(robot, st.trajectory, st.scales.inertia)
-    assert fastest_rate(robot, g.kp, g.kv, along) > 0.5 / MIN_STEP_S  # what the conditions asked
