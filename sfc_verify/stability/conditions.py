@@ -319,43 +319,67 @@ def feasible_gamma(q: dict[str, Quantity]) -> GammaSet:
     g78b = d / e if d > 0 else None
     holds_78a = a > 0
     c2, c1, c0 = (cf(*args) for cf in f["poly"])  # det_poly = c2 gamma^2 + c1 gamma + c0
+    return gamma_interval(
+        g63,
+        g78b,
+        (c2, c1, c0),
+        tag="",
+        fail_78a=None
+        if holds_78a
+        else f"(78a) fails for every gamma: lambda_min{{A}} = {v['lambda_min_A']:.6g} <= k_h2 = "
+        f"{v['k_h2']:.6g} N m",
+        fail_78b=f"(78b) fails for every gamma > 0: lambda_min{{F_v}} = {v['lambda_min_Fv']:.6g} "
+        f"<= k_h1 = {v['k_h1']:.6g} N m s/rad",
+    )
+
+
+def gamma_interval(
+    g63: mpmath.mpf,
+    g78b: mpmath.mpf | None,
+    poly80: tuple[mpmath.mpf, mpmath.mpf, mpmath.mpf],
+    *,
+    tag: str,
+    fail_78a: str | None,
+    fail_78b: str,
+    method: str | None = None,
+) -> GammaSet:
+    """The feasible gamma set (1/s) of a condition set shaped like the paper's: gamma < ``g63``
+    (63), gamma < ``g78b`` (78b; None: no gamma > 0), (78a) independent of gamma (``fail_78a`` is
+    None when it holds, else why it fails), and (80) strictly between the roots of
+    ``c2 gamma^2 + c1 gamma + c0`` (``poly80``; it holds nowhere unless c2 < 0 and the
+    discriminant is positive). ``tag`` prefixes the condition numbers in the explanation ("P" for
+    PD+FF's); ``fail_78b`` is the explanation when (78b) holds for no gamma."""
+    c2, c1, c0 = poly80
+    holds_78a = fail_78a is None
     roots = None
     disc = c1**2 - 4 * c2 * c0
     if c2 < 0 and disc > 0:
         r = sorted([(-c1 + mpmath.sqrt(disc)) / (2 * c2), (-c1 - mpmath.sqrt(disc)) / (2 * c2)])
         roots = (float(r[0]), float(r[1]))
     why = []
-    if not holds_78a:
-        why.append(
-            f"(78a) fails for every gamma: lambda_min{{A}} = {v['lambda_min_A']:.6g} <= k_h2 = "
-            f"{v['k_h2']:.6g} N m"
-        )
+    if fail_78a is not None:
+        why.append(fail_78a)
     if g78b is None:
-        why.append(
-            f"(78b) fails for every gamma > 0: lambda_min{{F_v}} = {v['lambda_min_Fv']:.6g} <= "
-            f"k_h1 = "
-            f"{v['k_h1']:.6g} N m s/rad"
-        )
+        why.append(fail_78b)
+    intervals: tuple[tuple[float, float], ...] = ()
     if holds_78a and (roots is None or roots[1] <= 0):
         why.append(
-            "(80) holds for no gamma > 0 (its quadratic in gamma is positive nowhere on gamma > 0)"
+            f"({tag}80) holds for no gamma > 0 (its quadratic in gamma is positive nowhere on "
+            "gamma > 0)"
         )
-        roots_pos = False
-    else:
-        roots_pos = roots is not None
-    intervals: tuple[tuple[float, float], ...] = ()
-    if holds_78a and g78b is not None and roots_pos and roots is not None:
+    elif holds_78a and g78b is not None and roots is not None:
         lo = max(mpmath.mpf(0), mpmath.mpf(roots[0]))
         hi = min(g63, g78b, mpmath.mpf(roots[1]))
         if lo < hi:
             intervals = ((float(lo), float(hi)),)
         else:
             why.append(
-                f"(80) needs gamma in ({roots[0]:.6g}, {roots[1]:.6g}) but (63)/(78b) need gamma < "
-                f"{float(min(g63, g78b)):.6g}"
+                f"({tag}80) needs gamma in ({roots[0]:.6g}, {roots[1]:.6g}) but ({tag}63)/"
+                f"({tag}78b) need gamma < {float(min(g63, g78b)):.6g}"
             )
     if intervals:
         why.append(f"feasible: gamma in ({intervals[0][0]:.6g}, {intervals[0][1]:.6g}) 1/s")
+    extra = {} if method is None else {"method": method}
     return GammaSet(
         intervals=intervals,
         gamma_63=float(g63),
@@ -363,6 +387,7 @@ def feasible_gamma(q: dict[str, Quantity]) -> GammaSet:
         roots_80=roots,
         holds_78a=bool(holds_78a),
         explanation="; ".join(why),
+        **extra,
     )
 
 

@@ -24,6 +24,22 @@ from sfc_verify.stability.conditions import INPUTS, Condition, Quantity, evaluat
 ROBUST_IDS = ("63", "78b")
 
 
+#: The robot constants every condition set reads (the paper's and PD+FF's).
+ROBOT_QUANTITIES = ("lambda_min_M", "lambda_max_M", "k_C1", "k_h1", "k_h2", "qd_dot_max")
+
+
+def robot_quantities(constants: RobotConstants, variant: str) -> dict[str, Quantity]:
+    """:data:`ROBOT_QUANTITIES` of one variant ("book" or "tight") of the robot constants, each
+    the rigorous end of its enclosure, with its unit, method and certification."""
+    q: dict[str, Quantity] = {}
+    for name in ROBOT_QUANTITIES:
+        r = constants.get(name, variant)
+        q[name] = Quantity(
+            name, float(r.value), r.unit, r.method, bool(r.certified), variant, "bounds"
+        )
+    return q
+
+
 def condition_inputs(
     constants: RobotConstants,
     sfc_consts: SpecConstants,
@@ -38,12 +54,7 @@ def condition_inputs(
         gamma: the coefficient of tanh(q~) in r (1/s).
         variant: "book" or "tight".
     """
-    q: dict[str, Quantity] = {}
-    for name in ("lambda_min_M", "lambda_max_M", "k_C1", "k_h1", "k_h2", "qd_dot_max"):
-        r = constants.get(name, variant)
-        q[name] = Quantity(
-            name, float(r.value), r.unit, r.method, bool(r.certified), variant, "bounds"
-        )
+    q = robot_quantities(constants, variant)
     joints = sfc_consts.joints
     alpha = [j.alpha.value for j in joints]
     beta = [j.beta.value for j in joints]

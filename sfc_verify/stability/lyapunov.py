@@ -82,15 +82,23 @@ def term_bounds() -> list[sp.Expr]:
     ]
 
 
+def quadratic_form(bound: sp.Expr, x1: sp.Symbol, x2: sp.Symbol, gamma: sp.Symbol) -> sp.Matrix:
+    """The symmetric Q with ``bound`` = -gamma [x1 x2] Q [x1 x2]^T, read off its coefficients
+    (``bound`` must be a quadratic form in x1, x2)."""
+    poly = sp.Poly(bound, x1, x2)
+    if any(sum(m) != 2 for m in poly.monoms()):
+        raise ValueError(f"not a quadratic form in {x1}, {x2}: {bound}")
+    q11 = -poly.coeff_monomial(x1**2) / gamma
+    q12 = -poly.coeff_monomial(x1 * x2) / (2 * gamma)
+    q22 = -poly.coeff_monomial(x2**2) / gamma
+    return sp.Matrix([[q11, q12], [q12, q22]]).applyfunc(sp.simplify)
+
+
 @lru_cache(maxsize=1)
 def derive() -> Derivation:
     """Read Q3 off the summed bound and derive its positivity conditions."""
     bound = sp.expand(sum(term_bounds()))
-    poly = sp.Poly(bound, x1, x2)
-    q11 = -poly.coeff_monomial(x1**2) / gamma
-    q12 = -poly.coeff_monomial(x1 * x2) / (2 * gamma)
-    q22 = -poly.coeff_monomial(x2**2) / gamma
-    Q3 = sp.Matrix([[q11, q12], [q12, q22]]).applyfunc(sp.simplify)
+    Q3 = quadratic_form(bound, x1, x2, gamma)
     # The paper's grouping of the entries:
     a = lam_A - k_h2
     b = k_h2

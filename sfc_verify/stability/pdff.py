@@ -73,9 +73,12 @@ from sfc_verify.stability.conditions import (
     GammaSet,
     Quantity,
     Verdict,
+    gamma_interval,
     make_condition,
     variant_status,
 )
+from sfc_verify.stability.inputs import robot_quantities
+from sfc_verify.stability.lyapunov import quadratic_form
 
 CONTROLLER = "pd-ff"
 
@@ -146,11 +149,7 @@ def term_bounds() -> list[sp.Expr]:
 def derive() -> Derivation:
     """Read Q off the summed bound (dV/dt <= -gamma x^T Q x) and derive its conditions."""
     bound = sp.expand(sum(term_bounds()))
-    poly = sp.Poly(bound, x1, x2)
-    q11 = -poly.coeff_monomial(x1**2) / gamma
-    q12 = -poly.coeff_monomial(x1 * x2) / (2 * gamma)
-    q22 = -poly.coeff_monomial(x2**2) / gamma
-    Q = sp.Matrix([[q11, q12], [q12, q22]]).applyfunc(sp.simplify)
+    Q = quadratic_form(bound, x1, x2, gamma)
     a, b = kp - k_h2, k_h2
     c = d_max + k_h1 + k_C1 * qd_dot
     d, e = d_min - k_h1, n * k_C1 + lam_M_max
@@ -192,12 +191,7 @@ def pdff_inputs(
         viscous: the model's viscous friction F_v per joint (N m s/rad, URDF or [robot.joints]).
         variant: "book" or "tight".
     """
-    q: dict[str, Quantity] = {}
-    for name in ("lambda_min_M", "lambda_max_M", "k_C1", "k_h1", "k_h2", "qd_dot_max"):
-        r = constants.get(name, variant)
-        q[name] = Quantity(
-            name, float(r.value), r.unit, r.method, bool(r.certified), variant, "bounds"
-        )
+    q = robot_quantities(constants, variant)
     kp_a, kv_a, fv = (np.asarray(x, dtype=float) for x in (kp_gain, kv_gain, viscous))
     D = kv_a + fv
     pd = "scenario [controllers.pd_ff]"
@@ -241,44 +235,17 @@ def feasible_gamma(q: dict[str, Quantity]) -> GammaSet:
     g78b = d / e if d > 0 else None
     holds_78a = v["lambda_min_Kp"] > v["k_h2"]
     c2, c1, c0 = (cf(*args) for cf in f["poly"])
-    disc = c1**2 - 4 * c2 * c0
-    roots = None
-    if c2 < 0 and disc > 0:
-        r = sorted([(-c1 + mpmath.sqrt(disc)) / (2 * c2), (-c1 - mpmath.sqrt(disc)) / (2 * c2)])
-        roots = (float(r[0]), float(r[1]))
-    why = []
-    if not holds_78a:
-        why.append(
-            f"(P78a) fails for every gamma: lambda_min{{K_p}} = {v['lambda_min_Kp']:.6g} <= "
-            f"k_h2 = {v['k_h2']:.6g} N m"
-        )
-    if g78b is None:
-        why.append(
-            f"(P78b) fails for every gamma > 0: lambda_min{{K_v + F_v}} = "
-            f"{v['lambda_min_D']:.6g} <= k_h1 = {v['k_h1']:.6g} N m s/rad"
-        )
-    intervals: tuple[tuple[float, float], ...] = ()
-    if holds_78a and (roots is None or roots[1] <= 0):
-        why.append("(P80) holds for no gamma > 0 (its quadratic in gamma is positive nowhere)")
-    elif holds_78a and g78b is not None and roots is not None:
-        lo = max(mpmath.mpf(0), mpmath.mpf(roots[0]))
-        hi = min(g63, g78b, mpmath.mpf(roots[1]))
-        if lo < hi:
-            intervals = ((float(lo), float(hi)),)
-        else:
-            why.append(
-                f"(P80) needs gamma in ({roots[0]:.6g}, {roots[1]:.6g}) but (P63)/(P78b) need "
-                f"gamma < {float(min(g63, g78b)):.6g}"
-            )
-    if intervals:
-        why.append(f"feasible: gamma in ({intervals[0][0]:.6g}, {intervals[0][1]:.6g}) 1/s")
-    return GammaSet(
-        intervals=intervals,
-        gamma_63=float(g63),
-        gamma_78b=None if g78b is None else float(g78b),
-        roots_80=roots,
-        holds_78a=bool(holds_78a),
-        explanation="; ".join(why),
+    return gamma_interval(
+        g63,
+        g78b,
+        (c2, c1, c0),
+        tag="P",
+        fail_78a=None
+        if holds_78a
+        else f"(P78a) fails for every gamma: lambda_min{{K_p}} = {v['lambda_min_Kp']:.6g} <= "
+        f"k_h2 = {v['k_h2']:.6g} N m",
+        fail_78b=f"(P78b) fails for every gamma > 0: lambda_min{{K_v + F_v}} = "
+        f"{v['lambda_min_D']:.6g} <= k_h1 = {v['k_h1']:.6g} N m s/rad",
         method="closed form in gamma (bounds of (P63), (P78b); roots of the quadratic of (P80)), "
         "50 digits",
     )

@@ -95,3 +95,37 @@ def test_verdict_fails_names_conditions():
     assert v.status == "proven" and v.per_variant == {"book": "fails", "tight": "proven"}
     v = overall_verdict({"book": evaluate(inputs(lambda_min_Fv=0.175))})
     assert v.status == "fails" and "(78b)" in v.reason and "(80)" in v.reason
+
+
+def test_gamma_interval_intersects_the_roots_of_80_with_the_63_and_78b_bounds():
+    """(80) holds strictly between the roots of -g^2 + 3g - 2 = -(g - 1)(g - 2); the caps cut it."""
+    import mpmath
+
+    from sfc_verify.stability.conditions import gamma_interval
+
+    poly = (mpmath.mpf(-1), mpmath.mpf(3), mpmath.mpf(-2))
+    gs = gamma_interval(
+        mpmath.mpf(1.5), mpmath.mpf(10), poly, tag="P", fail_78a=None, fail_78b="never"
+    )
+    assert gs.intervals == ((1.0, 1.5),)
+    assert gs.roots_80 == (1.0, 2.0)
+    cut = gamma_interval(mpmath.mpf(0.5), None, poly, tag="P", fail_78a=None, fail_78b="no 78b")
+    assert cut.empty and "no 78b" in cut.explanation and cut.gamma_78b is None
+    low = gamma_interval(
+        mpmath.mpf(0.9), mpmath.mpf(10), poly, tag="P", fail_78a=None, fail_78b="never"
+    )
+    assert low.empty and "(P80) needs gamma in (1, 2) but (P63)/(P78b)" in low.explanation
+    nowhere = gamma_interval(
+        mpmath.mpf(5),
+        mpmath.mpf(5),
+        (mpmath.mpf(1), mpmath.mpf(0), mpmath.mpf(1)),
+        tag="",
+        fail_78a=None,
+        fail_78b="never",
+    )
+    assert nowhere.empty and nowhere.roots_80 is None
+    assert "(80) holds for no gamma > 0" in nowhere.explanation
+    a_fails = gamma_interval(
+        mpmath.mpf(5), mpmath.mpf(5), poly, tag="", fail_78a="78a is out", fail_78b="never"
+    )
+    assert a_fails.empty and not a_fails.holds_78a and a_fails.explanation == "78a is out"

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import random
 
+import pytest
 import sympy as sp
 
 from sfc_verify.stability import lyapunov as L
@@ -56,3 +57,16 @@ def test_det_polynomial_sign_matches_80_where_78b_holds():
         assert bool(der.det_poly.xreplace(val) > 0) == holds80
         agree[holds80] += 1
     assert agree[True] > 0 and agree[False] > 0  # both outcomes were exercised
+
+
+def test_quadratic_form_reads_q_off_and_rejects_other_degrees():
+    import sympy as sp
+
+    from sfc_verify.stability.lyapunov import quadratic_form
+
+    a, b, g = sp.symbols("a b g", positive=True)
+    x, y = sp.symbols("x y")
+    Q = quadratic_form(-g * (a * x**2 + 3 * x * y + b * y**2), x, y, g)
+    assert Q == sp.Matrix([[a, sp.Rational(3, 2)], [sp.Rational(3, 2), b]])
+    with pytest.raises(ValueError, match="not a quadratic form"):
+        quadratic_form(-g * (x**2 + x), x, y, g)
