@@ -46,7 +46,7 @@ from sfc_verify.record import (
     WarningInfo,
     WhatIfRecord,
 )
-from sfc_verify.resources import display_path
+from sfc_verify.resources import display_path, displayed_source
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.load import LoadedScenario, load_scenario
 from sfc_verify.simulation.metrics import KOmega
@@ -251,20 +251,14 @@ def what_if(
     return WhatIfRecord("tight", items)
 
 
-def _displayed_source(source: str) -> str:
-    """A file named as ``bundled:NAME`` when it is a bundled one (records must not depend on the
-    install location); other sources (``--lock``, ``what-if``) as they are."""
-    return display_path(source) if Path(source).is_file() else source
-
-
 def _warning_info(w: InputWarning) -> WarningInfo:
     d = w.to_dict()
-    return WarningInfo(**dict(d, source=_displayed_source(d["source"])))
+    return WarningInfo(**dict(d, source=displayed_source(d["source"])))
 
 
 def _displayed(summary: dict) -> dict:
     """The model summary with its warnings' sources displayed as in the record."""
-    warnings = [dict(w, source=_displayed_source(w["source"])) for w in summary["warnings"]]
+    warnings = [dict(w, source=displayed_source(w["source"])) for w in summary["warnings"]]
     return dict(summary, warnings=warnings)
 
 

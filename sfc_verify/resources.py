@@ -82,3 +82,9 @@ def display_path(path: str | Path) -> str:
         except ValueError:
             continue
     return str(path)
+
+
+def displayed_source(source: str) -> str:
+    """A warning's or error's source as records show it: a file as :func:`display_path` names it,
+    other sources (``--lock``, ``what-if``) as they are."""
+    return display_path(source) if Path(source).is_file() else source

@@ -91,3 +91,34 @@ def test_json_outputs_have_no_nan_literals(capsys):
     for argv in (["model", "--json", "--urdf", "ur5_6dof"], ["sfc", "--json"]):
         assert main(argv) == 0
         json.loads(capsys.readouterr().out, parse_constant=reject)
+
+
+def test_a_warning_already_shown_is_not_repeated_under_its_record_name(
+    tmp_path, capsys, monkeypatch
+):
+    """check and report print the scenario's warnings before the computation, then the record's
+    new ones; the record names a bundled file ``bundled:NAME`` and any other by its absolute path,
+    which is the same warning as the one shown under the path the user typed."""
+    from sfc_verify.commands.common import emit_new
+    from sfc_verify.resources import sim_dir
+    from sfc_verify.warn import InputWarning
+
+    mine = tmp_path / "mine.toml"
+    mine.write_text("")
+    monkeypatch.chdir(tmp_path)
+    shown = [
+        InputWarning(str(sim_dir() / "paper_cicese.toml"), "sfc.joints[0]", "too big", "sfc.x"),
+        InputWarning("mine.toml", "plant", "odd", "plant.y"),
+    ]
+    record = [
+        InputWarning("bundled:paper_cicese.toml", "sfc.joints[0]", "too big", "sfc.x"),
+        InputWarning(str(mine.resolve()), "plant", "odd", "plant.y"),
+        InputWarning(str(mine.resolve()), "plant", "new", "plant.z"),
+        InputWarning("what-if", "tradeoff", "needs more", "whatif.t"),
+    ]
+    emit_new(record, shown)
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        f"sfc-verify: warning: {mine.resolve()}: plant: new",
+        "sfc-verify: warning: what-if: tradeoff: needs more",
+    ]

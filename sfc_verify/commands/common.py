@@ -10,6 +10,7 @@ from typing import Any
 
 from sfc_verify import warn
 from sfc_verify.errors import InputError
+from sfc_verify.resources import displayed_source
 from sfc_verify.warn import InputWarning
 
 SCENARIO_HELP = (
@@ -133,9 +134,9 @@ def report_warnings(warnings: Iterable[InputWarning]) -> list[dict[str, Any]]:
 
 def emit_new(record_warnings: Iterable[Any], shown: Iterable[InputWarning]) -> None:
     """Print the warnings of a record (``.to_dict()`` items) not among those ``shown`` already."""
-    seen = [w.to_dict() for w in shown]
+    seen = [dict(w.to_dict(), source=displayed_source(w.source)) for w in shown]
     for w in record_warnings:
         d = w.to_dict()
-        if d not in seen:
+        if dict(d, source=displayed_source(d["source"])) not in seen:
             text = str(InputWarning(d["source"], d["element"], d["message"], d["code"]))
             sys.stderr.write(f"sfc-verify: warning: {text}\n")  # one line, one write
