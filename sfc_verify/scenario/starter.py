@@ -12,7 +12,11 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
 
 - trajectory: centred in the position range, spanning at most 40 % of it (at most 0.9 rad), slowed
   down until its certified peak speed is at most 60 % of v_i (``--trajectory`` paper | fourier |
-  quintic | samples);
+  quintic | samples). When its feedforward peak max_t |tau_d,i| there exceeds 60 % of an effort
+  limit (3/4 of the 80 % below; an arm whose gravity load is large where its range is centred),
+  the centre moves to whichever of the middle and the 16 sampled configurations with the least
+  gravity load max_i |g_i(q)| / effort_i (moved inside the limits by half the span) gives the
+  trajectory the smallest feedforward load (:func:`trajectory_centre`);
 - initial state: at rest, 0.1 r_i (at most 0.1 rad) away from q_d(0), towards the middle of the
   range (a zero initial error with the plant equal to the model would make the simulation trivial),
   reduced where the PD+FF torque there, K_p,i e0_i + max_t |tau_d,i(t)|, would exceed 80 % of the
@@ -94,6 +98,8 @@ class ArmScales:
     inertia: np.ndarray  #: M_i (kg m^2), see the module docstring
     gravity: np.ndarray  #: G_i = max_q |g_i(q)| (N m), sampled
     M_samples: np.ndarray = field(repr=False)  #: (SAMPLES + 1, n, n)
+    #: the configurations sampled (SAMPLES + 1, n), rad
+    q_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)), repr=False)
 
 
 def arm_scales(robot: Any, seed: int = 0) -> ArmScales:
@@ -121,6 +127,7 @@ def arm_scales(robot: Any, seed: int = 0) -> ArmScales:
         inertia=np.median(np.diagonal(Ms, axis1=1, axis2=2), axis=0),
         gravity=np.max(np.abs(gs), axis=0),
         M_samples=Ms,
+        q_samples=Q,
     )
 
 
@@ -158,11 +165,19 @@ def _nice_step(limit: float) -> float:
     return 10.0 ** (k - 1) * 5.0  # pragma: no cover - 1 x 10^k always fits
 
 
-def _trajectory(kind: str, sc: ArmScales) -> tuple[Any, float, np.ndarray | None]:
-    """(trajectory, motion duration (s) or 0, samples array or None) inside the limits."""
-    centre = 0.5 * (sc.lower + sc.upper)
-    half = 0.5 * (sc.upper - sc.lower)
-    span = np.minimum(SPAN_SHARE * 2 * half, 0.9)  # total excursion of q_d
+def _span(sc: ArmScales) -> np.ndarray:
+    """The total excursion of q_d per joint (rad): SPAN_SHARE of the range, at most 0.9 rad."""
+    return np.minimum(SPAN_SHARE * (sc.upper - sc.lower), 0.9)
+
+
+def _trajectory(
+    kind: str, sc: ArmScales, centre: np.ndarray | None = None
+) -> tuple[Any, float, np.ndarray | None]:
+    """(trajectory, motion duration (s) or 0, samples array or None) inside the limits, q_d
+    within ``centre`` +- half the span (default: the middle of the position range)."""
+    if centre is None:
+        centre = 0.5 * (sc.lower + sc.upper)
+    span = _span(sc)
     n = len(centre)
     if kind == "paper":
         b, c = 0.5 * span, 0.5 * span * 0.5  # q in [a, a + b + c]
@@ -225,6 +240,11 @@ def fastest_rate(robot: Any, kp: np.ndarray, kv: np.ndarray, configurations: np.
 #: PD+FF gain rule: (robot, trajectory, M_i) -> (K_p, K_v, the rule in words)
 PDRule = Callable[[Any, Any, np.ndarray], tuple[np.ndarray, np.ndarray, str]]
 TORQUE_SHARE = 0.8  #: the initial PD+FF torque stays within this share of the effort limit
+#: the trajectory stays centred in the position range while its feedforward peak is within this
+#: share of every effort limit: 3/4 of TORQUE_SHARE, so a quarter of the PD+FF start's budget is
+#: left for the feedback
+LOAD_SHARE = 0.75 * TORQUE_SHARE
+CENTRE_CANDIDATES = 16  #: sampled configurations whose trajectories are tried as centres
 
 
 GRIPPER_WORDS = ("gripper", "finger", "jaw")
@@ -303,6 +323,50 @@ def feedforward_peak(robot: Any, traj: Any, count: int = LOOP_SAMPLES) -> np.nda
     return np.max(np.abs(np.array(tau)), axis=0)
 
 
+def gravity_peak(robot: Any, traj: Any, count: int = LOOP_SAMPLES) -> np.ndarray:
+    """max_t |g_i(q_d(t))| (N m) at ``count`` instants of the sample window (sampled)."""
+    q = traj(np.linspace(0.0, traj.sample_window_s(), count))[0]
+    return np.max(np.abs(np.array([robot.g(q[:, k]) for k in range(q.shape[1])])), axis=0)
+
+
+def _load_share(ff: np.ndarray, effort: np.ndarray) -> float:
+    """max_i ff_i / effort_i over the joints with an effort limit (0 when none has one)."""
+    lim = np.isfinite(effort) & (effort > 0)
+    return float(np.max(ff[lim] / effort[lim])) if lim.any() else 0.0
+
+
+def trajectory_centre(robot: Any, kind: str, sc: ArmScales) -> tuple[np.ndarray, str]:
+    """The centre of q_d (rad) and the rule it followed (module docstring): the middle of the
+    position range while the trajectory's feedforward peak there stays within LOAD_SHARE of
+    every effort limit; otherwise, of the middle and the CENTRE_CANDIDATES sampled
+    configurations (moved inside the limits by half the span) with the smallest gravity load
+    max_i |g_i(q)| / effort_i, the one whose trajectory has the smallest feedforward load."""
+    mid = 0.5 * (sc.lower + sc.upper)
+    share_mid = _load_share(feedforward_peak(robot, _trajectory(kind, sc, mid)[0]), sc.effort)
+    rule = "the middle of the position range"
+    if share_mid <= LOAD_SHARE or sc.q_samples.size == 0:
+        return mid, rule
+    half_span = 0.5 * _span(sc)
+    lo, hi = sc.lower + half_span, sc.upper - half_span
+    cands = np.clip(sc.q_samples, lo, hi)
+    static = np.array([_load_share(np.abs(robot.g(q)), sc.effort) for q in cands])
+    best_share, best = share_mid, mid
+    for k in np.argsort(static, kind="stable")[:CENTRE_CANDIDATES]:
+        sh = _load_share(feedforward_peak(robot, _trajectory(kind, sc, cands[k])[0]), sc.effort)
+        if sh < best_share:
+            best_share, best = sh, cands[k]
+    if best is mid:
+        return mid, rule + (
+            f" (its feedforward peak is {share_mid:.0%} of an effort limit; no sampled centre "
+            "does better)"
+        )
+    return best, (
+        f"moved from the middle of the position range, where the feedforward peak is "
+        f"{share_mid:.0%} of an effort limit, to the sampled configuration where it is "
+        f"{best_share:.0%}"
+    )
+
+
 #: h |lambda| of ROS2 on the oscillatory eigenvalues of the linearised loop (accuracy, not
 #: stability)
 IMPLICIT_ACCURACY = 0.1
@@ -357,7 +421,8 @@ def design(
         raise ValueError(f"kind must be one of {', '.join(KINDS)}")
     sc = arm_scales(robot, seed)
     n = robot.n
-    traj, duration, samples = _trajectory(kind, sc)
+    centre_q, centre_rule = trajectory_centre(robot, kind, sc)
+    traj, duration, samples = _trajectory(kind, sc, centre_q)
     half = 0.5 * (sc.upper - sc.lower)
     qd0 = traj(0.0)[0]
     e0 = np.minimum(0.1 * half, 0.1)
@@ -393,11 +458,20 @@ def design(
         ff = feedforward_peak(robot, traj)
         room = TORQUE_SHARE * sc.effort - ff
         names = [j.name for j in robot.joints]
-        for i in np.flatnonzero(has_effort & (room <= 0)):
+        over = np.flatnonzero(has_effort & (room <= 0))
+        grav = gravity_peak(robot, traj) if over.size else ff
+        for i in over:
+            cure = (
+                f"mostly gravity, {grav[i]:.4g} N m along q_d: move the trajectory where the arm "
+                "is less loaded (init tried the sampled configurations), or check the effort "
+                "limit (a counterbalance, if the arm has one, is not in the URDF)"
+                if grav[i] >= 0.5 * ff[i]
+                else "slow the trajectory down"
+            )
             findings.append(
                 f"joint '{names[i]}': the feedforward alone needs {ff[i]:.4g} N m, at or above "
                 f"{TORQUE_SHARE:g} x its effort limit {sc.effort[i]:.4g} N m: no PD gains keep the "
-                "start unsaturated (slow the trajectory down)"
+                f"start unsaturated ({cure})"
             )
         fits = np.where(has_effort & (room > 0), room / kp, np.inf)
         shrink = has_effort & (room > 0) & (np.abs(q0 - qd0) > fits)
@@ -417,6 +491,7 @@ def design(
         "q0": e0_rule,
         "step": step_note,
         "sampled": f"M_ii and |g_i| maxima over {SAMPLES + 1} seeded configurations (sampled)",
+        "centre": centre_rule,
     }
     return Starter(
         scales=sc,

@@ -235,8 +235,9 @@ def scenario_toml(
 def _trajectory(st: Starter, kind: str, samples_file: str | None) -> str:
     tr = st.trajectory
     head = (
-        f"\n[trajectory]                          # centred in the limits, spanning <= "
-        f"{SPAN_SHARE:.0%} of them, peak speed <= {SPEED_SHARE:.0%} of the velocity limit\n"
+        f"\n[trajectory]                          # spanning <= {SPAN_SHARE:.0%} of the limits, "
+        f"peak speed <= {SPEED_SHARE:.0%} of the velocity limit\n"
+        f"# centre: {st.notes.get('centre', 'the middle of the position range')}\n"
     )
     out = [head, _line("kind", json.dumps(kind), "the trajectory family")]
     out.append(_line("angle_unit", '"rad"', "unit of the angles below"))

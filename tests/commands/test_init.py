@@ -128,3 +128,76 @@ def test_init_out_through_a_symlink_replaces_the_file_it_points_to(tmp_path):
     assert link.is_symlink() and real.read_text().startswith("#")
     assert load_scenario(link).robot.n == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["link.toml", "real.toml"]
+
+
+class _CosineArm:
+    """Two uncoupled unit-inertia joints with gravity torque ``G`` cos(q_i) (N m): largest in the
+    middle of the range [-1.5, 1.5] rad, half as large 1.05 rad away."""
+
+    n = 2
+    viscous = np.zeros(2)
+
+    def __init__(self, G: float) -> None:
+        self.G = G
+
+    def g(self, q):
+        return self.G * np.cos(np.asarray(q, dtype=float))
+
+    def inverse_dynamics(self, q, dq, ddq):
+        return np.asarray(ddq, dtype=float) + self.g(q)
+
+
+def _cosine_scales(effort: float):
+    from sfc_verify.scenario.starter import ArmScales
+
+    rng = np.random.default_rng(1)
+    return ArmScales(
+        lower=np.full(2, -1.5),
+        upper=np.full(2, 1.5),
+        limited=np.ones(2, bool),
+        velocity=np.full(2, 2.0),
+        velocity_given=np.ones(2, bool),
+        effort=np.full(2, effort),
+        inertia=np.ones(2),
+        gravity=np.full(2, 10.0),
+        M_samples=np.array([np.eye(2)] * 41),
+        q_samples=rng.uniform(-1.5, 1.5, (41, 2)),
+    )
+
+
+def test_the_trajectory_moves_off_centre_where_gravity_would_use_up_the_effort_limit():
+    from sfc_verify.scenario.starter import (
+        LOAD_SHARE,
+        _trajectory,
+        feedforward_peak,
+        trajectory_centre,
+    )
+
+    arm, sc = _CosineArm(10.0), _cosine_scales(12.0)
+    mid_share = float(np.max(feedforward_peak(arm, _trajectory("paper", sc)[0]) / 12.0))
+    assert mid_share > LOAD_SHARE  # gravity 10 N m of 12 at the middle
+    centre, rule = trajectory_centre(arm, "paper", sc)
+    assert rule.startswith("moved from the middle")
+    traj = _trajectory("paper", sc, centre)[0]
+    share = float(np.max(feedforward_peak(arm, traj) / 12.0))
+    assert share < 0.8 * mid_share
+    assert f"{share:.0%}" in rule and f"{mid_share:.0%}" in rule
+    for e in traj.extents():  # still inside the position limits
+        assert -1.5 <= e.q_min.lower and e.q_max.upper <= 1.5
+    # a light load: the middle of the range is kept, exactly
+    light, rule = trajectory_centre(_CosineArm(1.0), "paper", sc)
+    assert np.array_equal(light, np.zeros(2)) and rule == "the middle of the position range"
+
+
+def test_init_moves_talos_arm_trajectory_where_its_shoulder_can_hold_it(tmp_path, capsys):
+    """Talos's left shoulder needs 23.8 N m of feedforward (gravity) against a 22.3 N m limit
+    in the middle of its range: init moves the trajectory and says so."""
+    rc, out = _init(tmp_path, BY_ID["talos_left_arm"])
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "the feedforward alone needs" not in err
+    text = out.read_text()
+    assert "# centre: moved from the middle of the position range" in text
+    sc = load_scenario(out)
+    for j, e in zip(sc.robot.joints, sc.trajectory.extents(), strict=True):
+        assert j.lower <= e.q_min.lower and e.q_max.upper <= j.upper
