@@ -19,21 +19,25 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
   trajectory the smallest feedforward load (:func:`trajectory_centre`);
 - initial state: at rest, 0.1 r_i (at most 0.1 rad) away from q_d(0), towards the middle of the
   range (a zero initial error with the plant equal to the model would make the simulation trivial),
-  reduced where the PD+FF torque there, K_p,i e0_i + max_t |tau_d,i(t)|, would exceed 80 % of the
-  effort limit (so the run starts inside the region the saturation-free analysis describes); a
-  joint whose feedforward alone, max_t |tau_d,i|, reaches 80 % of its limit is a finding
-  (``findings``): no gains fit there;
+  reduced where the PD+FF torque there, K_p,i e0_i + max_t |tau_d,i(t)| + F_c,i, would exceed 80 %
+  of the effort limit (so the run starts inside the region the saturation-free analysis
+  describes); a joint whose feedforward and Coulomb friction alone, max_t |tau_d,i| + F_c,i,
+  reach 80 % of its limit is a finding (``findings``): no gains fit there;
 - SFC: the paper's table shape (five sets per input, three singletons). Outputs: Y2 = twice the
-  torque the joint needs (G_i + M_i 20 rad/s^2 + its URDF Coulomb friction + viscous friction at
-  v_i), at most the effort limit; Y1 = 1.5 G_i kept within [0.2, 0.5] Y2. Partitions: P1 such that
-  the slopes at the origin, Y1 / P1, give a 20 rad/s critically damped loop on M_i (error P1 in
-  [0.005, 0.5] rad, rate P1 in [0.05, 5] rad/s), then the paper's proportions (error 1 : 5 : 15,
-  rate 1 : 2 : 7);
+  torque the joint needs (G_i + M_i 20 rad/s^2 + its URDF Coulomb friction F_c,i + viscous
+  friction at v_i), at most the effort limit; Y1 = 1.5 max(G_i, F_c,i) kept within [0.2, 0.5] Y2.
+  Partitions: P1 such that the slopes at the origin, Y1 / P1, give a 20 rad/s critically damped
+  loop on M_i, or a stiffer one where F_c,i would otherwise hold the joint more than 0.5 deg
+  away (error P1 <= Y1 0.5 deg / F_c,i, the rate P1 critically damping that loop: SFC+FF has
+  no integral action); error P1 in [0.005, 0.5] rad, rate P1 in [0.05, 5] rad/s; then the
+  paper's proportions (error 1 : 5 : 15, rate 1 : 2 : 7);
 - PD+FF (``sfc-verify init``): gains from the classical PD+FF sufficient conditions
   (:mod:`sfc_verify.stability.pdff_design`, given as ``pd_gains``): the same K_p on every joint,
   1.3 x the smallest lambda_min{K_p} that meets (P63)-(P80) for some gamma on sampled constants
   x 1.5 (so lambda_min{K_p} > k_h2 >= k_g: gravity cannot win), K_v,i + F_v,i at least the damping
-  the conditions need, raised towards a 0.7 damping ratio; without ``pd_gains`` (the fallback):
+  the conditions need, raised towards a 0.7 damping ratio; K_p,i raised to F_c,i / 0.5 deg where
+  the URDF's Coulomb friction F_c,i would hold the joint further away (the conditions read
+  lambda_min{K_p} only, so they are unchanged); without ``pd_gains`` (the fallback):
   K_p = M_i w^2, K_v = 2 M_i w (w = 10 rad/s, critical damping, the paper's bandwidth). Gains
   for which the step rule below gives less than 1e-5 s (an oscillatory mode of a near-massless
   joint, a tiny lambda_min{M}; a fast overdamped mode does not count: ROS2 takes it) are halved
@@ -76,6 +80,12 @@ SAMPLES = 400  #: configurations sampled for g(q) over the position range (seede
 LOOP_SAMPLES = 100  #: configurations along the trajectory for the inertia and the step
 PD_BANDWIDTH = 10.0  #: rad/s
 SFC_BANDWIDTH = 20.0  #: rad/s
+#: rad: the largest error at which the SFC's linear zone (slope Y1 / P1), and PD+FF's K_p, hold a
+#: joint against its URDF Coulomb friction (neither has integral action: this is its static
+#: error). Half the simulation's 1 deg convergence band; 0.25 deg made SFC+ANN's switching on
+#: xArm7 need a finer step than ROS2's 0.25 ms (joint 1 RMS 0.87 against 0.81 deg of a 25 us RK4
+#: reference; 0.035 deg at 0.5 deg)
+STICK_ERROR_RAD = math.radians(0.5)
 DESIGN_ACCELERATION = 20.0  #: rad/s^2, the acceleration the SFC outputs are sized for
 SPEED_SHARE = 0.6  #: largest share of the velocity limit the trajectory may use
 SPAN_SHARE = 0.4  #: largest share of the position range the trajectory may span
@@ -154,6 +164,9 @@ class Starter:
     #: what the limits do not allow (joint, limit, value needed): comments and warnings of init
     findings: tuple[str, ...] = ()
     integrator: str = "rk4"  #: "rk4" or "ros2", see :func:`integration_rule`
+    #: per joint: the error P1 was set by the Coulomb friction (STICK_ERROR_RAD), not the loop
+    #: (where Y1 exceeds the friction, the SFC breaks it away within STICK_ERROR_RAD)
+    stick: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
 
 def _nice_step(limit: float) -> float:
@@ -323,6 +336,22 @@ def feedforward_peak(robot: Any, traj: Any, count: int = LOOP_SAMPLES) -> np.nda
     return np.max(np.abs(np.array(tau)), axis=0)
 
 
+def _against_coulomb(
+    kp: np.ndarray, coulomb: np.ndarray, names: list[str], rule: str
+) -> tuple[np.ndarray, str]:
+    """K_p (N m/rad) raised to F_c,i / STICK_ERROR_RAD where the URDF's Coulomb friction would
+    otherwise hold joint i further than STICK_ERROR_RAD from q_d (PD+FF has no integral action).
+    Raising one joint's K_p leaves lambda_min{K_p}, hence the PD+FF conditions, as they were."""
+    need = coulomb / STICK_ERROR_RAD
+    up = np.flatnonzero(need > kp)
+    if not up.size:
+        return kp, rule
+    return np.maximum(kp, need), rule + (
+        f"; raised to F_c,i / {math.degrees(STICK_ERROR_RAD):g} deg on joint(s) "
+        f"{', '.join(names[i] for i in up)} (the Coulomb friction breaks away within that error)"
+    )
+
+
 def gravity_peak(robot: Any, traj: Any, count: int = LOOP_SAMPLES) -> np.ndarray:
     """max_t |g_i(q_d(t))| (N m) at ``count`` instants of the sample window (sampled)."""
     q = traj(np.linspace(0.0, traj.sample_window_s(), count))[0]
@@ -440,38 +469,53 @@ def design(
     need = sc.gravity + sc.inertia * DESIGN_ACCELERATION + coulomb + viscous * sc.velocity
     has_effort = np.isfinite(sc.effort)
     Y2 = np.where(has_effort, np.minimum(sc.effort, 2.0 * need), 2.0 * need)
-    Y1 = np.clip(1.5 * sc.gravity, 0.2 * Y2, 0.5 * Y2)
+    Y1 = np.clip(1.5 * np.maximum(sc.gravity, coulomb), 0.2 * Y2, 0.5 * Y2)
     out = np.c_[np.zeros(n), Y1, Y2]
-    # partitions: the SFC's slopes at the origin (Y1 / P1) give the bandwidth SFC_BANDWIDTH
-    p1e = np.clip(Y1 / (sc.inertia * SFC_BANDWIDTH**2), 0.005, 0.5)
-    p1r = np.clip(Y1 / (2.0 * sc.inertia * SFC_BANDWIDTH), 0.05, 5.0)
+    # partitions: the SFC's slopes at the origin (Y1 / P1) give the bandwidth SFC_BANDWIDTH, or
+    # more where the Coulomb friction would hold the joint at more than STICK_ERROR_RAD
+    p1_loop = Y1 / (sc.inertia * SFC_BANDWIDTH**2)
+    p1_stick = np.where(
+        coulomb > 0, Y1 * STICK_ERROR_RAD / np.where(coulomb > 0, coulomb, 1.0), np.inf
+    )
+    stick = p1_stick < p1_loop  # (the promise holds where Y1 > F_c: see ``weak``)
+    p1e = np.clip(np.minimum(p1_loop, p1_stick), 0.005, 0.5)
+    w_damp = np.where(stick, np.sqrt(Y1 / (p1e * sc.inertia)), SFC_BANDWIDTH)
+    p1r = np.clip(Y1 / (2.0 * sc.inertia * w_damp), 0.05, 5.0)
     err = p1e[:, None] * np.array([0.0, 1.0, 5.0, 15.0])
     rate = p1r[:, None] * np.array([0.0, 1.0, 2.0, 7.0])
     kp = sc.inertia * PD_BANDWIDTH**2
     kv = 2.0 * sc.inertia * PD_BANDWIDTH
     pd_rule = f"K_p = M_ii w^2, K_v = 2 M_ii w, w = {PD_BANDWIDTH:g} rad/s"
     findings: list[str] = []
+    names = [j.name for j in robot.joints]
     e0_rule = "0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"
     if pd_gains is not None:
         kp, kv, pd_rule = pd_gains(robot, traj, sc.inertia)
+        kp, pd_rule = _against_coulomb(kp, coulomb, names, pd_rule)
         kp, kv, pd_rule = _within_step(robot, kp, kv, pd_rule, along, findings)
         ff = feedforward_peak(robot, traj)
-        room = TORQUE_SHARE * sc.effort - ff
-        names = [j.name for j in robot.joints]
+        # the motor also carries the plant's Coulomb friction, which tau_d does not compensate
+        room = TORQUE_SHARE * sc.effort - ff - coulomb
         over = np.flatnonzero(has_effort & (room <= 0))
         grav = gravity_peak(robot, traj) if over.size else ff
         for i in over:
-            cure = (
-                f"mostly gravity, {grav[i]:.4g} N m along q_d: move the trajectory where the arm "
-                "is less loaded (init tried the sampled configurations), or check the effort "
-                "limit (a counterbalance, if the arm has one, is not in the URDF)"
-                if grav[i] >= 0.5 * ff[i]
-                else "slow the trajectory down"
-            )
+            if coulomb[i] >= 0.5 * (ff[i] + coulomb[i]):
+                cure = (
+                    f"mostly its Coulomb friction, {coulomb[i]:.4g} N m: check the URDF's "
+                    "<dynamics friction> against the effort limit"
+                )
+            elif grav[i] >= 0.5 * ff[i]:
+                cure = (
+                    f"mostly gravity, {grav[i]:.4g} N m along q_d: move the trajectory where the "
+                    "arm is less loaded (init tried the sampled configurations), or check the "
+                    "effort limit (a counterbalance, if the arm has one, is not in the URDF)"
+                )
+            else:
+                cure = "slow the trajectory down"
             findings.append(
-                f"joint '{names[i]}': the feedforward alone needs {ff[i]:.4g} N m, at or above "
-                f"{TORQUE_SHARE:g} x its effort limit {sc.effort[i]:.4g} N m: no PD gains keep the "
-                f"start unsaturated ({cure})"
+                f"joint '{names[i]}': the feedforward and the Coulomb friction alone need "
+                f"{ff[i]:.4g} + {coulomb[i]:.4g} N m, at or above {TORQUE_SHARE:g} x its effort "
+                f"limit {sc.effort[i]:.4g} N m: no PD gains keep the start unsaturated ({cure})"
             )
         fits = np.where(has_effort & (room > 0), room / kp, np.inf)
         shrink = has_effort & (room > 0) & (np.abs(q0 - qd0) > fits)
@@ -479,8 +523,21 @@ def design(
             q0 = np.where(shrink, qd0 + towards * fits, q0)
             e0_rule += (
                 f"; reduced on joint(s) {', '.join(names[i] for i in np.flatnonzero(shrink))} so "
-                f"that K_p e0 + max|tau_d| <= {TORQUE_SHARE:g} x the effort limit"
+                f"that K_p e0 + max|tau_d| + F_c <= {TORQUE_SHARE:g} x the effort limit"
             )
+    for i in np.flatnonzero((coulomb > 0) & (coulomb >= Y1)):
+        findings.append(
+            f"joint '{names[i]}': its Coulomb friction {coulomb[i]:.4g} N m is at or above the "
+            f"SFC's first output Y1 = {Y1[i]:.4g} N m (Y1 <= 0.5 Y2, Y2 <= the effort limit "
+            f"{sc.effort[i]:.4g} N m): SFC+FF breaks it away only beyond the error P1 (a "
+            "friction this large against the limit is worth checking in the URDF)"
+        )
+    for i in np.flatnonzero(coulomb / kp > math.radians(1.0)):
+        findings.append(
+            f"joint '{names[i]}': PD+FF's K_p = {kp[i]:.4g} N m/rad holds the Coulomb friction "
+            f"{coulomb[i]:.4g} N m at errors up to {math.degrees(coulomb[i] / kp[i]):.3g} deg "
+            "(no integral action)"
+        )
     delta = 0.005 * Y2
     Ke = np.maximum(kp, Y1 / err[:, 1])
     Kde = np.maximum(kv, Y1 / rate[:, 1]) + viscous
@@ -512,4 +569,5 @@ def design(
         samples_csv=samples,
         findings=tuple(findings),
         integrator=integrator,
+        stick=stick,
     )

@@ -17,6 +17,7 @@ from sfc_verify.scenario.starter import (
     SFC_BANDWIDTH,
     SPAN_SHARE,
     SPEED_SHARE,
+    STICK_ERROR_RAD,
     Starter,
 )
 
@@ -33,6 +34,22 @@ def _num(x: float) -> str:
 
 def _vec(xs: Any) -> str:
     return "[" + ", ".join(_num(float(x)) for x in xs) + "]"
+
+
+def _error_rule(st: Starter, i: int, coulomb: float) -> str:
+    """The comment of joint ``i``'s error partition: which rule set P1 (starter's docstring)."""
+    if not (st.stick.size and st.stick[i]):
+        return f"P0..P3 rad: slope Y1/P1 = a {SFC_BANDWIDTH:g} rad/s loop on M_ii"
+    stick = math.degrees(STICK_ERROR_RAD)
+    if st.output[i, 1] > coulomb:
+        return (
+            f"P0..P3 rad: slope Y1/P1 breaks the Coulomb friction {coulomb:.3g} N m away at "
+            f"{stick:g} deg"
+        )
+    return (
+        f"P0..P3 rad: P1 from the Coulomb friction {coulomb:.3g} N m, which is above Y1: it "
+        "breaks away only beyond P1"
+    )
 
 
 def _rows(rows: Any) -> str:
@@ -137,10 +154,17 @@ def scenario_toml(
             _line(
                 "error_partition",
                 _vec(st.error_partition[i]),
-                f"P0..P3 rad: slope Y1/P1 = a {SFC_BANDWIDTH:g} rad/s loop on M_ii",
+                _error_rule(st, i, robot.joints[i].friction),
             )
         )
-        w(_line("rate_partition", _vec(st.rate_partition[i]), "P0..P3 rad/s: critical damping"))
+        w(
+            _line(
+                "rate_partition",
+                _vec(st.rate_partition[i]),
+                "P0..P3 rad/s: critical damping"
+                + (" of that loop" if st.stick.size and st.stick[i] else ""),
+            )
+        )
         w(
             _line(
                 "output",

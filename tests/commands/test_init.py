@@ -6,6 +6,7 @@ example-robot-data."""
 from __future__ import annotations
 
 import json
+import math
 import re
 import tomllib
 
@@ -195,9 +196,51 @@ def test_init_moves_talos_arm_trajectory_where_its_shoulder_can_hold_it(tmp_path
     rc, out = _init(tmp_path, BY_ID["talos_left_arm"])
     assert rc == 0
     err = capsys.readouterr().err
-    assert "the feedforward alone needs" not in err
+    assert "Coulomb friction alone need" not in err
     text = out.read_text()
     assert "# centre: moved from the middle of the position range" in text
     sc = load_scenario(out)
     for j, e in zip(sc.robot.joints, sc.trajectory.extents(), strict=True):
         assert j.lower <= e.q_min.lower and e.q_max.upper <= j.upper
+
+
+def test_the_sfc_breaks_the_urdf_coulomb_friction_within_the_stick_error(tmp_path):
+    """SFC+FF has no integral action: its static error against Coulomb friction F_c is where
+    |phi(q~, 0)| reaches F_c. init sizes each joint's error P1 so that this is at most
+    STICK_ERROR_RAD (Z1: F_c = 1-2 N m on every joint; 7.9 deg steady RMS before the rule)."""
+    from sfc_verify.fuzzy.evaluate import phi
+    from sfc_verify.scenario.starter import STICK_ERROR_RAD
+
+    arm = BY_ID["z1"]
+    rc, out = _init(tmp_path, arm)
+    assert rc == 0
+    sc = load_scenario(out)
+    text = out.read_text()
+    for j, sfc in zip(sc.robot.joints, sc.sfc.joints, strict=True):
+        assert j.friction > 0
+        for sign in (1.0, -1.0):
+            held = abs(float(phi(sfc, sign * STICK_ERROR_RAD, 0.0)))
+            # the scenario stores Y1 and P1 to 6 significant digits: each within 5e-6 relative
+            assert held >= j.friction * (1 - 1e-5), (j.name, held, j.friction)
+    assert "slope Y1/P1 breaks the Coulomb friction" in text
+
+
+def test_pd_gains_break_the_coulomb_friction_away_and_a_friction_bound_start_is_said(
+    tmp_path, capsys
+):
+    """Allegro's index finger: Coulomb friction 5-12 N m against 15 N m effort limits. K_p,i is
+    raised to F_c,i / STICK_ERROR_RAD (PD+FF has no integral action), and the joints whose
+    friction and feedforward use up 80 % of the limit are named, with the friction as cause."""
+    from sfc_verify.scenario.starter import STICK_ERROR_RAD
+
+    rc, out = _init(tmp_path, BY_ID["allegro_index"])
+    assert rc == 0
+    err = capsys.readouterr().err
+    sc = load_scenario(out)
+    raw = tomllib.loads(out.read_text())
+    kp = np.array(raw["controllers"]["pd_ff"]["kp_N_m_per_rad"])
+    fc = np.array([j.friction for j in sc.robot.joints])
+    assert (fc > 0).all()
+    assert np.all(kp >= fc / STICK_ERROR_RAD * (1 - 1e-5))  # 6 significant digits in the file
+    assert f"raised to F_c,i / {math.degrees(STICK_ERROR_RAD):g} deg" in out.read_text()
+    assert "mostly its Coulomb friction, 12 N m" in err

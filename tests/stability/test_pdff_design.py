@@ -9,7 +9,7 @@ import pytest
 from robot_corpus import BY_ID
 
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.scenario.starter import TORQUE_SHARE, design, feedforward_peak
+from sfc_verify.scenario.starter import STICK_ERROR_RAD, TORQUE_SHARE, design, feedforward_peak
 from sfc_verify.stability import pdff
 from sfc_verify.stability.conditions import Quantity
 from sfc_verify.stability.pdff_design import design_gains, estimate_constants
@@ -45,7 +45,11 @@ def test_designed_gains_meet_the_conditions_on_their_estimates(arm, cicese):
         robot = RobotModel.from_urdf(a.path, a.lock, a.tip)
     st = design(robot, pd_gains=_gains(robot))
     g = design_gains(robot, st.trajectory, st.scales.inertia)
-    assert np.allclose(st.kp, g.kp) and np.allclose(st.kv, g.kv)
+    # init raises K_p,i where the Coulomb friction would hold joint i beyond STICK_ERROR_RAD
+    # (the paper arm's joint 1: 7.17 N m); lambda_min{K_p}, all the conditions read, is kept
+    fc = np.array([j.friction for j in robot.joints])
+    assert np.allclose(st.kp, np.maximum(g.kp, fc / STICK_ERROR_RAD)) and np.allclose(st.kv, g.kv)
+    assert np.isclose(st.kp.min(), g.kp.min())
     for est in (g.estimates, g.estimates.inflated()):
         gs = pdff.feasible_gamma(_inputs(est, g.kp, g.kv, robot.viscous))
         assert gs.intervals, gs.explanation
@@ -55,7 +59,7 @@ def test_designed_gains_meet_the_conditions_on_their_estimates(arm, cicese):
     # the start is inside the effort limits (the analysis ignores saturation)
     ff = feedforward_peak(robot, st.trajectory)
     qd0 = st.trajectory(0.0)[0]
-    torque = g.kp * np.abs(st.q0 - qd0) + ff
+    torque = st.kp * np.abs(st.q0 - qd0) + ff + fc
     lim = robot.effort_limit
     assert np.all(torque[np.isfinite(lim)] <= TORQUE_SHARE * lim[np.isfinite(lim)] * (1 + 1e-9))
     assert np.all(np.abs(st.q0 - qd0) > 0)
