@@ -13,8 +13,10 @@ Sub-commands (``sfc-verify COMMAND --help`` explains each):
   simulate   closed-loop simulation of PD+FF, SFC+FF and SFC+ANN: RMS errors, torques, convergence
   sweep      parameter study (grid, Monte Carlo) of the simulation on a Dask cluster
   init       a complete, commented starting scenario for a URDF arm (--lock, --tip, --trajectory)
+  certify    a certified invariant set and ultimate bound of the real loop, or the obstruction
 
-Exit codes: 0 success (for ``check``: proven); 1 ``check``: the verdict is fails or unproven,
+Exit codes: 0 success (for ``check``, ``certify``: proven); 1 ``check``: the verdict is fails or
+unproven, ``certify``: none or undecided,
 ``sfc``: analysed with --allow-non-sectorial although a guideline fails; 2 bad input (named with its
 file and key, nothing written); 3 ``report --pdf``: the PDF could not be made; 130 interrupted
 (Ctrl-C), 143 terminated (SIGTERM): nothing is left half-written.
@@ -36,7 +38,7 @@ from sfc_verify.errors import InputError, one_line
 
 #: One module per sub-command under ``sfc_verify.commands``, each with ``register(subparsers)``;
 #: ``register`` sets ``func`` (args -> exit code) on its parser.
-COMMANDS = ["check", "report", "model", "sfc", "bounds", "simulate", "sweep", "init"]
+COMMANDS = ["check", "report", "model", "sfc", "bounds", "simulate", "sweep", "init", "certify"]
 
 
 class _Parser(argparse.ArgumentParser):

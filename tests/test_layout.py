@@ -109,6 +109,20 @@ FORBIDDEN = {
         "scenario.analysis",
     ],
     "scenario": ["pipeline", "record", "report", "commands", "cli", "stability", "bounds"],
+    # the certificate stage: fed by the loaded scenario and the simulation's loop, read by others
+    "certificate": [
+        "pipeline",
+        "record",
+        "report",
+        "commands",
+        "cli",
+        "stability",
+        "scenario.fields",
+        "scenario.sfc",
+        "scenario.experiment",
+        "scenario.trajectory",
+        "scenario.analysis",
+    ],
     "record": ["pipeline", "report", "commands", "cli"],
     "pipeline": ["report", "commands", "cli"],
     # the Python API: the pipeline's entry points for programs (the CLI's commands are not used)

@@ -1,0 +1,241 @@
+"""The certificate stage: scenario + controller -> :class:`CertificateResult` (issue 23).
+
+1. the error dynamics of the loop the simulation integrates (:mod:`.dynamics`);
+2. a candidate P from the LMI (:mod:`.lmi`) over trajectory samples of [0, T] (T = the scenario's
+   simulation horizon), the samples of smallest torque margin included;
+3. dV/dt sampled on level sets of V (:mod:`.sampled`): the widest shell c_in <= V <= c_out with no
+   sample of dV/dt >= 0, or the worst point as a witness (:mod:`.witness`);
+4. the shell proven by interval branch and bound (:mod:`.proof`) — the only way to "proven".
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from sfc_verify.certificate.dynamics import CERTIFIED_CONTROLLERS, ErrorDynamics
+from sfc_verify.certificate.lmi import LinearSample, LmiSolution, solve_lmi
+from sfc_verify.certificate.result import CertificateResult, ellipsoid_extents
+from sfc_verify.certificate.sampled import refine_maximum, scan_levels
+from sfc_verify.certificate.witness import explain
+from sfc_verify.errors import InputError
+from sfc_verify.scenario.load import LoadedScenario
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class CertifyOptions:
+    """Work settings of :func:`certify` (the result depends on them, not on the clock)."""
+
+    lmi_uniform: int = 40  #: uniform LMI samples over [0, T]
+    lmi_worst: int = 10  #: + the samples of smallest margin, per joint
+    c_outs: tuple[float, ...] = (2.0, 1.5)  #: outer levels tried, largest first
+    alphas: tuple[float, ...] = (10.0, 5.0)  #: decay rates tried (1/s)
+    scan_times: int = 300  #: uniform time samples of the level scan (+ the LMI samples)
+    scan_points: int = 100  #: sphere points per level and time
+    level_factors: tuple[float, ...] = tuple(float(x) for x in np.geomspace(0.25, 2.0, 13))
+    seed: int = 0
+    prove: bool = True
+    grid: int = 2001  #: fine time grid for margins and the LMI's sample choice
+
+
+def _quiet(_: str) -> None:
+    pass
+
+
+def _scale(n: int) -> np.ndarray:
+    """Conditioning scale of the LMI: 0.02 rad and 0.2 rad/s."""
+    return np.concatenate([np.full(n, 0.02), np.full(n, 0.2)])
+
+
+def linear_samples(dyn: ErrorDynamics, times: np.ndarray) -> list[LinearSample]:
+    """The linearised loop at each time."""
+    n = dyn.n
+    A, B, K, tff = (np.asarray(v) for v in dyn.lin.map(len(times))(times.reshape(1, -1)))
+    out = []
+    for k, t in enumerate(times):
+        m = dyn.limit_N_m - np.abs(tff[:, k])
+        out.append(
+            LinearSample(
+                float(t),
+                A[:, 2 * n * k : 2 * n * (k + 1)],
+                B[:, n * k : n * (k + 1)],
+                K[:, 2 * n * k : 2 * n * (k + 1)],
+                m,
+            )
+        )
+    return out
+
+
+def choose_samples(fine: list[LinearSample], uniform: int, worst: int) -> list[LinearSample]:
+    """``uniform`` evenly spaced samples plus, per joint, the ``worst`` of smallest margin."""
+    idx = set(np.linspace(0, len(fine) - 1, uniform).astype(int).tolist())
+    margins = np.array([s.margin_N_m for s in fine])
+    for i in range(margins.shape[1]):
+        if np.all(np.isfinite(margins[:, i])):
+            idx |= set(np.argsort(margins[:, i])[:worst].tolist())
+    return [fine[k] for k in sorted(idx)]
+
+
+def find_lmi(
+    samples: list[LinearSample], dyn: ErrorDynamics, opt: CertifyOptions, say: Progress
+) -> tuple[LmiSolution, list[dict]]:
+    """The first feasible (c_out, alpha) of the grid, largest c_out first; the attempts."""
+    tried = []
+    F = dyn.coulomb_max_N_m()
+    last: LmiSolution | None = None
+    for c_out in opt.c_outs:
+        for alpha in opt.alphas:
+            t0 = time.perf_counter()
+            sol = solve_lmi(samples, F, alpha, c_out, _scale(dyn.n))
+            tried.append(
+                {
+                    "c_out": c_out,
+                    "alpha_per_s": alpha,
+                    "status": sol.status,
+                    "seconds": round(time.perf_counter() - t0, 3),
+                }
+            )
+            say(f"LMI c_out = {c_out:g}, alpha = {alpha:g}/s: {sol.status}")
+            last = sol
+            if sol.feasible:
+                return sol, tried
+    assert last is not None
+    return last, tried
+
+
+def _fallback(
+    samples: list[LinearSample],
+    dyn: ErrorDynamics,
+    opt: CertifyOptions,
+    method: dict,
+    say: Progress,
+) -> np.ndarray:
+    """P of the LMI with the Coulomb bound scaled down (0.75, 0.5, 0.25, 0), else without
+    saturation: the best V of a relaxed loop, for the witness on the real one."""
+    F = dyn.coulomb_max_N_m()
+    n = dyn.n
+    for factor in (0.75, 0.5, 0.25, 0.0):
+        sol = solve_lmi(samples, F * factor, opt.alphas[0], opt.c_outs[-1], _scale(n))
+        say(f"LMI with Coulomb friction x {factor:g} (relaxed, for the witness): {sol.status}")
+        if sol.P is not None:
+            method["lmi"]["fallback"] = f"P of the LMI with the Coulomb bound x {factor:g}"
+            return sol.P
+    free = [LinearSample(s.t_s, s.A, s.B, s.K, np.full(n, np.inf)) for s in samples]
+    alt = solve_lmi(free, F, opt.alphas[0], opt.c_outs[0], _scale(n))
+    method["lmi"]["fallback"] = "P of the LMI without saturation: " + alt.status
+    if alt.P is None:
+        raise InputError(
+            "certify", dyn.controller, "no candidate P: even the unsaturated LMI is infeasible"
+        )
+    return alt.P
+
+
+def _best_run(levels: np.ndarray, vmax: np.ndarray) -> tuple[int, int] | None:
+    """(first, last) indices of the contiguous run of levels with max dV/dt < 0 whose ratio
+    c_last / c_first is largest (None when no level is negative)."""
+    best, start = None, None
+    for k in range(len(levels) + 1):
+        neg = k < len(levels) and vmax[k] < 0
+        if neg and start is None:
+            start = k
+        if not neg and start is not None:
+            cand = (start, k - 1)
+            if (
+                best is None
+                or levels[cand[1]] / levels[cand[0]] > levels[best[1]] / levels[best[0]]
+            ):
+                best = cand
+            start = None
+    return best
+
+
+def certify(
+    scenario: LoadedScenario,
+    controller: str = "sfc-ff",
+    options: CertifyOptions | None = None,
+    progress: Progress | None = None,
+) -> CertificateResult:
+    """Search a certified invariant shell of the error dynamics of ``controller``."""
+    from sfc_verify.certificate.dynamics import build_error_dynamics
+
+    opt = options or CertifyOptions()
+    say = progress or _quiet
+    if controller not in CERTIFIED_CONTROLLERS:
+        raise InputError(
+            "--controller",
+            controller,
+            f"no certificate for this controller (one of {', '.join(CERTIFIED_CONTROLLERS)})",
+        )
+    t_start = time.perf_counter()
+    T = float(scenario.simulation.horizon_s)
+    say(f"error dynamics of {controller} (t in [0, {T:g}] s)")
+    dyn = build_error_dynamics(scenario, controller)
+    names = tuple(j.name for j in scenario.robot.joints)
+    fine = linear_samples(dyn, np.linspace(0.0, T, opt.grid))
+    samples = choose_samples(fine, opt.lmi_uniform, opt.lmi_worst)
+    sol, tried = find_lmi(samples, dyn, opt, say)
+    method: dict = {
+        "lyapunov": "V = x^T P x, x = (q~ rad, dq~ rad/s)",
+        "time_domain_s": [0.0, T],
+        "lmi": {"samples": len(samples), "attempts": tried, "feasible": sol.feasible},
+    }
+    P = sol.P
+    if P is None:  # the best V of a relaxed loop: the candidate the witness speaks against
+        P = _fallback(samples, dyn, opt, method, say)
+    c_ref = sol.c_out if sol.feasible else opt.c_outs[0]
+    levels = c_ref * np.asarray(opt.level_factors)
+    times = np.unique(np.concatenate([np.linspace(0, T, opt.scan_times), [s.t_s for s in samples]]))
+    say(f"sampling dV/dt on {len(levels)} levels x {len(times)} times x {opt.scan_points} points")
+    scan = scan_levels(dyn, P, levels.tolist(), times, opt.scan_points, opt.seed)
+    method["P"] = P.tolist()
+    method["sampled_levels"] = {"c": scan.levels.tolist(), "max_vdot": scan.max_vdot.tolist()}
+    run = _best_run(scan.levels, scan.max_vdot)
+    if run is None or run[0] == run[1]:
+        # the witness: the level in [1, c_ref] with the largest dV/dt (V <= 1 is the LMI's
+        # attracting set, where a disturbance may push V up)
+        inside = (scan.levels >= 1 - 1e-12) & (scan.levels <= c_ref * (1 + 1e-12))
+        k = int(np.argmax(np.where(inside, scan.max_vdot, -np.inf)))
+        t_w, x_w, _ = refine_maximum(
+            dyn, P, float(scan.levels[k]), float(scan.argmax_t_s[k]), scan.argmax_x[k], (0.0, T)
+        )
+        wit = explain(dyn, P, t_w, x_w, names)
+        say(f"witness: {wit.explanation}")
+        method["description"] = "LMI candidate, sampled level sets: a point with dV/dt > 0"
+        return CertificateResult(
+            controller,
+            "none",
+            P,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            wit,
+            method,
+            time.perf_counter() - t_start,
+        )
+    c_in, c_out = float(scan.levels[run[0]]), float(scan.levels[run[1]])
+    eta = float(-np.max(scan.max_vdot[run[0] : run[1] + 1]))
+    method["description"] = "LMI candidate, sampled level sets only (not a proof)"
+    status = "undecided"
+    result = CertificateResult(
+        controller,
+        status,
+        P,
+        c_in,
+        c_out,
+        eta,
+        ellipsoid_extents(P, c_out),
+        ellipsoid_extents(P, c_in),
+        (c_out - c_in) / eta,
+        None,
+        method,
+        time.perf_counter() - t_start,
+    )
+    return result

@@ -1,0 +1,108 @@
+"""``sfc-verify certify``: a Lyapunov certificate of the real closed loop, or its obstruction."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from sfc_verify import jsonout, warn
+from sfc_verify.commands.common import (
+    add_arm_selection,
+    add_scenario,
+    arm_selection,
+    progress_printer,
+)
+from sfc_verify.scenario.load import load_scenario
+
+HELP = (
+    "a certified invariant set and ultimate bound of the real closed loop (SFC+FF or PD+FF), or "
+    "the obstruction as a witness; exit 0 proven, 1 none/undecided, 2 bad input"
+)
+DESCRIPTION = """Search a quadratic Lyapunov function V = x^T P x of the tracking error
+x = (q~, dq~) of the loop the simulation integrates: actuator saturation, asymmetric Coulomb and
+viscous friction from [plant], the full fuzzy controller (or PD), the feedforward of eq. (17).
+
+  1. P from an LMI over trajectory samples of [0, T] (T = [simulation] horizon_s): the loop
+     linearised at x = 0, Coulomb friction as a bounded disturbance (invariant-ellipsoid
+     S-procedure), saturation by the generalized sector condition with each sample's torque
+     margin m(t) = limit - |tau_ff(t)| (cvxpy + Clarabel);
+  2. dV/dt of the real (nonlinear, saturated) loop sampled on level sets V = c;
+  3. interval branch and bound over the shell c_in <= V <= c_out and t in [0, T].
+
+Status (JSON schema sfc-verify/certificate/1):
+  proven     step 3 proves dV/dt <= -eta < 0 on the shell for every t in [0, T]: V <= c_out is
+             invariant and V <= c_in is entered within (c_out - c_in) / eta s (exit 0)
+  none       a point (t, q~, dq~) with dV/dt > 0 for the best V found: the witness, with the
+             joint, its saturation margin, its Coulomb friction and the residual named (exit 1)
+  undecided  no sample has dV/dt >= 0 but the proof did not close (exit 1)
+Bad input (scenario, an unknown controller, non-finite numbers) exits 2. Progress on stderr."""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "certify",
+        help=HELP,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_scenario(p)
+    add_arm_selection(p)
+    p.add_argument(
+        "--controller",
+        default="sfc-ff",
+        choices=["sfc-ff", "pd-ff"],
+        help="the controller whose loop is certified (default: sfc-ff)",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="print the record as JSON (sfc-verify/certificate/1)"
+    )
+    p.add_argument(
+        "--no-proof",
+        action="store_true",
+        help="skip the interval proof (step 3): the status is then at best undecided",
+    )
+    p.set_defaults(func=run)
+
+
+def exit_code(status: str) -> int:
+    return 0 if status == "proven" else 1
+
+
+def _fmt(values: list[float] | None, unit: str) -> str:
+    if values is None:
+        return "-"
+    return ", ".join(f"{v:.4g}" for v in values) + f" {unit}"
+
+
+def run(args: argparse.Namespace) -> int:
+    from sfc_verify.certificate.stage import CertifyOptions, certify
+
+    lock, tip = arm_selection(args)
+    sc = load_scenario(args.scenario, lock, tip)
+    warn.emit(sc.warnings)
+    res = certify(
+        sc,
+        args.controller,
+        CertifyOptions(prove=not args.no_proof),
+        progress=progress_printer("sfc-verify certify: "),
+    )
+    d = res.to_dict()
+    if args.json:
+        print(jsonout.dumps(d, indent=1))
+        return exit_code(res.status)
+    print(f"scenario {sc.name}, controller {res.controller}: {res.status.upper()}")
+    print(f"  method: {d['method'].get('description', '')}")
+    if res.c_in is not None and res.c_out is not None:
+        print(f"  shell {res.c_in:.4g} <= V <= {res.c_out:.4g}, dV/dt <= -{res.eta_per_s:.4g}")
+        inv = d["invariant_set"]
+        print(f"  invariant set |q~|: {_fmt(inv['q_error_deg'], 'deg')}")
+        print(f"                |dq~|: {_fmt(inv['rate_error_deg_s'], 'deg/s')}")
+        print(f"  ultimate bound |q~|: {_fmt(d['ultimate_bound_deg'], 'deg')}")
+        entry = res.entry_time_s
+        print(
+            f"  entry time <= {entry:.4g} s" if entry is not None and math.isfinite(entry) else ""
+        )
+    if res.witness is not None:
+        print(f"  witness: {res.witness.explanation}")
+    print(f"  {res.seconds:.1f} s")
+    return exit_code(res.status)

@@ -1,0 +1,34 @@
+"""Shared (expensive) certificate runs for tests/certificate."""
+
+from __future__ import annotations
+
+import pytest
+from certificate_reference import paper_scenario
+
+from sfc_verify.scenario.load import LoadedScenario
+
+
+@pytest.fixture(scope="session")
+def half_friction() -> LoadedScenario:
+    return paper_scenario(0.5)
+
+
+@pytest.fixture(scope="session")
+def paper() -> LoadedScenario:
+    return paper_scenario(1.0)
+
+
+@pytest.fixture(scope="session")
+def half_friction_sampled(half_friction):
+    """certify without the proof on the x 0.5 scenario (about 15 s)."""
+    from sfc_verify.certificate.stage import CertifyOptions, certify
+
+    return certify(half_friction, "sfc-ff", CertifyOptions(prove=False))
+
+
+@pytest.fixture(scope="session")
+def paper_sampled(paper):
+    """certify without the proof on the paper's own plant (about 30 s)."""
+    from sfc_verify.certificate.stage import CertifyOptions, certify
+
+    return certify(paper, "sfc-ff", CertifyOptions(prove=False))
