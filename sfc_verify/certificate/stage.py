@@ -40,6 +40,8 @@ class CertifyOptions:
     level_factors: tuple[float, ...] = tuple(float(x) for x in np.geomspace(0.25, 2.0, 13))
     seed: int = 0
     prove: bool = True
+    proof_max_boxes: int = 200_000  #: work budget of the interval proof (boxes)
+    proof_t_pieces: int = 1000  #: t pieces, proven one after the other
     grid: int = 2001  #: fine time grid for margins and the LMI's sample choice
 
 
@@ -220,13 +222,76 @@ def certify(
             method,
             time.perf_counter() - t_start,
         )
-    c_in, c_out = float(scan.levels[run[0]]), float(scan.levels[run[1]])
-    eta = float(-np.max(scan.max_vdot[run[0] : run[1] + 1]))
+    first = run[0] + 1 if run[1] - run[0] >= 2 else run[0]  # one level of margin when possible
+    c_in, c_out = float(scan.levels[first]), float(scan.levels[run[1]])
+    eta = float(-np.max(scan.max_vdot[first : run[1] + 1]))
     method["description"] = "LMI candidate, sampled level sets only (not a proof)"
-    status = "undecided"
-    result = CertificateResult(
+    method["shell"] = {"c_in": c_in, "c_out": c_out}
+    if opt.prove:
+        from sfc_verify.certificate.proof import extents_upper, prove_shell
+
+        say(f"interval proof on {c_in:.4g} <= V <= {c_out:.4g}, t in [0, {T:g}] s")
+        pr = prove_shell(
+            scenario,
+            controller,
+            P,
+            c_in,
+            c_out,
+            (0.0, T),
+            opt.proof_max_boxes,
+            t_pieces=opt.proof_t_pieces,
+            progress=say,
+        )
+        method["proof"] = {
+            "method": "interval branch and bound (centred form, outward rounding) over t x shell",
+            "proven": pr.proven,
+            "proven_for_t_s": [0.0, pr.proven_until_s],
+            "boxes": pr.boxes,
+            "seconds": round(pr.seconds, 3),
+            "reason": pr.reason,
+            "shell_eps": pr.eps,
+        }
+        if pr.counterexample is not None:
+            t_c, x_c = pr.counterexample
+            wit = explain(dyn, P, t_c, x_c, names)
+            method["description"] = "interval proof: dV/dt >= 0 proven at a point of the shell"
+            return CertificateResult(
+                controller,
+                "none",
+                P,
+                c_in,
+                c_out,
+                None,
+                None,
+                None,
+                None,
+                wit,
+                method,
+                time.perf_counter() - t_start,
+            )
+        if pr.proven and pr.eta_per_s is not None:
+            entry = sum((hi - lo) / e for lo, hi, e in pr.band_eta)
+            method["description"] = (
+                "proven: dV/dt <= -eta on the shell for every t in the time domain (interval "
+                "branch and bound on the exact P, positive definite in rational arithmetic)"
+            )
+            return CertificateResult(
+                controller,
+                "proven",
+                P,
+                c_in,
+                c_out,
+                pr.eta_per_s,
+                extents_upper(P, c_out),
+                extents_upper(P, c_in),
+                entry,
+                None,
+                method,
+                time.perf_counter() - t_start,
+            )
+    return CertificateResult(
         controller,
-        status,
+        "undecided",
         P,
         c_in,
         c_out,
@@ -238,4 +303,3 @@ def certify(
         method,
         time.perf_counter() - t_start,
     )
-    return result

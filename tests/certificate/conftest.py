@@ -20,10 +20,10 @@ def paper() -> LoadedScenario:
 
 @pytest.fixture(scope="session")
 def half_friction_sampled(half_friction):
-    """certify without the proof on the x 0.5 scenario (about 15 s)."""
+    """certify on the x 0.5 scenario with a small proof budget (about 25 s)."""
     from sfc_verify.certificate.stage import CertifyOptions, certify
 
-    return certify(half_friction, "sfc-ff", CertifyOptions(prove=False))
+    return certify(half_friction, "sfc-ff", CertifyOptions(proof_max_boxes=20_000))
 
 
 @pytest.fixture(scope="session")

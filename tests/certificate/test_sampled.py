@@ -58,3 +58,24 @@ def test_paper_plant_witness_is_real(paper_sampled):
     assert f"{margin:.4g} N m" in w.explanation
     d = w.to_dict()
     assert d["joint"] == w.joint and len(d["q_error_deg"]) == 2
+
+
+def test_runs_from_the_shell_boundary_stay_inside_and_enter_the_inner_set(half_friction_sampled):
+    """Simulated (independent RK4, friction x 0.5) from points of V = c_out at several phases t0:
+    V stays <= c_out and reaches V <= c_in within the entry-time bound."""
+    from certificate_reference import simulate
+
+    res = half_friction_sampled
+    P, c_in, c_out = res.P, res.c_in, res.c_out
+    assert c_in is not None and c_out is not None and res.entry_time_s is not None
+    L = np.linalg.cholesky(P)
+    rng = np.random.default_rng(11)
+    horizon = min(res.entry_time_s, 2.0)
+    for t0 in (0.3, 3.2, 4.9):
+        for _ in range(2):
+            u = rng.standard_normal(4)
+            x0 = np.linalg.solve(L.T, u / np.linalg.norm(u)) * np.sqrt(c_out)
+            _, xs = simulate(t0, x0, horizon, 0.5, h=1e-3)
+            V = np.einsum("ki,ij,kj->k", xs, P, xs)
+            assert V.max() <= c_out * (1 + 1e-9)
+            assert V.min() <= c_in

@@ -1,0 +1,276 @@
+"""The proof: dV/dt <= -eta < 0 on the shell c_in <= V <= c_out for every t in [0, T], by interval
+branch and bound over boxes of (t, y), x = T y (T = L^-T, P = L L^T, so V ~ |y|^2).
+
+- P is rounded to a symmetric float matrix P~ and shown positive definite exactly (LDL^T in
+  rational arithmetic, :func:`exact_positive_definite`); V = x^T P~ x from then on.
+- Shell membership of a y box: V = y^T Q y with Q = T^T P~ T, |y^T (Q - I) y| <= eps |y|^2 where
+  eps >= ||Q - I||_F exactly (rationals), so a box is dropped only if it is surely outside.
+- dV/dt = 2 x^T P~ (dq~, ddq_d - ddq) of the loop the simulation integrates (controller, clipping to
+  the effort limits, plant with viscous friction), with sgn(dq_i) replaced by an input sigma_i:
+  sigma_i = +1 or -1 where the box's enclosure of dq_i has that sign, [-1, 1] where dq_i may vanish
+  (the Coulomb term 0.5 (c+ + c-) sigma + 0.5 (c+ - c-) sigma^2 then encloses every value it takes).
+- A box is proven when the centred form dV/dt(m) + grad(box) (box - m) (or the plain enclosure) is
+  < 0; otherwise it is split along the variable of largest |grad| x radius. A box midpoint whose
+  enclosure is >= 0 and surely inside the shell is a rigorous counterexample.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+import casadi as ca
+import numpy as np
+
+from sfc_verify.certificate.interval_ad import evaluate
+from sfc_verify.scenario.load import LoadedScenario
+from sfc_verify.simulation.loop import closed_loop, plant_terms
+from sfc_verify.simulation.run import parameter_vector
+from sfc_verify.simulation.setup import Setup
+
+
+def exact_positive_definite(P: np.ndarray) -> bool:
+    """P (floats, symmetric) is positive definite: LDL^T in exact rationals, every pivot > 0."""
+    A = [[Fraction(float(v)) for v in row] for row in P]
+    m = len(A)
+    if any(A[i][j] != A[j][i] for i in range(m) for j in range(m)):
+        return False
+    for k in range(m):
+        if A[k][k] <= 0:
+            return False
+        for i in range(k + 1, m):
+            f = A[i][k] / A[k][k]
+            for j in range(k, m):
+                A[i][j] -= f * A[k][j]
+    return True
+
+
+def _frac_matmul(A: list, B: list) -> list:
+    return [
+        [sum(A[i][k] * B[k][j] for k in range(len(B))) for j in range(len(B[0]))]
+        for i in range(len(A))
+    ]
+
+
+def shell_eps(P: np.ndarray, T: np.ndarray) -> float:
+    """An upper bound (float, rounded up) of ||T^T P T - I||_F, computed in rationals."""
+    Pf = [[Fraction(float(v)) for v in row] for row in P]
+    Tf = [[Fraction(float(v)) for v in row] for row in T]
+    Tt = [list(r) for r in zip(*Tf, strict=True)]
+    Q = _frac_matmul(_frac_matmul(Tt, Pf), Tf)
+    s = sum((Q[i][j] - (1 if i == j else 0)) ** 2 for i in range(len(Q)) for j in range(len(Q)))
+    return float(np.nextafter(math.sqrt(float(s)) * (1 + 1e-12), np.inf))
+
+
+def extents_upper(P: np.ndarray, c: float) -> np.ndarray:
+    """max |x_i| over x^T P x <= c, rounded up: sqrt(c (P^-1)_ii) with P^-1 in rationals."""
+    m = P.shape[0]
+    A = [
+        [Fraction(float(v)) for v in row] + [Fraction(int(i == j)) for j in range(m)]
+        for i, row in enumerate(P)
+    ]
+    for k in range(m):  # Gauss-Jordan (P is positive definite: no pivoting needed)
+        piv = A[k][k]
+        A[k] = [v / piv for v in A[k]]
+        for i in range(m):
+            if i != k:
+                f = A[i][k]
+                A[i] = [a - f * b for a, b in zip(A[i], A[k], strict=True)]
+    out = []
+    for i in range(m):
+        v = Fraction(c) * A[i][m + i]
+        out.append(float(np.nextafter(math.sqrt(float(v)) * (1 + 1e-14), np.inf)))
+    return np.array(out)
+
+
+def vdot_functions(
+    scenario: LoadedScenario, controller: str, P: np.ndarray, T: np.ndarray
+) -> tuple[ca.Function, ca.Function]:
+    """(vdot(t, y, sigma), dq(t, y)): dV/dt of the simulated loop with sgn(dq) as the input sigma,
+    and the joint velocities dq = dq_d - dq~ (rad/s), at x = T y."""
+    exp = scenario.experiment
+    setup = Setup(scenario, scenario.robot, scenario.sfc, exp)
+    n = setup.n
+    loop = closed_loop(setup, controller)
+    Pv = ca.DM(parameter_vector(setup, controller=controller))
+    npl = len(exp.plant.vector())
+    t, y, sigma = ca.SX.sym("t"), ca.SX.sym("y", 2 * n), ca.SX.sym("sigma", n)
+    x = ca.mtimes(ca.DM(T), y)
+    e, de = x[:n], x[n:]
+    qd, dqd, ddqd = (ca.vertcat(*v) for v in scenario.trajectory.evaluate(t, ca))
+    q, dq = qd - e, dqd - de
+    tau = loop.ctrl(t, q, dq, ca.SX(0, 1), Pv)[0]
+    plant = exp.plant
+    if plant.saturation:
+        lim = ca.DM(np.asarray(plant.effort_limit, float))
+        tau = ca.fmin(ca.fmax(tau, -lim), lim)
+    amp = np.asarray(plant.disturbance_amplitude, float)
+    if np.any(amp != 0):
+        fr = ca.DM(np.asarray(plant.disturbance_frequency, float))
+        tau = tau + ca.DM(amp) * ca.sin(2 * math.pi * fr * t)
+    M, rest, _ = plant_terms(setup, q, dq, Pv[:npl], lambda _v: sigma)
+    ddq = ca.solve(M, tau - rest)
+    fx = ca.vertcat(de, ddqd - ddq)
+    vd = 2 * ca.mtimes(ca.mtimes(x.T, ca.DM(P)), fx)
+    return (
+        ca.Function("vdot", [t, y, sigma], [vd], ["t", "y", "sigma"], ["vdot"]),
+        ca.Function("dq", [t, y], [dq], ["t", "y"], ["dq"]),
+    )
+
+
+@dataclass(frozen=True)
+class ProofResult:
+    """Outcome of the branch and bound."""
+
+    proven: bool  #: the whole t range closed
+    proven_until_s: float  #: dV/dt < 0 is proven on the shell for t in [t_range[0], this]
+    eta_per_s: float | None  #: min over the proven boxes of -(upper bound of dV/dt)
+    band_eta: tuple[tuple[float, float, float], ...]  #: (c_lo, c_hi, eta) per level band
+    boxes: int  #: boxes evaluated
+    seconds: float
+    counterexample: tuple[float, np.ndarray] | None = None  #: (t, x) where dV/dt >= 0 is proven
+    reason: str = ""
+    eps: float = 0.0
+
+
+def _initial_boxes(t_lo: float, t_hi: float, R: float, n2: int) -> tuple[np.ndarray, np.ndarray]:
+    """One t piece x 4 slabs per y coordinate over [-R, R]."""
+    ys = np.linspace(-R, R, 5)
+    grids = np.meshgrid(*([np.arange(4)] * n2), indexing="ij")
+    idx = np.stack([g.ravel() for g in grids], axis=1)
+    lo = np.concatenate([np.full((len(idx), 1), t_lo), ys[idx]], axis=1)
+    hi = np.concatenate([np.full((len(idx), 1), t_hi), ys[idx + 1]], axis=1)
+    return lo, hi
+
+
+def _inputs(lo: np.ndarray, hi: np.ndarray, n2: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    return [
+        (lo[:, :1], hi[:, :1]),
+        (lo[:, 1 : 1 + n2], hi[:, 1 : 1 + n2]),
+        (lo[:, 1 + n2 :], hi[:, 1 + n2 :]),
+    ]
+
+
+def prove_shell(
+    scenario: LoadedScenario,
+    controller: str,
+    P: np.ndarray,
+    c_in: float,
+    c_out: float,
+    t_range: tuple[float, float],
+    max_boxes: int = 1_000_000,
+    batch: int = 5_000,
+    t_pieces: int = 100,
+    bands: int = 8,
+    progress: Callable[[str], None] | None = None,
+) -> ProofResult:
+    """Prove dV/dt < 0 on c_in <= x^T P x <= c_out for t in ``t_range`` (P exactly as given),
+    one t piece after the other (so a spent budget still says up to which t it is proven)."""
+    t0 = time.perf_counter()
+    say = progress or (lambda _m: None)
+    if not exact_positive_definite(P):
+        return ProofResult(False, t_range[0], None, (), 0, 0.0, None, "P is not positive definite")
+    L = np.linalg.cholesky(P)
+    T = np.linalg.inv(L.T)
+    eps = shell_eps(P, T)
+    if not eps < 0.5:
+        return ProofResult(False, t_range[0], None, (), 0, 0.0, None, f"ill-conditioned P ({eps})")
+    vdot_f, dq_f = vdot_functions(scenario, controller, P, T)
+    n2 = T.shape[0]
+    R = math.sqrt(c_out / (1 - eps))
+    edges = np.linspace(c_in, c_out, bands + 1)
+    band_eta = np.full(bands, np.inf)
+    eta = np.inf
+    done = 0
+    cuts = np.linspace(t_range[0], t_range[1], t_pieces + 1)
+    for piece in range(t_pieces):
+        lo, hi = _initial_boxes(float(cuts[piece]), float(cuts[piece + 1]), R, n2)
+        while len(lo):
+            if done >= max_boxes:
+                return ProofResult(
+                    False,
+                    float(cuts[piece]),
+                    None,
+                    (),
+                    done,
+                    time.perf_counter() - t0,
+                    None,
+                    f"budget of {max_boxes} boxes spent in t in [{cuts[piece]:.4g}, "
+                    f"{cuts[piece + 1]:.4g}] s ({len(lo)} boxes open)",
+                    eps,
+                )
+            take = min(batch, len(lo))  # last in, first out: the open list stays short
+            blo, bhi = lo[-take:], hi[-take:]
+            lo, hi = lo[:-take], hi[:-take]
+            done += take
+            # shell membership: V in |y|^2 [1 - eps, 1 + eps]
+            ylo, yhi = blo[:, 1:], bhi[:, 1:]
+            amin = np.where((ylo <= 0) & (yhi >= 0), 0.0, np.minimum(np.abs(ylo), np.abs(yhi)))
+            amax = np.maximum(np.abs(ylo), np.abs(yhi))
+            r2lo = np.nextafter(np.sum(amin * amin, axis=1) * (1 - 1e-15), -np.inf)
+            r2hi = np.nextafter(np.sum(amax * amax, axis=1) * (1 + 1e-15), np.inf)
+            vlo, vhi = r2lo * (1 - eps), r2hi * (1 + eps)
+            keep = (vhi >= c_in) & (vlo <= c_out)
+            blo, bhi, vlo, vhi = blo[keep], bhi[keep], vlo[keep], vhi[keep]
+            if not len(blo):
+                continue
+            # sgn(dq) per box: +1, -1, or [-1, 1] where dq_i may vanish
+            dq = evaluate(dq_f, _inputs(blo, bhi, n2)[:2], grad=False)
+            slo = np.stack([np.where(d.lo > 0, 1.0, -1.0) for d in dq], axis=1)
+            shi = np.stack([np.where(d.hi < 0, -1.0, 1.0) for d in dq], axis=1)
+            flo, fhi = np.concatenate([blo, slo], 1), np.concatenate([bhi, shi], 1)
+            g = evaluate(vdot_f, _inputs(flo, fhi, n2))[0]
+            mid = 0.5 * (flo + fhi)
+            rad = np.nextafter(np.maximum(fhi - mid, mid - flo), np.inf)
+            pm = evaluate(vdot_f, _inputs(mid, mid, n2), grad=False)[0]
+            assert g.glo is not None and g.ghi is not None
+            gabs = np.maximum(np.abs(g.glo), np.abs(g.ghi))
+            spread = np.nextafter(np.sum(gabs * rad, axis=1) * (1 + 1e-12), np.inf)
+            ub = np.minimum(g.hi, np.nextafter(pm.hi + spread, np.inf))
+            ok = ub < 0
+            if np.any(ok):
+                eta = min(eta, float(np.min(-ub[ok])))
+                for k in range(bands):
+                    inb = ok & (vhi >= edges[k]) & (vlo <= edges[k + 1])
+                    if np.any(inb):
+                        band_eta[k] = min(band_eta[k], float(np.min(-ub[inb])))
+            bad = ~ok
+            # a rigorous counterexample: the midpoint's enclosure >= 0, sgn(dq) known there
+            cand = bad & (pm.lo >= 0) & np.all(slo == shi, axis=1)
+            for k in np.flatnonzero(cand)[np.argsort(-pm.lo[cand])][:10]:
+                ym = mid[k, 1 : 1 + n2]
+                r2 = float(ym @ ym)
+                if r2 * (1 - eps) * (1 - 1e-12) >= c_in and r2 * (1 + eps) * (1 + 1e-12) <= c_out:
+                    return ProofResult(
+                        False,
+                        float(cuts[piece]),
+                        None,
+                        (),
+                        done,
+                        time.perf_counter() - t0,
+                        (float(mid[k, 0]), T @ ym),
+                        "dV/dt >= 0 proven at a point of the shell",
+                        eps,
+                    )
+            if not np.any(bad):
+                continue
+            # split the undecided boxes along the variable (t or y) of largest |grad| x radius
+            blo, bhi = blo[bad], bhi[bad]
+            dim = np.argmax((gabs * rad)[bad][:, : 1 + n2], axis=1)
+            rows = np.arange(len(blo))
+            cut = 0.5 * (blo[rows, dim] + bhi[rows, dim])
+            left_hi, right_lo = bhi.copy(), blo.copy()
+            left_hi[rows, dim] = cut
+            right_lo[rows, dim] = cut
+            lo = np.concatenate([lo, blo, right_lo])
+            hi = np.concatenate([hi, left_hi, bhi])
+        say(f"proof: t in [{cuts[0]:.4g}, {cuts[piece + 1]:.4g}] s closed, {done} boxes")
+    bands_out = tuple(
+        (float(edges[k]), float(edges[k + 1]), float(band_eta[k])) for k in range(bands)
+    )
+    return ProofResult(
+        True, float(t_range[1]), eta, bands_out, done, time.perf_counter() - t0, None, "", eps
+    )

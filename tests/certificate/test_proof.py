@@ -1,0 +1,82 @@
+"""The interval proof: exact positive definiteness, sound enclosures, a P that is not a
+certificate rejected with a rigorous counterexample, the budget reported honestly."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+from certificate_reference import vdot
+
+from sfc_verify.certificate.interval_ad import evaluate
+from sfc_verify.certificate.proof import (
+    exact_positive_definite,
+    extents_upper,
+    prove_shell,
+    vdot_functions,
+)
+
+
+def test_exact_positive_definite():
+    assert exact_positive_definite(np.array([[2.0, 1.0], [1.0, 2.0]]))
+    # determinant 2^-40 > 0 in exact arithmetic; -2^-40 is not positive definite
+    assert exact_positive_definite(np.array([[1.0, 1.0], [1.0, 1.0 + 2.0**-40]]))
+    assert not exact_positive_definite(np.array([[1.0, 1.0], [1.0, 1.0 - 2.0**-40]]))
+    assert not exact_positive_definite(np.array([[1.0, 0.5], [0.4, 1.0]]))  # not symmetric
+
+
+def test_extents_are_the_ellipsoid_extents_rounded_up():
+    P = np.array([[4.0, 1.0], [1.0, 3.0]])
+    ext = extents_upper(P, 2.0)
+    exact = np.sqrt(2.0 * np.diag(np.linalg.inv(P)))
+    assert np.all(ext >= exact) and np.allclose(ext, exact, rtol=1e-12)
+
+
+def test_vdot_enclosures_contain_point_values(half_friction, half_friction_sampled):
+    """Value and gradient enclosures of dV/dt over random boxes contain the values at random
+    points of the boxes (CasADi's own evaluation and Jacobian)."""
+    P = half_friction_sampled.P
+    T = np.linalg.inv(np.linalg.cholesky(P).T)
+    f, _ = vdot_functions(half_friction, "sfc-ff", P, T)
+    t, y, s = ca.SX.sym("t"), ca.SX.sym("y", 4), ca.SX.sym("s", 2)
+    z = ca.vertcat(t, y, s)
+    J = ca.Function("J", [t, y, s], [ca.jacobian(f(t, y, s), z)])
+    rng = np.random.default_rng(5)
+    B = 300
+    lo = np.column_stack([rng.uniform(0, 9.9, B), rng.uniform(-1.5, 1.5, (B, 4))])
+    hi = lo + np.column_stack([rng.uniform(0, 0.05, B), rng.uniform(0, 0.2, (B, 4))])
+    sig = np.where(rng.uniform(size=(B, 2)) < 0.5, -1.0, 1.0)
+    enc = evaluate(f, [(lo[:, :1], hi[:, :1]), (lo[:, 1:], hi[:, 1:]), (sig, sig)])[0]
+    assert enc.glo is not None and enc.ghi is not None
+    for _ in range(20):
+        p = lo + (hi - lo) * rng.uniform(size=lo.shape)
+        v = np.asarray(f.map(B)(p[:, :1].T, p[:, 1:].T, sig.T)).ravel()
+        g = np.asarray(J.map(B)(p[:, :1].T, p[:, 1:].T, sig.T)).T.reshape(B, 7)
+        assert np.all((enc.lo <= v) & (v <= enc.hi))
+        # CasADi's Jacobian picks one branch at a kink: inside the hull of both
+        assert np.all((enc.glo[:, :5] <= g[:, :5] + 1e-9) & (g[:, :5] <= enc.ghi[:, :5] + 1e-9))
+
+
+def test_a_perturbed_P_is_rejected_with_a_real_counterexample(half_friction, half_friction_sampled):
+    """Flip the sign of the q~-dq~ coupling of the certificate candidate: still positive definite,
+    not a Lyapunov function; the proof finds a point of the shell with dV/dt >= 0 (rigorous), and
+    the independent model agrees that dV/dt > 0 there."""
+    P = half_friction_sampled.P
+    S = np.array([1.0, 1.0, -1.0, -1.0])
+    Pf = P * np.outer(S, S)
+    assert exact_positive_definite(Pf)
+    c_in, c_out = 1.2, 4.0
+    res = prove_shell(half_friction, "sfc-ff", Pf, c_in, c_out, (0.0, 10.0), max_boxes=50_000)
+    assert not res.proven and res.counterexample is not None
+    t, x = res.counterexample
+    assert c_in <= x @ Pf @ x <= c_out
+    assert vdot(Pf, t, x, 0.5) > 0
+
+
+def test_the_proof_budget_is_reported(half_friction_sampled):
+    proof = half_friction_sampled.method["proof"]
+    assert proof["boxes"] >= 20_000 or proof["proven"]
+    if not proof["proven"]:
+        assert half_friction_sampled.status != "proven"
+        assert "budget" in proof["reason"]
+        lo, hi = proof["proven_for_t_s"]
+        assert lo == 0.0 and hi < 10.0
