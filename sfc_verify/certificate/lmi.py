@@ -11,7 +11,8 @@ m_k,i = limit_i - |tau_ff,i(t_k)|. With W = P^-1, S_k = T_k^-1 diagonal > 0, Y_k
     [[m_k,i^2 / c_out, K_i W - Y_k,i], [*, W]] >= 0  for every joint i                 (L2)
 (L1) gives dV/dt <= -alpha (V - w^T R w) wherever the sector condition holds, (L2) that it holds on
 V <= c_out. So, for the linearised loop, V <= c_out is invariant and V <= 1 attracts. The objective
-is the largest position extent of V <= 1: min rho with W_ii <= rho (rad^2), i < n.
+is the largest position extent of V <= 1: min rho with W_ii <= rho (rad^2), i < n; without
+Coulomb friction (no disturbance) the largest W >= lambda I (scaled coordinates) instead.
 Nothing here is a proof: P is a candidate that the sampled search and the interval proof judge.
 """
 
@@ -104,7 +105,12 @@ def solve_lmi(
             rows.append(row)
         L = cp.bmat(rows)
         cons.append(0.5 * (L + L.T) << 0)
-    prob = cp.Problem(cp.Minimize(rho), cons)
+    if nw:
+        prob = cp.Problem(cp.Minimize(rho), cons)
+    else:  # no disturbance: (L1) is homogeneous; the largest ellipsoid (L2) allows instead
+        lam = cp.Variable()
+        cons.append(W >> lam * np.eye(N))
+        prob = cp.Problem(cp.Maximize(lam), cons)
     import warnings
 
     try:

@@ -34,7 +34,7 @@ class CertifyOptions:
     lmi_uniform: int = 40  #: uniform LMI samples over [0, T]
     lmi_worst: int = 10  #: + the samples of smallest margin, per joint
     c_outs: tuple[float, ...] = (2.0, 1.5)  #: outer levels tried, largest first
-    alphas: tuple[float, ...] = (10.0, 5.0)  #: decay rates tried (1/s)
+    alphas: tuple[float, ...] = (10.0, 5.0, 1.0)  #: decay rates tried (1/s)
     scan_times: int = 300  #: uniform time samples of the level scan (+ the LMI samples)
     scan_points: int = 100  #: sphere points per level and time
     level_factors: tuple[float, ...] = tuple(float(x) for x in np.geomspace(0.25, 2.0, 13))
@@ -116,25 +116,26 @@ def _fallback(
     opt: CertifyOptions,
     method: dict,
     say: Progress,
-) -> np.ndarray:
+) -> np.ndarray | None:
     """P of the LMI with the Coulomb bound scaled down (0.75, 0.5, 0.25, 0), else without
     saturation: the best V of a relaxed loop, for the witness on the real one."""
     F = dyn.coulomb_max_N_m()
     n = dyn.n
-    for factor in (0.75, 0.5, 0.25, 0.0):
+    for factor in (0.75, 0.5, 0.25, 0.0) if np.any(F > 0) else ():
         sol = solve_lmi(samples, F * factor, opt.alphas[0], opt.c_outs[-1], _scale(n))
         say(f"LMI with Coulomb friction x {factor:g} (relaxed, for the witness): {sol.status}")
         if sol.P is not None:
             method["lmi"]["fallback"] = f"P of the LMI with the Coulomb bound x {factor:g}"
             return sol.P
     free = [LinearSample(s.t_s, s.A, s.B, s.K, np.full(n, np.inf)) for s in samples]
-    alt = solve_lmi(free, F, opt.alphas[0], opt.c_outs[0], _scale(n))
-    method["lmi"]["fallback"] = "P of the LMI without saturation: " + alt.status
-    if alt.P is None:
-        raise InputError(
-            "certify", dyn.controller, "no candidate P: even the unsaturated LMI is infeasible"
-        )
-    return alt.P
+    for alpha in (opt.alphas[-1], 0.1):
+        alt = solve_lmi(free, F, alpha, opt.c_outs[0], _scale(n))
+        say(f"LMI without saturation, alpha = {alpha:g}/s (relaxed, for the witness): {alt.status}")
+        if alt.P is not None:
+            method["lmi"]["fallback"] = f"P of the LMI without saturation (alpha = {alpha:g}/s)"
+            return alt.P
+    method["lmi"]["fallback"] = "none: the LMI is infeasible even without saturation"
+    return None
 
 
 def _best_run(levels: np.ndarray, vmax: np.ndarray) -> tuple[int, int] | None:
@@ -189,6 +190,25 @@ def certify(
     P = sol.P
     if P is None:  # the best V of a relaxed loop: the candidate the witness speaks against
         P = _fallback(samples, dyn, opt, method, say)
+    if P is None:
+        method["description"] = (
+            "no quadratic V: the LMI of the linearised loop is infeasible, even without "
+            "saturation, at the trajectory samples"
+        )
+        return CertificateResult(
+            controller,
+            "none",
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            method,
+            time.perf_counter() - t_start,
+        )
     c_ref = sol.c_out if sol.feasible else opt.c_outs[0]
     levels = c_ref * np.asarray(opt.level_factors)
     times = np.unique(np.concatenate([np.linspace(0, T, opt.scan_times), [s.t_s for s in samples]]))
@@ -198,10 +218,12 @@ def certify(
     method["sampled_levels"] = {"c": scan.levels.tolist(), "max_vdot": scan.max_vdot.tolist()}
     run = _best_run(scan.levels, scan.max_vdot)
     if run is None or run[0] == run[1]:
-        # the witness: the level in [1, c_ref] with the largest dV/dt (V <= 1 is the LMI's
-        # attracting set, where a disturbance may push V up)
+        # the witness: on the largest level in [1, c_ref] where dV/dt > 0 was sampled (there the
+        # sublevel set is not invariant); V <= 1 is the LMI's attracting set, where a
+        # disturbance may push V up. No such level: the largest sampled dV/dt.
         inside = (scan.levels >= 1 - 1e-12) & (scan.levels <= c_ref * (1 + 1e-12))
-        k = int(np.argmax(np.where(inside, scan.max_vdot, -np.inf)))
+        pos = np.flatnonzero(inside & (scan.max_vdot > 0))
+        k = int(pos[-1]) if len(pos) else int(np.argmax(np.where(inside, scan.max_vdot, -np.inf)))
         t_w, x_w, _ = refine_maximum(
             dyn, P, float(scan.levels[k]), float(scan.argmax_t_s[k]), scan.argmax_x[k], (0.0, T)
         )
