@@ -166,9 +166,11 @@ def prove_shell(
     t_pieces: int = 100,
     bands: int = 8,
     progress: Callable[[str], None] | None = None,
+    eta_required: float = 0.0,
 ) -> ProofResult:
-    """Prove dV/dt < 0 on c_in <= x^T P x <= c_out for t in ``t_range`` (P exactly as given),
-    one t piece after the other (so a spent budget still says up to which t it is proven)."""
+    """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
+    (P exactly as given), one t piece after the other (so a spent budget still says up to which
+    t it is proven)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -230,7 +232,7 @@ def prove_shell(
             gabs = np.maximum(np.abs(g.glo), np.abs(g.ghi))
             spread = np.nextafter(np.sum(gabs * rad, axis=1) * (1 + 1e-12), np.inf)
             ub = np.minimum(g.hi, np.nextafter(pm.hi + spread, np.inf))
-            ok = ub < 0
+            ok = (ub < 0) & (ub <= -eta_required)
             if np.any(ok):
                 eta = min(eta, float(np.min(-ub[ok])))
                 for k in range(bands):

@@ -42,6 +42,7 @@ class CertifyOptions:
     prove: bool = True
     proof_max_boxes: int = 200_000  #: work budget of the interval proof (boxes)
     proof_t_pieces: int = 1000  #: t pieces, proven one after the other
+    eta_fraction: float = 0.25  #: the proof requires dV/dt <= -this x the sampled eta
     grid: int = 2001  #: fine time grid for margins and the LMI's sample choice
 
 
@@ -263,6 +264,7 @@ def certify(
             opt.proof_max_boxes,
             t_pieces=opt.proof_t_pieces,
             progress=say,
+            eta_required=opt.eta_fraction * eta,
         )
         method["proof"] = {
             "method": "interval branch and bound (centred form, outward rounding) over t x shell",

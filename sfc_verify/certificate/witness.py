@@ -84,7 +84,7 @@ def explain(
         parts.append(f"Coulomb friction there: {abs(fc[j]):.4g} N m (no saturation).")
     law = "the SFC" if dyn.controller == "sfc-ff" else "PD"
     parts.append(
-        f"{law} asks u = {u[j]:+.4g} N m, "
+        f"{law[0].upper() + law[1:]} asks u = {u[j]:+.4g} N m, "
         + (
             f"the actuator delivers only {u_app[j]:+.4g} N m (saturated; cost {sat_cost[j]:+.4g} "
             "to dV/dt)"

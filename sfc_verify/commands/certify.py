@@ -12,6 +12,7 @@ from sfc_verify.commands.common import (
     arm_selection,
     progress_printer,
 )
+from sfc_verify.errors import InputError
 from sfc_verify.scenario.load import load_scenario
 
 HELP = (
@@ -61,6 +62,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="skip the interval proof (step 3): the status is then at best undecided",
     )
+    p.add_argument(
+        "--proof-boxes",
+        type=int,
+        default=None,
+        metavar="N",
+        help="work budget of the interval proof in boxes (default 200000, about 100 s for 2 "
+        "joints here; the paper's arm needs about 60000 per 0.01 s of trajectory)",
+    )
     p.set_defaults(func=run)
 
 
@@ -77,13 +86,16 @@ def _fmt(values: list[float] | None, unit: str) -> str:
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.certificate.stage import CertifyOptions, certify
 
+    if args.proof_boxes is not None and args.proof_boxes < 1:
+        raise InputError("--proof-boxes", "", f"must be >= 1, got {args.proof_boxes}")
     lock, tip = arm_selection(args)
     sc = load_scenario(args.scenario, lock, tip)
     warn.emit(sc.warnings)
+    budget = {} if args.proof_boxes is None else {"proof_max_boxes": args.proof_boxes}
     res = certify(
         sc,
         args.controller,
-        CertifyOptions(prove=not args.no_proof),
+        CertifyOptions(prove=not args.no_proof, **budget),
         progress=progress_printer("sfc-verify certify: "),
     )
     d = res.to_dict()
@@ -101,6 +113,14 @@ def run(args: argparse.Namespace) -> int:
         entry = res.entry_time_s
         print(
             f"  entry time <= {entry:.4g} s" if entry is not None and math.isfinite(entry) else ""
+        )
+    proof = d["method"].get("proof")
+    if proof is not None:
+        lo, hi = proof["proven_for_t_s"]
+        print(
+            f"  interval proof: {'closed' if proof['proven'] else 'open'}, dV/dt < 0 proven for "
+            f"t in [{lo:g}, {hi:g}] s, {proof['boxes']} boxes, {proof['seconds']:.1f} s"
+            + (f"; {proof['reason']}" if proof["reason"] else "")
         )
     if res.witness is not None:
         print(f"  witness: {res.witness.explanation}")

@@ -65,3 +65,8 @@ def test_help_explains_the_statuses(capsys):
     out = capsys.readouterr().out
     for word in ("proven", "none", "undecided", "witness", "sfc-verify/certificate/1"):
         assert word in out
+
+
+def test_bad_proof_budget_exits_2(capsys):
+    assert main(["certify", "--proof-boxes", "0"]) == 2
+    assert "--proof-boxes" in capsys.readouterr().err

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pytest
 from certificate_reference import vdot
 
 from sfc_verify.certificate.interval_ad import evaluate
@@ -80,3 +81,23 @@ def test_the_proof_budget_is_reported(half_friction_sampled):
         assert "budget" in proof["reason"]
         lo, hi = proof["proven_for_t_s"]
         assert lo == 0.0 and hi < 10.0
+
+
+@pytest.mark.slow
+def test_a_closed_proof_holds_at_independent_samples(half_friction, half_friction_sampled):
+    """On a short phase window the proof closes (about 30-60 s): dV/dt <= -eta there, and the
+    independent model agrees at random points of the shell and window."""
+    P = half_friction_sampled.P
+    c_in, c_out, window = 1.0, 4.0, (0.0, 0.001)
+    res = prove_shell(
+        half_friction, "sfc-ff", P, c_in, c_out, window, 200_000, t_pieces=1, eta_required=0.4
+    )
+    assert res.proven and res.eta_per_s is not None and res.eta_per_s >= 0.4
+    L = np.linalg.cholesky(P)
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        u = rng.standard_normal(4)
+        c = rng.uniform(c_in, c_out)
+        x = np.linalg.solve(L.T, u / np.linalg.norm(u)) * np.sqrt(c)
+        t = rng.uniform(*window)
+        assert vdot(P, t, x, 0.5) <= -res.eta_per_s
