@@ -270,6 +270,7 @@ def certify(
             "method": "interval branch and bound (centred form, outward rounding) over t x shell",
             "proven": pr.proven,
             "proven_for_t_s": [0.0, pr.proven_until_s],
+            "eta_required_per_s": opt.eta_fraction * eta,
             "boxes": pr.boxes,
             "seconds": round(pr.seconds, 3),
             "reason": pr.reason,

@@ -118,8 +118,9 @@ def run(args: argparse.Namespace) -> int:
     if proof is not None:
         lo, hi = proof["proven_for_t_s"]
         print(
-            f"  interval proof: {'closed' if proof['proven'] else 'open'}, dV/dt < 0 proven for "
-            f"t in [{lo:g}, {hi:g}] s, {proof['boxes']} boxes, {proof['seconds']:.1f} s"
+            f"  interval proof: {'closed' if proof['proven'] else 'open'}, dV/dt <= "
+            f"-{proof['eta_required_per_s']:.4g} proven on the shell for t in [{lo:g}, {hi:g}] s, "
+            f"{proof['boxes']} boxes, {proof['seconds']:.1f} s"
             + (f"; {proof['reason']}" if proof["reason"] else "")
         )
     if res.witness is not None:
