@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass
 
 from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.trigpoly import TrigPoly, max_degrees
 
 PI = math.pi
 
@@ -176,14 +176,17 @@ def book_entries(P: RobotPolys, name: str) -> tuple[list[TrigPoly], int]:
             for y in x:
                 yield from flat(y)
 
-    seen, out = set(), []
+    seen: dict[tuple, int] = {}
+    out: list[TrigPoly] = []
     for p in flat(arr):
         if p.is_zero():
             continue
         key = tuple(sorted((m, float(c.mid()), float(c.rad())) for m, c in p.terms.items()))
         neg = tuple(sorted((m, -float(c.mid()), float(c.rad())) for m, c in p.terms.items()))
-        if key in seen or neg in seen:
-            continue
-        seen.add(key)
-        out.append(p)
+        at = seen.get(key, seen.get(neg))
+        if at is None:
+            seen[key] = len(out)
+            out.append(p)
+        elif p.tail > out[at].tail:  # same stored terms: the larger tail bounds both entries
+            out[at] = TrigPoly(out[at].terms, p.tail, max_degrees(out[at].tdeg, p.tdeg))
     return out, mult(P.n)

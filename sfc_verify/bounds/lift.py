@@ -21,7 +21,8 @@ from functools import cached_property
 
 from flint import arb
 
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.frames import FrameRounding, carry_difference, round_frames
+from sfc_verify.bounds.trigpoly import TrigPoly, pruning
 from sfc_verify.robot.rnea import rnea
 from sfc_verify.robot.tree import KinematicTree
 
@@ -39,6 +40,34 @@ class RobotPolys:
     n: int
     M: Mat
     g: list[TrigPoly]
+    #: The polynomials of the URDF arm itself when these are those of its rounded frames
+    #: (:meth:`from_tree_rounded`), else None (these are the URDF arm's).
+    raw: RobotPolys | None = None
+    #: What was rounded (empty when nothing was).
+    rounding: FrameRounding = FrameRounding((), 0.0)
+
+    @classmethod
+    def from_tree_rounded(cls, tree: KinematicTree, prune_rel: float = 0.0) -> RobotPolys:
+        """The polynomials of ``tree`` with its near-exact frames rounded
+        (:func:`~sfc_verify.bounds.frames.round_frames`), each carrying the rigorous bound of its
+        difference to the URDF arm's polynomial in its tail, so that they describe the URDF arm;
+        ``raw`` keeps the URDF arm's own polynomials (for lambda_min{M}). Without a near-exact
+        frame, simply the URDF arm's polynomials. Both lifts are pruned at ``prune_rel``."""
+        rounded_tree, how = round_frames(tree)
+        with pruning(prune_rel):
+            raw = cls.from_tree(tree)
+            if not how:
+                return raw
+            rnd = cls.from_tree(rounded_tree)
+        n = raw.n
+        low = {
+            (i, j): carry_difference(rnd.M[i][j], raw.M[i][j])
+            for i in range(n)
+            for j in range(i + 1)
+        }
+        M = [[low[max(i, j), min(i, j)] for j in range(n)] for i in range(n)]
+        g = [carry_difference(rnd.g[i], raw.g[i]) for i in range(n)]
+        return cls(n=n, M=M, g=g, raw=raw, rounding=how)
 
     @classmethod
     def from_tree(cls, tree: KinematicTree) -> RobotPolys:

@@ -817,7 +817,34 @@ def _robot_constant(
     budget_s: float,
     make_work,
 ) -> dict[str, BoundResult]:
-    """Both variants of one robot constant (lambda{M}, k_M, k_C1, k_C2, k_g, g_max)."""
+    """Both variants of one robot constant (lambda{M}, k_M, k_C1, k_C2, k_g, g_max), on the
+    polynomials of the rounded frames when ``polys`` has them (their tails carry the difference
+    bound), except lambda_min{M}: on the URDF arm's own polynomials (``polys.raw``), since the
+    difference bound may exceed it (see :mod:`sfc_verify.bounds.frames`). The note says which."""
+    if polys.raw is None:
+        return _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
+    if name == "lambda_min_M":
+        out = _robot_constant_on(name, robot, polys.raw, methods, rel_tol, budget_s, make_work)
+        how = (
+            "the URDF arm's own polynomials (not those of its rounded frames: their difference "
+            "bound may exceed lambda_min)"
+        )
+    else:
+        out = _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
+        how = polys.rounding.describe()
+    return {v: _copy(r, how) for v, r in out.items()}
+
+
+def _robot_constant_on(
+    name: str,
+    robot,
+    polys: RobotPolys,
+    methods: list[str],
+    rel_tol: float,
+    budget_s: float,
+    make_work,
+) -> dict[str, BoundResult]:
+    """Both variants of one robot constant on the polynomials ``polys``."""
     n = polys.n
     t0 = time.perf_counter()
     dom = joint_domain(n)
@@ -990,10 +1017,11 @@ def _residual_constants(
 
 
 def _polys(robot) -> RobotPolys:
-    """The lifted M(q), g(q) of ``robot`` (pruned for n >= 3: :data:`PRUNE_REL`)."""
+    """The lifted M(q), g(q) of ``robot`` (pruned for n >= 3: :data:`PRUNE_REL`), with its
+    near-exact frames rounded and the difference bound carried in the tails
+    (:meth:`RobotPolys.from_tree_rounded`; ``raw`` then holds the URDF arm's own lift)."""
     if robot.n >= 3:
-        with pruning(PRUNE_REL):
-            return RobotPolys.from_tree(robot.tree)
+        return RobotPolys.from_tree_rounded(robot.tree, PRUNE_REL)
     return RobotPolys.from_tree(robot.tree)
 
 

@@ -74,6 +74,11 @@ def _merge_max(a: dict[int, int], b: dict[int, int]) -> dict[int, int]:
     return out
 
 
+def max_degrees(a: dict[int, int], b: dict[int, int]) -> dict[int, int]:
+    """Per-angle maximum of two degree maps (angle -> degree)."""
+    return _merge_max(a, b)
+
+
 def _merge_sum(a: dict[int, int], b: dict[int, int]) -> dict[int, int]:
     out = dict(a)
     for v, d in b.items():
