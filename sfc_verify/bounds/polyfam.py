@@ -39,6 +39,7 @@ import numpy as np
 import scipy.sparse as sps
 from flint import arb
 
+from sfc_verify.bounds import ckernel
 from sfc_verify.bounds.trigpoly import Mono, TrigPoly, down, up
 
 _EPS = float(np.finfo(float).eps)
@@ -47,6 +48,9 @@ _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
 #: absolute error allowed for the platform's cos / sin of |x| <= 8 (rad)
 _TRIG_ERR = 1e-15
+#: Families with fewer monomial-tree nodes keep the NumPy loops (a call's fixed cost is not worth
+#: it; the 2-DOF arm's families stay on the path of its committed report).
+COMPILED_MIN_NODES = 64
 
 
 def _dn(x: np.ndarray) -> np.ndarray:
@@ -255,6 +259,17 @@ class PolyFamily:
             self.const_err + self.abs_sum * (depth * (max_fac_err + 2 * _U)) * (1 + 2 * gamma)
         )
         self.nterms = int(len(mids))
+        #: the arrays of the compiled kernel (:mod:`sfc_verify.bounds.ckernel`), CSR order of C
+        self.tables = ckernel.Tables(
+            par,
+            fac,
+            self.C.indptr,
+            self.mono_node[self.C.indices],
+            self.C.data,
+            self.const_err,
+            self.point_err,
+            self.gamma,
+        )
 
     def _point_factor_err(self, a: int, b: int) -> float:
         """Error of one float factor at a point with |x| <= 8 (rad)."""
@@ -280,20 +295,38 @@ class PolyFamily:
             nhi[idx] = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
         return nlo, nhi
 
-    def monomials(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Enclosures (nmonos, N) of every monomial over the boxes [lo, hi] (shape (N, nvars)),
-        before the final (level + 1) u widening (see :meth:`eval`)."""
+    def _factors(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Ranges (nkeys, N) of every factor over the boxes [lo, hi] (shape (N, nvars))."""
         N = lo.shape[0]
         Flo = np.empty((len(self.keys), N))
         Fhi = np.empty((len(self.keys), N))
         for k, (_, a, b) in enumerate(self.keys):
             c = self.key_cols[k]
             Flo[k], Fhi[k] = self._factor_range(lo[:, c], hi[:, c], a, b)
-        nlo, nhi = self._nodes(Flo, Fhi, N)
+        return Flo, Fhi
+
+    def monomials(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Enclosures (nmonos, N) of every monomial over the boxes [lo, hi] (shape (N, nvars)),
+        before the final (level + 1) u widening (see :meth:`eval`)."""
+        Flo, Fhi = self._factors(lo, hi)
+        nlo, nhi = self._nodes(Flo, Fhi, lo.shape[0])
         return nlo[self.mono_node], nhi[self.mono_node]
 
-    def eval(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rigorous enclosures (npolys, N) of every polynomial over the boxes [lo, hi]."""
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`eval` and :meth:`eval_points` run the compiled kernel (else NumPy)."""
+        return self.nnodes >= COMPILED_MIN_NODES and ckernel.library() is not None
+
+    def eval(
+        self, lo: np.ndarray, hi: np.ndarray, compiled: bool | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Rigorous enclosures (npolys, N) of every polynomial over the boxes [lo, hi].
+        ``compiled``: force the C kernel (True) or NumPy (False); None: :attr:`compiled`. Both
+        give the same numbers (:mod:`sfc_verify.bounds.ckernel`)."""
+        lib = ckernel.library() if (self.compiled if compiled is None else compiled) else None
+        if lib is not None:
+            Flo, Fhi = self._factors(lo, hi)
+            return ckernel.interval(lib, self.tables, Flo, Fhi)
         ml, mh = self.monomials(lo, hi)
         mid = 0.5 * (ml + mh)
         rad = 0.5 * (mh - ml)
@@ -302,14 +335,34 @@ class PolyFamily:
         err = _upr((err * (1 + 2 * self.gamma) + 4 * _EPS * np.abs(val)) + self.const_err[:, None])
         return _dn(val - err), _upr(val + err)
 
-    def eval_points(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rigorous enclosures (npolys, N) of the polynomials at the points x (shape (N, nvars))."""
-        val = self.eval_float(x)
+    def eval_points(
+        self, x: np.ndarray, compiled: bool | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Rigorous enclosures (npolys, N) of the polynomials at the points x (shape (N, nvars));
+        ``compiled`` as for :meth:`eval`."""
+        lib = ckernel.library() if (self.compiled if compiled is None else compiled) else None
+        if lib is not None:
+            lo, hi = ckernel.points(lib, self.tables, self._point_factors(x), rigorous=True)
+            assert hi is not None
+            return lo, hi
+        val = self.eval_float(x, False)
         err = _upr(self.point_err[:, None] + 4 * _EPS * np.abs(val))
         return _dn(val - err), _upr(val + err)
 
-    def eval_float(self, x: np.ndarray) -> np.ndarray:
+    def eval_float(self, x: np.ndarray, compiled: bool | None = None) -> np.ndarray:
         """Midpoint polynomials at the points x, floating point (not rigorous by itself)."""
+        F = self._point_factors(x)
+        lib = ckernel.library() if (self.compiled if compiled is None else compiled) else None
+        if lib is not None:
+            return ckernel.points(lib, self.tables, F, rigorous=False)[0]
+        nodes = np.empty((self.nnodes, x.shape[0]))
+        nodes[0] = 1.0
+        for idx, par, fac in self.levels:
+            nodes[idx] = nodes[par] * F[fac]
+        return self.C @ nodes[self.mono_node]
+
+    def _point_factors(self, x: np.ndarray) -> np.ndarray:
+        """Float factor values (nkeys, N) at the points x (shape (N, nvars))."""
         N = x.shape[0]
         F = np.empty((len(self.keys), N))
         cs: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -322,8 +375,4 @@ class PolyFamily:
                 cs[c] = (np.cos(x[:, c]), np.sin(x[:, c]))
             cv, sv = cs[c]
             F[k] = cv**a * sv**b if b else cv**a
-        nodes = np.empty((self.nnodes, N))
-        nodes[0] = 1.0
-        for idx, par, fac in self.levels:
-            nodes[idx] = nodes[par] * F[fac]
-        return self.C @ nodes[self.mono_node]
+        return F

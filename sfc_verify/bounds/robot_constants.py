@@ -44,6 +44,7 @@ import numpy as np
 from flint import arb
 from threadpoolctl import threadpool_limits
 
+from sfc_verify.bounds import ckernel
 from sfc_verify.bounds import closed_form as _closed_form  # noqa: F401  (registers the method)
 from sfc_verify.bounds import interval_method as _interval  # noqa: F401
 from sfc_verify.bounds import sampled as _sampled
@@ -821,18 +822,23 @@ def _robot_constant(
     polynomials of the rounded frames when ``polys`` has them (their tails carry the difference
     bound), except lambda_min{M}: on the URDF arm's own polynomials (``polys.raw``), since the
     difference bound may exceed it (see :mod:`sfc_verify.bounds.frames`). The note says which."""
+    notes = []
     if polys.raw is None:
-        return _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
-    if name == "lambda_min_M":
+        out = _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
+    elif name == "lambda_min_M":
         out = _robot_constant_on(name, robot, polys.raw, methods, rel_tol, budget_s, make_work)
-        how = (
+        notes.append(
             "the URDF arm's own polynomials (not those of its rounded frames: their difference "
             "bound may exceed lambda_min)"
         )
     else:
         out = _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
-        how = polys.rounding.describe()
-    return {v: _copy(r, how) for v, r in out.items()}
+        notes.append(polys.rounding.describe())
+    if polys.n >= 3 and "interval" in methods and ckernel.evaluator_note():
+        notes.append(ckernel.evaluator_note() + ": the same enclosures, slower")
+    for note in notes:
+        out = {v: _copy(r, note) for v, r in out.items()}
+    return out
 
 
 def _robot_constant_on(
