@@ -1,11 +1,13 @@
 """Speed and tightness of the robot-constant bounds (issues 4 and 10).
 
-Run: ``PYTHONPATH=. python benchmarks/bench_bounds.py [--arms cicese_2dof,ur5_3dof,ur5_6dof,...]
-[--boxes N] [--rel-tol X] [--workers] [--json FILE]``
+Run: ``PYTHONPATH=. python benchmarks/bench_bounds.py [--arms cicese_2dof,ur5_3dof,ur5_6dof,
+xarm7,...] [--boxes N] [--rel-tol X] [--workers] [--json FILE]``
 
 1. Per-box cost of the evaluators on the same objective, as ratios measured in this process: Arb
    per box vs the vectorised NumPy intervals (issue 4), and the second-order eigenvalue bound per
-   box (issue 10) for each arm's lambda_max{M}.
+   box (issue 10) for each arm's lambda_max{M}, on the polynomials the product uses (near-exact
+   frames rounded, issue 22), with the NumPy and the compiled interval evaluator in the same run
+   (issue 22: :mod:`sfc_verify.bounds.ckernel`).
 2. Per arm: time, gap and method of every constant (work budget ``--boxes`` per search), and the
    growth of the total time with n relative to the 2-DOF arm measured here.
 3. ``--workers``: the same arm (the last one given) with 1 and with 2 Dask workers (one task per
@@ -28,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sfc_verify.bounds import robot_constants
+from sfc_verify.bounds import ckernel, robot_constants
 from sfc_verify.bounds.eig2 import EigenMaxObjective
 from sfc_verify.bounds.forms import tight_problem
 from sfc_verify.bounds.interval import PolyObjective, batch_upper
 from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.trigpoly import pruning
+from sfc_verify.bounds.polyfam import COMPILED_MIN_NODES
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.trajectory import paper_trajectory
@@ -89,19 +91,42 @@ def per_box(arms: list[str]) -> None:
     )
     for name in arms:
         r = load(name)
-        with pruning(1e-14):
-            Pn = RobotPolys.from_tree(r.tree)
+        Pn = _product_polys(r)
+        if Pn.raw is not None:
+            raw = sum(len(Pn.raw.M[i][j].terms) for i in range(r.n) for j in range(i + 1))
+            print(
+                f"  {name}: frames rounded ({Pn.rounding.describe()}): M {raw} -> "
+                f"{sum(len(Pn.M[i][j].terms) for i in range(r.n) for j in range(i + 1))} terms"
+            )
         e = EigenMaxObjective(Pn.M, {v: (-np.pi, np.pi) for v in range(r.n)})
         d = len(e.variables)
         c = rng.uniform(-3, 3, (2048, d))
-        t = time.perf_counter()
-        e.batch(c - 0.05, c + 0.05)
-        dt = (time.perf_counter() - t) / 2048
+        cost = {}
+        for ev in ("numpy", "compiled"):
+            os.environ[ckernel.ENV] = ev
+            e.fam.eval(c[:8] - 0.05, c[:8] + 0.05, compiled=ev == "compiled")  # (loads it once)
+            t = time.perf_counter()
+            e.fam.eval(c - 0.05, c + 0.05, compiled=ev == "compiled")
+            fam_box = (time.perf_counter() - t) / len(c)
+            t = time.perf_counter()
+            e.batch(c - 0.05, c + 0.05)
+            cost[ev] = (fam_box, (time.perf_counter() - t) / len(c))
+        os.environ.pop(ckernel.ENV)
+        (fn, bn), (fc, bc) = cost["numpy"], cost["compiled"]
         print(
-            f"  second-order eigenvalue bound, {name} lambda_max{{M}} ({d} dims, "
-            f"{e.fam.nterms} terms with derivatives): {dt * 1e6:.0f} us per box "
-            f"= {dt / np_box:.0f}x the CICESE interval box ({load_avg()})"
+            f"  {name} lambda_max{{M}} second-order eigenvalue bound ({d} dims, {e.fam.nterms} "
+            f"terms with derivatives, {e.fam.nnodes} tree nodes): interval evaluation "
+            f"{fn * 1e6:.0f} us/box NumPy, {fc * 1e6:.0f} us/box compiled ({fn / fc:.1f}x); "
+            f"whole bound {bn * 1e6:.0f} -> {bc * 1e6:.0f} us/box ({bn / bc:.1f}x"
+            + ("" if e.fam.compiled else f", NumPy in both: below {COMPILED_MIN_NODES} nodes")
+            + f"; "
+            f"{bc / np_box:.0f}x the CICESE interval box) ({load_avg()})"
         )
+
+
+def _product_polys(robot: RobotModel) -> RobotPolys:
+    """The polynomials the product searches (pruned for n >= 3, near-exact frames rounded)."""
+    return importlib.import_module("sfc_verify.bounds.robot_constants")._polys(robot)
 
 
 def table(name: str, rc) -> list[dict]:
