@@ -15,7 +15,7 @@ from robot_corpus import BY_ID
 from sfc_verify.bounds import ckernel
 from sfc_verify.bounds.eig2 import EigenMaxObjective
 from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.polyfam import PolyFamily
+from sfc_verify.bounds.polyfam import COMPILED_MIN_NODES, PolyFamily
 from sfc_verify.bounds.trigpoly import TrigPoly, cs_point, down, up
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
@@ -62,6 +62,9 @@ def _agree(fam: PolyFamily, a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarra
 
 def test_interval_enclosures_agree_box_by_box(family):
     name, fam, _, var = family
+    assert fam.compiled == (fam.nnodes >= COMPILED_MIN_NODES)  # the default path of the searches
+    if name in ("ur5_6dof", "panda", "xarm7"):
+        assert fam.compiled
     for width, N in ((1e-3, 37), (0.1, 64), (1.0, 29), (4.0, 8)):  # N not a multiple of 8 too
         lo, hi = _boxes(len(var), N, width)
         _agree(fam, fam.eval(lo, hi, compiled=False), fam.eval(lo, hi, compiled=True))
