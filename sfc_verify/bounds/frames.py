@@ -16,10 +16,12 @@ result is a rigorous, if wider, description of the URDF arm itself: every enclos
 tail (interval evaluation, eigenvalue bounds, SOS residuals) stays valid for the URDF's numbers,
 and derivatives carry the bound through Bernstein's inequality.
 
-The bound is a sum of |coefficients| (every |monomial| <= 1 on the torus), so it is loose (xArm7:
-||M_raw - M_rounded||_F <= 1.5e-4 rigorous, 9.3e-6 sampled). That is harmless for lambda_max{M},
-g_max and the tensor norms, but larger than xArm7's lambda_min{M} (1.34e-4): lambda_min{M} keeps
-the polynomials of the URDF arm (:attr:`~sfc_verify.bounds.lift.RobotPolys.raw`).
+The bound is a sum of |coefficients| (every basis function is at most 1 on the torus; the smaller
+of the monomial and the Fourier-basis sums, :func:`coefficient_bound`), so it is loose (xArm7:
+||M_raw - M_rounded||_F <= 6.35e-5 rigorous, 1.53e-4 with monomial sums alone, 9.3e-6 sampled).
+That is harmless for lambda_max{M}, g_max and the tensor norms, but about half of xArm7's
+lambda_min{M} (1.34e-4): lambda_min{M} keeps the polynomials of the URDF arm
+(:attr:`~sfc_verify.bounds.lift.RobotPolys.raw`).
 
 Rotations already exact to :data:`ROUND_MIN` (Panda's pi/2, the bundled UR5's 1.5707963267949)
 are left alone: the lift's pruning handles their 1e-16 entries, and the arm's polynomials stay
@@ -33,6 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from flint import arb
 
+from sfc_verify.bounds.polyfam import fourier_terms
 from sfc_verify.bounds.trigpoly import TrigPoly, max_degrees, pruning, up
 from sfc_verify.robot.tree import KinematicTree
 
@@ -99,14 +102,28 @@ def round_frames(tree: KinematicTree) -> tuple[KinematicTree, FrameRounding]:
     return replace(tree, placement_R=tuple(Rs)), FrameRounding(tuple(joints), worst)
 
 
+def coefficient_bound(p: TrigPoly) -> float:
+    """An upper bound of sup |p| over the torus (p's stored terms, tail excluded): the smaller of
+    its coefficient sums in the monomial basis c^a s^b and in the Fourier basis cos(j q), sin(j q)
+    (every basis function is at most 1 in absolute value; the Fourier coefficients are exact
+    dyadic combinations, :func:`~sfc_verify.bounds.polyfam.fourier_terms`). The Fourier sum is
+    the smaller one on rounding differences (xArm7's M: ||.||_F bound 1.53e-4 in monomials,
+    6.35e-5 in the Fourier basis), since the reduction s^2 = 1 - c^2 leaves large cancelling
+    monomial coefficients."""
+    mono = p.sup_abs_coefs(with_tail=False)
+    fourier = up(sum((abs(c) for c in fourier_terms(p).values()), arb(0)))
+    return min(mono, fourier)
+
+
 def carry_difference(rounded: TrigPoly, raw: TrigPoly) -> TrigPoly:
     """``rounded``'s stored terms with a tail that bounds sup |exact raw - stored rounded| over
-    the torus: sum |coefficients of (raw - rounded)| (exact ball arithmetic, no pruning) plus
-    raw's own tail; tdeg covers the degrees of both (the difference is a trigonometric polynomial
-    of at most those degrees, so :meth:`TrigPoly.diff` may apply Bernstein's inequality)."""
+    the torus: :func:`coefficient_bound` of raw - rounded (exact ball arithmetic, no pruning)
+    plus raw's own tail; tdeg covers the degrees of both (the difference is a trigonometric
+    polynomial of at most those degrees, so :meth:`TrigPoly.diff` may apply Bernstein's
+    inequality)."""
     with pruning(0.0):
         diff = raw - TrigPoly(rounded.terms)
-    gap = arb(diff.sup_abs_coefs(with_tail=False)) + arb(raw.tail)
+    gap = arb(coefficient_bound(diff)) + arb(raw.tail)
     tail = up(gap) if not gap.is_zero() else 0.0
     tdeg = max_degrees(diff.degrees(), raw.tdeg)
     return TrigPoly(rounded.terms, tail, tdeg if tail else None)

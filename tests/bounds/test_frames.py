@@ -92,6 +92,10 @@ def test_rounding_shrinks_the_lift(arm):
     assert count < raw
     if name == "xarm7":
         assert (raw, count) == (11345, 2315)
+        # the carried bound of ||M_raw - M_rounded||_F: Fourier-basis coefficient sums (6.35e-5;
+        # monomial sums alone: 1.53e-4; sampled: 9.3e-6)
+        fro = float(np.sqrt(sum(P.M[i][j].tail ** 2 for i in range(n) for j in range(n))))
+        assert 9.3e-6 < fro < 6.4e-5
 
 
 def _samples(robot: RobotModel, count: int, seed: int = 0) -> np.ndarray:
