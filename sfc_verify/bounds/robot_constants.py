@@ -74,7 +74,9 @@ from sfc_verify.trajectory import PaperTrajectory
 SCHEMA = "sfc-verify/bounds/1"
 #: Largest arm whose constants are certified: the polynomial lift of M(q) has up to 5^(n-1) terms
 #: per entry (the xArm7's 28 entries: 11 000 terms; with derivatives up to second order 227 000),
-#: and one box of the branch and bound costs about 6 ms at n = 7 on the 2-core machine.
+#: and one box of the branch and bound cost about 6 ms at n = 7 on the 2-core machine (NumPy, the
+#: URDF's frames); with near-exact frames rounded and the compiled evaluator about 0.3-0.5 ms
+#: (xArm7's lambda_max{M}: 100 000 boxes in 62 s; issue 22).
 MAX_DOF = 7
 #: Default work budget: boxes per branch-and-bound search (results do not depend on the clock).
 DEFAULT_MAX_BOXES = 100_000
