@@ -44,6 +44,7 @@ import numpy as np
 from flint import arb
 from threadpoolctl import threadpool_limits
 
+from sfc_verify.bounds import ckernel
 from sfc_verify.bounds import closed_form as _closed_form  # noqa: F401  (registers the method)
 from sfc_verify.bounds import interval_method as _interval  # noqa: F401
 from sfc_verify.bounds import sampled as _sampled
@@ -73,7 +74,9 @@ from sfc_verify.trajectory import PaperTrajectory
 SCHEMA = "sfc-verify/bounds/1"
 #: Largest arm whose constants are certified: the polynomial lift of M(q) has up to 5^(n-1) terms
 #: per entry (the xArm7's 28 entries: 11 000 terms; with derivatives up to second order 227 000),
-#: and one box of the branch and bound costs about 6 ms at n = 7 on the 2-core machine.
+#: and one box of the branch and bound cost about 6 ms at n = 7 on the 2-core machine (NumPy, the
+#: URDF's frames); with near-exact frames rounded and the compiled evaluator about 0.3-0.5 ms
+#: (xArm7's lambda_max{M}: 100 000 boxes in 62 s; issue 22).
 MAX_DOF = 7
 #: Default work budget: boxes per branch-and-bound search (results do not depend on the clock).
 DEFAULT_MAX_BOXES = 100_000
@@ -817,7 +820,39 @@ def _robot_constant(
     budget_s: float,
     make_work,
 ) -> dict[str, BoundResult]:
-    """Both variants of one robot constant (lambda{M}, k_M, k_C1, k_C2, k_g, g_max)."""
+    """Both variants of one robot constant (lambda{M}, k_M, k_C1, k_C2, k_g, g_max), on the
+    polynomials of the rounded frames when ``polys`` has them (their tails carry the difference
+    bound), except lambda_min{M}: on the URDF arm's own polynomials (``polys.raw``), since the
+    difference bound may exceed it (see :mod:`sfc_verify.bounds.frames`). The note says which."""
+    notes = []
+    if polys.raw is None:
+        out = _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
+    elif name == "lambda_min_M":
+        out = _robot_constant_on(name, robot, polys.raw, methods, rel_tol, budget_s, make_work)
+        notes.append(
+            "the URDF arm's own polynomials (not those of its rounded frames: their difference "
+            "bound may exceed lambda_min)"
+        )
+    else:
+        out = _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
+        notes.append(polys.rounding.describe())
+    if polys.n >= 3 and "interval" in methods and ckernel.evaluator_note():
+        notes.append(ckernel.evaluator_note() + ": the same enclosures, slower")
+    for note in notes:
+        out = {v: _copy(r, note) for v, r in out.items()}
+    return out
+
+
+def _robot_constant_on(
+    name: str,
+    robot,
+    polys: RobotPolys,
+    methods: list[str],
+    rel_tol: float,
+    budget_s: float,
+    make_work,
+) -> dict[str, BoundResult]:
+    """Both variants of one robot constant on the polynomials ``polys``."""
     n = polys.n
     t0 = time.perf_counter()
     dom = joint_domain(n)
@@ -990,10 +1025,11 @@ def _residual_constants(
 
 
 def _polys(robot) -> RobotPolys:
-    """The lifted M(q), g(q) of ``robot`` (pruned for n >= 3: :data:`PRUNE_REL`)."""
+    """The lifted M(q), g(q) of ``robot`` (pruned for n >= 3: :data:`PRUNE_REL`), with its
+    near-exact frames rounded and the difference bound carried in the tails
+    (:meth:`RobotPolys.from_tree_rounded`; ``raw`` then holds the URDF arm's own lift)."""
     if robot.n >= 3:
-        with pruning(PRUNE_REL):
-            return RobotPolys.from_tree(robot.tree)
+        return RobotPolys.from_tree_rounded(robot.tree, PRUNE_REL)
     return RobotPolys.from_tree(robot.tree)
 
 
