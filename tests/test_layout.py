@@ -226,8 +226,15 @@ def test_no_private_name_crosses_modules(module):
 
 def test_the_rules_cover_every_stage():
     stages = {_stage(m) for m in MODULES if "." in m}
-    top = {"errors", "warn", "jsonout", "resources", "outdir", "cli", "__main__", ""}
+    top = {"errors", "warn", "jsonout", "resources", "outdir", "cli", "__main__", "native", ""}
     assert stages - set(FORBIDDEN) - top - {"commands"} == set(), stages
+
+
+def test_the_native_toolchain_module_is_a_leaf():
+    """sfc_verify.native (compiler, cache primitives) serves the simulation and the bounds: it
+    imports no other module of the package, so either stage may use it."""
+    found = [m for m, _ in _imports(MODULES["sfc_verify.native"]) if m.startswith("sfc_verify")]
+    assert found == []
 
 
 def test_the_import_scanner_sees_imports():

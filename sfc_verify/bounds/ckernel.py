@@ -26,8 +26,8 @@ evaluators box by box on several arms.
 Why a data-driven kernel and not straight-line code per family: the monomial tables of a 7-DOF
 family have 10^4-10^5 nodes; unrolled C of that size takes gcc -O3 minutes per family, while the
 tree and coefficient arrays passed as data give the same memory-bound loop. The C source is fixed
-and compiled once per machine, cached like the simulation kernels
-(:mod:`sfc_verify.simulation.cache`: the code key is the SHA-256 of the source, the flags, the
+and compiled once per machine, cached like the simulation kernels (:mod:`sfc_verify.native`,
+as :mod:`sfc_verify.simulation.cache`: the code key is the SHA-256 of the source, the flags, the
 compiler's identity and the CPU; the binary's sha256 is checked on load; a corrupt entry is
 rebuilt with a warning).
 
@@ -49,18 +49,18 @@ from pathlib import Path
 
 import numpy as np
 
-from sfc_verify.simulation.cache import (
-    _lock,
-    _sha256_file,
+from sfc_verify.native import (
     atomic_write,
+    c_compiler,
     cache_root,
     compile_shared,
     compiler_identity,
     cpu_identity,
     digest,
+    file_lock,
+    sha256_file,
     warn,
 )
-from sfc_verify.simulation.compile import c_compiler
 
 #: Boxes per block of the C loops (the inner loops run over a block: vectorised by gcc).
 BLOCK = 8
@@ -200,11 +200,11 @@ def _build(root: Path, compiler: str) -> ctypes.CDLL:
     folder = root / "bounds-kernels"
     folder.mkdir(parents=True, exist_ok=True)
     so, meta_p = folder / f"{key}.so", folder / f"{key}.json"
-    with _lock(folder / f"{key}.lock"):
+    with file_lock(folder / f"{key}.lock"):
         if so.exists() or meta_p.exists():
             try:
                 meta = json.loads(meta_p.read_text())
-                if meta.get("so_sha256") == _sha256_file(so):
+                if meta.get("so_sha256") == sha256_file(so):
                     return _load(so)
                 problem = "binary does not match its recorded sha256"
             except (OSError, ValueError) as exc:
@@ -224,7 +224,7 @@ def _build(root: Path, compiler: str) -> ctypes.CDLL:
             os.replace(out, so)
             meta = {
                 "name": "sfcv_interval",
-                "so_sha256": _sha256_file(so),
+                "so_sha256": sha256_file(so),
                 "flags": FLAGS,
                 "compile_s": time.perf_counter() - t0,
                 "created": time.time(),

@@ -17,7 +17,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
-import shutil
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -28,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from sfc_verify.errors import InputError
+from sfc_verify.native import c_compiler
 from sfc_verify.simulation import control
 from sfc_verify.simulation.cache import GRAPH_LOCK, Cache, KernelInfo, digest
 from sfc_verify.simulation.integrators import lowrank_rk_step, rk_step
@@ -59,15 +59,6 @@ JIT_FLAGS = [
     "-fno-plt",
     "-std=gnu89",
 ]
-
-
-def c_compiler() -> str | None:
-    """Path of the system C compiler CasADi's "shell" JIT would use (None when absent)."""
-    for name in ("gcc", "cc", "clang"):
-        p = shutil.which(name)
-        if p:
-            return p
-    return None
 
 
 @dataclass(frozen=True)
