@@ -825,19 +825,19 @@ def _robot_constant(
     bound), except lambda_min{M}: on the URDF arm's own polynomials (``polys.raw``), since the
     difference bound may exceed it (see :mod:`sfc_verify.bounds.frames`). The note says which."""
     notes = []
-    if polys.raw is None:
-        out = _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
-    elif name == "lambda_min_M":
-        out = _robot_constant_on(name, robot, polys.raw, methods, rel_tol, budget_s, make_work)
+    use = polys
+    if polys.raw is not None and name == "lambda_min_M":
+        use = polys.raw
         notes.append(
             "the URDF arm's own polynomials (not those of its rounded frames: their difference "
             "bound may exceed lambda_min)"
         )
-    else:
-        out = _robot_constant_on(name, robot, polys, methods, rel_tol, budget_s, make_work)
+    elif polys.raw is not None:
         notes.append(polys.rounding.describe())
-    if polys.n >= 3 and "interval" in methods and ckernel.evaluator_note():
-        notes.append(ckernel.evaluator_note() + ": the same enclosures, slower")
+    out = _robot_constant_on(name, robot, use, methods, rel_tol, budget_s, make_work)
+    fallback = ckernel.evaluator_note()
+    if polys.n >= 3 and "interval" in methods and fallback:
+        notes.append(fallback + ": the same enclosures, slower")
     for note in notes:
         out = {v: _copy(r, note) for v, r in out.items()}
     return out

@@ -30,14 +30,14 @@ class CertificateResult:
 
     controller: str
     status: str
-    P: np.ndarray | None
-    c_in: float | None
-    c_out: float | None
-    eta_per_s: float | None  #: V' <= -eta on the shell (proven or sampled, see ``status``)
-    invariant_extents: np.ndarray | None
-    ultimate_extents: np.ndarray | None
-    entry_time_s: float | None  #: (c_out - c_in) / eta
-    witness: Witness | None
+    P: np.ndarray | None = None
+    c_in: float | None = None
+    c_out: float | None = None
+    eta_per_s: float | None = None  #: V' <= -eta on the shell (proven or sampled, see ``status``)
+    invariant_extents: np.ndarray | None = None
+    ultimate_extents: np.ndarray | None = None
+    entry_time_s: float | None = None  #: (c_out - c_in) / eta
+    witness: Witness | None = None
     method: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
 

@@ -197,18 +197,7 @@ def certify(
             "saturation, at the trajectory samples"
         )
         return CertificateResult(
-            controller,
-            "none",
-            None,
-            None,
-            None,
-            None,
-            None,
-            None,
-            None,
-            None,
-            method,
-            time.perf_counter() - t_start,
+            controller, "none", method=method, seconds=time.perf_counter() - t_start
         )
     c_ref = sol.c_out if sol.feasible else opt.c_outs[0]
     levels = c_ref * np.asarray(opt.level_factors)
@@ -232,18 +221,7 @@ def certify(
         say(f"witness: {wit.explanation}")
         method["description"] = "LMI candidate, sampled level sets: a point with dV/dt > 0"
         return CertificateResult(
-            controller,
-            "none",
-            P,
-            None,
-            None,
-            None,
-            None,
-            None,
-            None,
-            wit,
-            method,
-            time.perf_counter() - t_start,
+            controller, "none", P, witness=wit, method=method, seconds=time.perf_counter() - t_start
         )
     first = run[0] + 1 if run[1] - run[0] >= 2 else run[0]  # one level of margin when possible
     c_in, c_out = float(scan.levels[first]), float(scan.levels[run[1]])
@@ -286,13 +264,9 @@ def certify(
                 P,
                 c_in,
                 c_out,
-                None,
-                None,
-                None,
-                None,
-                wit,
-                method,
-                time.perf_counter() - t_start,
+                witness=wit,
+                method=method,
+                seconds=time.perf_counter() - t_start,
             )
         if pr.proven and pr.eta_per_s is not None:
             entry = sum((hi - lo) / e for lo, hi, e in pr.band_eta)
