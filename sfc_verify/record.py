@@ -203,7 +203,7 @@ class ArmInfo(JsonRecord):
     def from_summary(cls, summary: dict[str, Any], urdf: str) -> ArmInfo:
         """From :meth:`RobotModel.summary` (a key it adds or drops is a TypeError here, on
         purpose: the record's type must follow)."""
-        d = dict(summary, urdf=urdf)
+        d: dict[str, Any] = dict(summary, urdf=urdf)
         d["joints"] = [JointInfo(**j) for j in summary["joints"]]
         d["locked"] = [LockedJointInfo(**j) for j in summary["locked"]]
         d["warnings"] = [WarningInfo(**w) for w in summary["warnings"]]

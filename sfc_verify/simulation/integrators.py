@@ -70,8 +70,8 @@ def lowrank_rk_step(loop: LoopSymbols, hidden: int, x, t, P, h: float, method: s
     V, W = control.unpack_weights(x[2 * n :], n, hidden)
     xp = x[: 2 * n]
     ks: list[Any] = []
-    fV: list[tuple[Any, ...]] = []
-    fW: list[tuple[Any, ...]] = []
+    fV: list[tuple[Any, Any]] = []
+    fW: list[tuple[Any, Any]] = []
     tau1 = None
     nn_law = loop.nn_law
     if nn_law is None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import casadi as ca
 
@@ -70,9 +71,13 @@ def plant_terms(setup: Setup, q, dq, p, sgn: Callable, compact: bool = False):
         M = sd.mass_matrix(q, s)
         h = sd.inverse_dynamics(q, dq, ca.SX.zeros(n), s)
     else:
-        M = sum(s[b] * body.M(q) for b, body in enumerate(setup.bodies))
-        h = sum(
-            s[b] * (ca.mtimes(body.C(q, dq), dq) + body.g(q)) for b, body in enumerate(setup.bodies)
+        M = cast(ca.SX, sum(s[b] * body.M(q) for b, body in enumerate(setup.bodies)))
+        h = cast(
+            ca.SX,
+            sum(
+                s[b] * (ca.mtimes(body.C(q, dq), dq) + body.g(q))
+                for b, body in enumerate(setup.bodies)
+            ),
         )
     sg = sgn(dq)
     a, c = pb["coulomb_positive"], pb["coulomb_negative"]
