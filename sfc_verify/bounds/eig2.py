@@ -127,6 +127,17 @@ class EigenMaxObjective:
         out[..., self.J, self.I] = Xt
         return out
 
+    def enclosures(
+        self, lo: np.ndarray, hi: np.ndarray, mid: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Rigorous enclosures (lower, upper), each (E + d E + P E, N), of the upper-triangle
+        entries of A, then of dA/dp_k (k over the variables), then of d2A/dp_k dp_j (k <= j, the
+        order of ``hpairs``): at the midpoints ``mid`` (first pair) and over the boxes [lo, hi]
+        (second pair)."""
+        pl, ph = self.fam.eval_points(mid)
+        bl, bh = self.fam.eval(lo, hi)
+        return pl, ph, bl, bh
+
     def batch(self, lo: np.ndarray, hi: np.ndarray):
         """(upper bound over each box, column to split, rigorous value at the midpoint,
         midpoints)."""
@@ -136,8 +147,7 @@ class EigenMaxObjective:
         mid = 0.5 * (lo + hi)
         r = _up(np.maximum(hi - mid, mid - lo))  # (N, d)
         P = len(self.hpairs)
-        pl, ph = self.fam.eval_points(mid)
-        bl, bh = self.fam.eval(lo, hi)
+        pl, ph, bl, bh = self.enclosures(lo, hi, mid)
         ml, mh = pl[:E], ph[:E]
         Am_e = 0.5 * (ml + mh)
         R0 = _up(np.maximum(mh - Am_e, Am_e - ml))  # A(m) in Am_e +- R0

@@ -37,6 +37,7 @@ from flint import arb
 
 from sfc_verify.bounds.eig2 import EigenMaxObjective
 from sfc_verify.bounds.forms import PI, joint_domain, sphere
+from sfc_verify.bounds.gram_eig import GramEigenMaxObjective
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.polyfam import PolyFamily
 from sfc_verify.bounds.result import BoundResult, make_result
@@ -141,14 +142,51 @@ def problems(P: RobotPolys, name: str) -> list[tuple[Mat, dict[int, tuple[float,
     raise KeyError(name)
 
 
-#: Largest flattening searched, in terms of its n x n matrix F (before derivatives; the search's
-#: family has 1 + d + d (d + 1) / 2 times as many, d the number of angles). Measured here (2
-#: workers, 10^5 boxes): the bundled UR5 7 000-10 000 terms, 33-63 s per constant; UR10
-#: 19 000-22 000, 33-56 s (converged in 2 300-4 800 boxes). SO-100 (36 000-45 000 terms, no
-#: sign symmetry) was still at a gap of 0.47-0.51 of the square after 18 000-50 000 boxes and
-#: several minutes; Kinova (56 000-70 000) and Z1 are larger: the build stops at this size and the
-#: note says so.
+#: Largest flattening searched with its Gram matrix expanded, in terms of its n x n matrix F
+#: (before derivatives; the search's family has 1 + d + d (d + 1) / 2 times as many, d the number
+#: of angles). Measured here (2 workers, 10^5 boxes): the bundled UR5 7 000-10 000 terms, 33-63 s
+#: per constant; UR10 19 000-22 000, 33-56 s (converged in 2 300-4 800 boxes). Larger arms
+#: (example-robot-data's UR5 29 000-37 000 terms, SO-100 57 000-74 000, Kinova 109 000-160 000,
+#: the 7-joint arms more) are searched on the factor T instead (:func:`flattening_factor`,
+#: :class:`~sfc_verify.bounds.gram_eig.GramEigenMaxObjective`), whose family has only the
+#: tensor's own polynomials.
 FLATTENING_MAX_TERMS = 25_000
+
+#: The flattenings of k_C1 searched on the factor: by the output index k (T_(k), the one the
+#: expanded Gram uses) and by a velocity index i (T_(i), columns (j, k)); sampled on 7-joint arms
+#: T_(i) is 7-10 % closer to k_C1, on 6-joint arms the two are within 0.5 %.
+C1_MODES = ("k", "i")
+
+
+def flattening_factor(P: RobotPolys, name: str, mode: str = "k") -> Mat:
+    """The flattening T (K x m) of the tensor of ``name``: k_M (dM_ij/dq_k, rows k), k_C1
+    (c_ijk: rows k, or rows i with ``mode`` "i"), k_C2 (dc_ijk/dq_l, rows k). Columns: the other
+    indices; where two of them are a symmetric pair (i, j) (dM_ij, c_ijk and dc_ijk in i, j), the
+    pair i < j appears once with weight sqrt(2), so that T T' is the Gram of the full flattening
+    (:func:`flattening_gram`) and T x is ||T_(k) (x (x) y)|| for symmetric x (x) y. All-zero rows
+    and columns are left out."""
+    n = P.n
+    sq2 = arb(2).sqrt()
+    sym = [(i, j) for i in range(n) for j in range(i, n)]
+
+    def w(i: int, j: int, p: TrigPoly) -> TrigPoly:
+        return p * sq2 if i != j and _nonzero(p) else p
+
+    if name == "k_M":
+        rows = [[w(i, j, P.dM[k][i][j]) for i, j in sym] for k in range(n)]
+    elif name == "k_C1" and mode == "k":
+        rows = [[w(i, j, P.c[i][j][k]) for i, j in sym] for k in range(n)]
+    elif name == "k_C1" and mode == "i":
+        rows = [[P.c[i][j][k] for j in range(n) for k in range(n)] for i in range(n)]
+    elif name == "k_C2":
+        rows = [[w(i, j, P.dc[l][i][j][k]) for l in range(n) for i, j in sym] for k in range(n)]
+    else:
+        raise KeyError((name, mode))
+    rows = [r for r in rows if any(_nonzero(p) for p in r)]
+    if not rows:
+        return []
+    cols = [c for c in range(len(rows[0])) if any(_nonzero(r[c]) for r in rows)]
+    return [[r[c] for c in cols] for r in rows]
 
 
 def flattening_gram(P: RobotPolys, name: str, max_terms: int | None = None) -> Mat | None:
@@ -193,22 +231,43 @@ def flattening_gram(P: RobotPolys, name: str, max_terms: int | None = None) -> M
 
 def flattening_upper(
     P: RobotPolys, name: str, rel_tol: float, work: Work, max_terms: int = FLATTENING_MAX_TERMS
-) -> tuple[float, SearchResult] | None:
-    """Certified upper end of ``name`` (k_M, k_C1, k_C2) from its flattening: sqrt of the
-    certified sup lambda_max(F) (:func:`flattening_gram`), searched to the gap that gives
-    ``rel_tol`` on the square root. Valid for every n; an upper end only (the flattening's attained
-    values are not attained values of the constant). None when F is above ``max_terms`` terms."""
-    F = flattening_gram(P, name, max_terms)
-    if F is None:
-        return None
-    if not F:
-        return 0.0, SearchResult(lower=0.0, upper=0.0, witness=None, boxes=0, converged=True)
+) -> tuple[float, SearchResult, str]:
+    """Certified upper end of ``name`` (k_M, k_C1, k_C2) from a flattening: sqrt of the
+    certified sup lambda_max(T T'), searched to the gap that gives ``rel_tol`` on the square
+    root, and the words saying how. Up to ``max_terms`` terms the Gram (:func:`flattening_gram`)
+    is expanded and searched as an eigenvalue problem; beyond, the search runs on enclosures of
+    the factor (:func:`flattening_factor`, :class:`GramEigenMaxObjective`), for k_C1 on the
+    flattening in :data:`C1_MODES` whose sampled top value is smaller. Valid for every n; an upper
+    end only (the flattening's attained values are not attained values of the constant)."""
     tol = 1.0 - (1.0 - rel_tol) ** 2  # the gap of the square that gives rel_tol on its root
-    # (512 samples: the attained value only starts the search, it is not the constant's)
-    res, _ = search_sup(
-        F, joint_domain(P.n), tol, work, f"{name} (flattening)", basis="fourier", samples=512
+    label = f"{name} (flattening)"
+    F = flattening_gram(P, name, max_terms)
+    if F is not None:
+        if not F:
+            zero = SearchResult(lower=0.0, upper=0.0, witness=None, boxes=0, converged=True)
+            return 0.0, zero, "the tensor is zero"
+        # (512 samples: the attained value only starts the search, it is not the constant's)
+        res, _ = search_sup(F, joint_domain(P.n), tol, work, label, basis="fourier", samples=512)
+        how = "expanded Gram T_(k) T_(k)'"
+        return up(arb(max(res.upper, 0.0)).sqrt()), res, how
+    modes = C1_MODES if name == "k_C1" else ("k",)
+    best = None
+    for mode in modes:
+        T = flattening_factor(P, name, mode)
+        obj = GramEigenMaxObjective(T, joint_domain(P.n))
+        lower, wit = sample_lower(obj, count=512)
+        if best is None or lower < best[0]:
+            best = (lower, wit, obj, mode, len(T), len(T[0]))
+    assert best is not None  # modes is not empty
+    lower, wit, obj, mode, K, m = best
+    res = prove_max(obj, tol, work, lower=lower, witness=wit, label=label)
+    how = (
+        f"T_({mode}) ({K} x {m}) T_({mode})', searched on enclosures of the factor (its Gram "
+        f"has more than {max_terms} terms)"
     )
-    return up(arb(max(res.upper, 0.0)).sqrt()), res
+    if len(modes) > 1:
+        how += f"; T_({mode}) had the smaller sampled top value of T_(k), T_(i)"
+    return up(arb(max(res.upper, 0.0)).sqrt()), res, how
 
 
 def _flat(x):

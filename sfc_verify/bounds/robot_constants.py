@@ -50,7 +50,6 @@ from sfc_verify.bounds import interval_method as _interval  # noqa: F401
 from sfc_verify.bounds import sampled as _sampled
 from sfc_verify.bounds import sos as _sos  # noqa: F401
 from sfc_verify.bounds.eigen_method import (
-    FLATTENING_MAX_TERMS,
     SOS_ATTAIN_BOXES,
     flattening_upper,
     problems,
@@ -676,25 +675,22 @@ def _relaxed_tensor_norm(
     why = "the operator norm is <= the Frobenius norm"
     method = "sos" if fro < book.value and "SOS" in how else "interval"
     if work is not None and n > MAX_SPHERE_SEARCH_DOF:
-        got = flattening_upper(polys, name, rel_tol, work)
-        if got is None:
-            why += (
-                f"; the flattening T_(k) T_(k)' was not searched (its entries have more than "
-                f"{FLATTENING_MAX_TERMS} terms)"
-            )
-        elif got[0] < hi:
-            flat, res = got
+        flat, res, route = flattening_upper(polys, name, rel_tol, work)
+        if flat < hi:
             hi, method = flat, "interval"
             src = (
-                f"sqrt(sup_q lambda_max(T_(k) T_(k)')), the flattening of the tensor by its "
-                f"slice index k (Fourier-basis eigenvalue branch and bound, {res.boxes} boxes"
+                f"sqrt(sup_q lambda_max(T T')), T a flattening of the tensor ({route}; "
+                f"Fourier-basis eigenvalue branch and bound, {res.boxes} boxes"
                 + ("" if res.converged else f", budget of {work.max_boxes} boxes spent")
                 + ("; stopped by the wall-clock budget_s" if res.timed_out else "")
                 + f"; the Frobenius-norm bound: {fro:.6g})"
             )
-            why = "||T(w, x, y)|| <= ||T_(k)||_2 ||w|| ||x (x) y||"
+            why = (
+                "a multilinear form is at most the spectral norm of any flattening of it, "
+                "||T(w, x, y)|| <= ||T_(k)||_2 ||w|| ||x (x) y||"
+            )
         else:
-            why += f"; also searched: the flattening bound {got[0]:.6g} (not lower)"
+            why += f"; also searched: the flattening bound {flat:.6g} (not lower)"
     return make_result(
         "max",
         est,

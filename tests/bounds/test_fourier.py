@@ -90,9 +90,10 @@ def test_fourier_enclosures_contain_samples_and_are_narrower(ur5):
 
 
 def test_flattening_above_the_size_limit_is_not_built(ur5):
+    """The expanded Gram stops at the size limit (flattening_upper then searches the factor:
+    test_gram_eig.py)."""
     _, P = ur5
     assert flattening_gram(P, "k_M", max_terms=100) is None
-    assert flattening_upper(P, "k_M", 0.01, Work(max_boxes=10), max_terms=100) is None
 
 
 def test_unknown_basis_is_refused():
@@ -146,9 +147,8 @@ def test_flattening_upper_is_valid_and_close(ur5, name):
     16.7 %, 21.5 %); the Frobenius norm's coefficient-sum bound it replaces was 90-92 % above for
     k_C1, k_C2."""
     robot, P = ur5
-    got = flattening_upper(P, name, 0.03, Work(max_boxes=100_000))
-    assert got is not None  # (7 000-10 000 terms: below the size limit)
-    upper, res = got
+    upper, res, how = flattening_upper(P, name, 0.03, Work(max_boxes=100_000))
+    assert "expanded Gram" in how  # (7 000-10 000 terms: below the size limit)
     assert res.converged, res
     sampled = _sampled_tensor_norm(robot, name)
     assert upper >= sampled
