@@ -142,12 +142,13 @@ def problems(P: RobotPolys, name: str) -> list[tuple[Mat, dict[int, tuple[float,
     raise KeyError(name)
 
 
-#: Largest flattening searched with its Gram matrix expanded, in terms of its n x n matrix F
-#: (before derivatives; the search's family has 1 + d + d (d + 1) / 2 times as many, d the number
-#: of angles). Measured here (2 workers, 10^5 boxes): the bundled UR5 7 000-10 000 terms, 33-63 s
-#: per constant; UR10 19 000-22 000, 33-56 s (converged in 2 300-4 800 boxes). Larger arms
-#: (example-robot-data's UR5 29 000-37 000 terms, SO-100 57 000-74 000, Kinova 109 000-160 000,
-#: the 7-joint arms more) are searched on the factor T instead (:func:`flattening_factor`,
+#: Largest flattening searched with its Gram matrix expanded, in terms of its n x n matrix F (its
+#: upper triangle; before derivatives: the search's family has 1 + d + d (d + 1) / 2 times as many,
+#: d the number of angles). Measured here (2 workers, 10^5 boxes): the bundled UR5 7 000-10 000
+#: terms, 33-63 s per constant; UR10 19 000-22 000, 33-56 s (converged in 2 300-4 800 boxes);
+#: example-robot-data's UR5 15 000-19 000, 215-286 s (not converged: gap 14-26 %). Larger Grams
+#: (the whole of F: SO-100 57 000-74 000 terms, Kinova 109 000-160 000, the 7-joint arms far more)
+#: are searched on the factor T instead (:func:`flattening_factor`,
 #: :class:`~sfc_verify.bounds.gram_eig.GramEigenMaxObjective`), whose family has only the
 #: tensor's own polynomials.
 FLATTENING_MAX_TERMS = 25_000
