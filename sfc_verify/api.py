@@ -60,16 +60,22 @@ def verify(
     lock: Mapping[str, float] | None = None,
     tip: str | None = None,
     progress: Callable[[str], None] | None = None,
+    certify: bool = False,
 ) -> Verification:
     """``sfc-verify check``: the conditions (63), (78a), (78b), (80) with margins, the feasible
     gamma set, the what-if answers and the verdict; ``simulate`` overrides ``[analysis].simulate``
-    (the report's closed-loop simulation). ``result.record`` is the typed record,
+    (the report's closed-loop simulation); ``certify`` adds the report's certificate of the real
+    loop (``record.certificate``). ``result.record`` is the typed record,
     ``result.to_dict()`` its JSON (schema ``sfc-verify/report/1``)."""
     from sfc_verify.pipeline import verify as _verify
 
     sc = load(scenario, lock=lock, tip=tip)
     return _verify(
-        sc, allow_non_sectorial=allow_non_sectorial, simulate=simulate, progress=progress
+        sc,
+        allow_non_sectorial=allow_non_sectorial,
+        simulate=simulate,
+        progress=progress,
+        certify=certify,
     )
 
 

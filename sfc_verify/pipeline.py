@@ -3,7 +3,8 @@
 scenario (parsed once) -> SFC (guidelines, constants) -> robot constants (book, tight) -> conditions
 (63), (78a), (78b), (80) per variant -> feasible gamma set -> the baseline PD+FF's conditions
 (P63)-(P80) on the same constants -> robust failures -> what-if ->
-simulation (optional) -> Delta vs empirical k_omega -> record. Each stage is a function of typed
+simulation (optional) -> Delta vs empirical k_omega -> the certificate of the real loop (the
+report only, :func:`certificate`) -> record. Each stage is a function of typed
 inputs; the renderers (Markdown, LaTeX, JSON) read the record and compute nothing themselves.
 """
 
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import platform
+import shlex
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import replace
@@ -29,6 +31,8 @@ from sfc_verify.record import (
     SCHEMA,
     VARIANTS,
     ArmInfo,
+    CertificatePlant,
+    CertificateRecord,
     DeltaCondition,
     DeltaRow,
     FrictionRecord,
@@ -114,6 +118,7 @@ def verify(
     max_boxes: int | None = None,
     lock: Mapping[str, float] | None = None,
     tip: str | None = None,
+    certify: bool = False,
 ) -> Verification:
     """Run the pipeline on a scenario (a path, a bundled name, a loaded scenario; ``None``: the
     bundled default).
@@ -125,6 +130,8 @@ def verify(
         progress: optional callable(str) told about each stage (and about the bounds' searches).
         workers, scheduler, max_boxes: override ``[analysis].workers / scheduler / max_boxes``.
         lock, tip: select the arm over the scenario's ``[robot]`` (as ``--lock``/``--tip``).
+        certify: add the certificate of the real loop (the report's "What can be proven
+            instead", :func:`certificate`); False leaves it out of the record.
     """
     say = progress or (lambda _msg: None)
     sc = load_scenario(scenario, lock, tip)
@@ -152,11 +159,16 @@ def verify(
         from sfc_verify.simulation.run import run_scenario
 
         sim = run_scenario(sc)
+    arm = ArmInfo.from_summary(_displayed(sc.robot.summary()), display_path(sc.urdf))
+    cert = None
+    if certify:
+        say("certificate of the real loop")
+        cert = certificate(sc, arm, progress=lambda m: say(f"certify: {m}"))
     record = Record(
         schema=SCHEMA,
         generated_at=datetime.now(timezone.utc).isoformat(timespec="seconds"),
         scenario=scenario_info(sc),
-        arm=ArmInfo.from_summary(_displayed(sc.robot.summary()), display_path(sc.urdf)),
+        arm=arm,
         sfc=SFCRecord(guidelines.sectorial, guidelines, sfc_consts),
         constants=constants,
         condition_inputs=inputs,
@@ -187,8 +199,92 @@ def verify(
         simulation=sim,
         reproducibility=reproducibility(sc),
         landscape=landscape(sc.robot, constants),
+        certificate=cert,
     )
     return Verification(record, sc, sc.robot, sc.sfc, constants, sim)
+
+
+#: The controller the report certifies: SFC+FF, the paper's SFC without the NN (SFC+ANN's adaptive
+#: weights are a state of their own; :data:`sfc_verify.certificate.dynamics.CERTIFIED_CONTROLLERS`).
+REPORT_CERTIFY_CONTROLLER = "sfc-ff"
+#: The report runs ``certify`` on arms of at most this many joints: its LMI has 5n blocks per
+#: trajectory sample and its proof ~(1/r)^(2n) boxes per time piece. Measured on a loaded 2-core
+#: machine (December 2026): the 2-joint default 15 s (no proof needed); ur5_3dof's init scenario
+#: 199 s (20 s before the proof, 178 s for the proof's 200 000 boxes); a 6-joint arm's LMI alone
+#: over 10 min.
+REPORT_CERTIFY_MAX_DOF = 2
+#: The interval proof's work budget in the report (boxes; ``certify``'s default is 200 000, about
+#: 100 s for 2 joints): the report stays quick, the full run is one command away.
+REPORT_PROOF_BOXES = 20_000
+
+
+def certify_command(arm: ArmInfo, scenario_path: str, controller: str) -> str:
+    """The ``sfc-verify certify`` command line of the full run on this scenario and arm."""
+    if scenario_path.startswith("bundled:"):
+        scen = scenario_path.removeprefix("bundled:").removesuffix(".toml")
+    else:
+        scen = scenario_path if Path(scenario_path).is_file() else "FILE"
+    words = ["sfc-verify", "certify", "--scenario", scen]
+    for j in arm.locked:
+        if j.reason == "lock":
+            words += ["--lock", f"{j.name}={j.value!r}"]
+    if arm.tip is not None:
+        words += ["--tip", arm.tip]
+    return shlex.join(words + ["--controller", controller])
+
+
+def certificate_plant(sc: LoadedScenario) -> CertificatePlant:
+    """The [plant] the certificate is about (limits as ``inf`` without saturation)."""
+    p = sc.experiment.plant
+    limit = np.asarray(p.effort_limit, float) if p.saturation else np.full(sc.robot.n, np.inf)
+    return CertificatePlant(
+        saturation=bool(p.saturation),
+        effort_limit_N_m=limit.tolist(),
+        coulomb_positive_N_m=np.asarray(p.coulomb_positive, float).tolist(),
+        coulomb_negative_N_m=np.asarray(p.coulomb_negative, float).tolist(),
+        viscous_N_m_s_per_rad=np.asarray(p.viscous, float).tolist(),
+    )
+
+
+def certificate(
+    sc: LoadedScenario, arm: ArmInfo, progress: Callable[[str], None] | None = None
+) -> CertificateRecord:
+    """``sfc-verify certify`` of SFC+FF for the report, with the proof budget bounded to
+    :data:`REPORT_PROOF_BOXES`; on arms of more than :data:`REPORT_CERTIFY_MAX_DOF` joints not run
+    (the record says why and how to run it)."""
+    from sfc_verify.certificate.stage import CertifyOptions
+    from sfc_verify.certificate.stage import certify as run_certify
+
+    controller = REPORT_CERTIFY_CONTROLLER
+    command = certify_command(arm, display_path(sc.path), controller)
+    plant = certificate_plant(sc)
+    full_boxes = CertifyOptions().proof_max_boxes
+    if sc.robot.n > REPORT_CERTIFY_MAX_DOF:
+        note = (
+            f"not run: the report runs certify only on arms of up to {REPORT_CERTIFY_MAX_DOF} "
+            f"joints, and this arm has {sc.robot.n}. Its cost grows steeply with the number of "
+            "joints n (the LMI has 5n blocks per trajectory sample, the interval proof about "
+            "(1/r)^(2n) boxes per time piece): about 3 min for 3 joints, over 10 min for the LMI "
+            "alone on 6 joints (2-core machine, December 2026). Run it apart: "
+            f"{command}"
+        )
+        return CertificateRecord(controller, False, note, command, None, plant, None)
+    opts = CertifyOptions(proof_max_boxes=min(REPORT_PROOF_BOXES, full_boxes))
+    result = run_certify(sc, controller, opts, progress)
+    proof_ran = "proof" in result.method
+    note = (
+        f"run by the report (on arms of up to {REPORT_CERTIFY_MAX_DOF} joints) with certify's own "
+        "settings except the interval proof's work budget, "
+        f"{opts.proof_max_boxes} boxes instead of {full_boxes}"
+        + (
+            ""
+            if proof_ran
+            else " (no shell was left to prove, so the budget did not matter: the full run gives "
+            "the same result)"
+        )
+        + f". The full run: {command}"
+    )
+    return CertificateRecord(controller, True, note, command, opts.proof_max_boxes, plant, result)
 
 
 def loose_bounds(constants: RobotConstants, max_boxes: int) -> dict[str, LooseBound]:

@@ -15,10 +15,11 @@ from typing import Any
 
 from sfc_verify.bounds.result import BoundResult
 from sfc_verify.bounds.robot_constants import RobotConstants
+from sfc_verify.certificate.result import CertificateResult
 from sfc_verify.fuzzy.constants import SpecConstants
 from sfc_verify.fuzzy.guidelines import GuidelineReport
 from sfc_verify.fuzzy.spec import SFCSpec
-from sfc_verify.jsonout import JsonRecord
+from sfc_verify.jsonout import JsonRecord, omit_if_none
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation.run import SimulationResult
@@ -275,6 +276,33 @@ class Landscape(JsonRecord):
 
 
 @dataclass(frozen=True)
+class CertificatePlant(JsonRecord):
+    """The plant the certificate is about: the scenario's [plant], as ``simulate`` integrates it."""
+
+    saturation: bool  #: tau clipped to +-effort_limit
+    effort_limit_N_m: list[float]
+    coulomb_positive_N_m: list[float]  #: Coulomb torque for dq > 0
+    coulomb_negative_N_m: list[float]  #: magnitude of the Coulomb torque for dq < 0
+    viscous_N_m_s_per_rad: list[float]  #: the plant's F_v
+
+
+@dataclass(frozen=True)
+class CertificateRecord(JsonRecord):
+    """What ``sfc-verify certify`` found for the report's section "What can be proven instead":
+    run by the report with a bounded proof budget, or not run and why."""
+
+    controller: str  #: the controller certified ("sfc-ff")
+    ran: bool
+    #: how the report ran it (what differs from the full ``certify`` run), or why it did not
+    note: str
+    command: str  #: the full run on the command line
+    proof_max_boxes: int | None  #: the interval proof's budget in the report's run (boxes)
+    plant: CertificatePlant
+    #: the ``sfc-verify certify --json`` record (schema sfc-verify/certificate/1), None if not run
+    result: CertificateResult | None
+
+
+@dataclass(frozen=True)
 class Record(JsonRecord):
     """Everything one verification found, in the order of the JSON record."""
 
@@ -299,6 +327,8 @@ class Record(JsonRecord):
     simulation: SimulationResult | None
     reproducibility: Reproducibility
     landscape: Landscape
+    #: the section "What can be proven instead" (``report`` only; left out of ``check --json``)
+    certificate: CertificateRecord | None = omit_if_none(default=None)
 
     def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()

@@ -25,6 +25,9 @@ arm) and write into --out (default: ./reports):
                                          sfc-verify/report/1)
   figures/*.png                          lambda(M(q)) with certified bounds, SFC surfaces,
                                          simulation
+The section "What can be proven instead" runs `sfc-verify certify` (SFC+FF on the loop with
+saturation and Coulomb friction) with a bounded interval-proof budget, on arms of up to 2 joints
+(larger arms: the section says how to run it apart); --no-certify skips it.
 With --pdf the LaTeX is compiled with pdflatex (which must be installed). Exit codes: 0 report
 written (whatever the verdict: `sfc-verify check` exits with the verdict), 2 bad input, 3 the PDF
 could not be made (pdflatex missing or failing); after 2 or 3 nothing is written."""
@@ -54,6 +57,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "is true, as in the bundled scenario)",
     )
     p.add_argument(
+        "--no-certify",
+        action="store_true",
+        help="skip the search of the section 'What can be proven instead' (sfc-verify certify of "
+        "SFC+FF on the real loop; run by default on arms of up to 2 joints, with a bounded proof "
+        "budget)",
+    )
+    p.add_argument(
         "--allow-non-sectorial",
         action="store_true",
         help="analyse a fuzzy controller that breaks a design guideline (marked as not sectorial)",
@@ -79,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         max_boxes=args.max_boxes,
+        certify=not args.no_certify,
     )
     try:
         written = write_report(v, args.out, pdf=args.pdf)

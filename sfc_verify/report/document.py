@@ -6,7 +6,7 @@ record itself) cannot disagree."""
 from __future__ import annotations
 
 from sfc_verify.record import Record
-from sfc_verify.report import sections
+from sfc_verify.report import certificate, sections
 from sfc_verify.report.blocks import Document
 
 SUBTITLE = (
@@ -22,6 +22,7 @@ def build_document(rec: Record, figures: dict[str, str] | None = None) -> Docume
         subtitle=f"{SUBTITLE}; generated {rec.generated_at}",
         sections=[
             sections.verdict(rec),
+            certificate.what_can_be_proven(rec),
             sections.inputs(rec),
             sections.fuzzy_guidelines(rec, figures),
             sections.fuzzy_constants(rec),

@@ -14,6 +14,7 @@ from sfc_verify.record import (
     ResolvedTrajectory,
 )
 from sfc_verify.report.blocks import Box, Figure, Math, Para, Section, Table
+from sfc_verify.report.certificate import certificate_summary
 from sfc_verify.report.format import VOLATILE_KEYS, enclosure, num
 from sfc_verify.stability.conditions import Condition
 
@@ -97,6 +98,14 @@ def verdict(rec: Record) -> Section:
             strong=True,
         )
     )
+    if rec.certificate is not None:
+        s.blocks.append(
+            Para(
+                certificate_summary(rec.certificate)
+                + "; see section 'What can be proven instead'.",
+                strong=True,
+            )
+        )
     if not rec.sfc.sectorial:
         s.blocks.append(
             Para(

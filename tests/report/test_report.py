@@ -27,9 +27,9 @@ COMMITTED = REPO / "reports"
 
 @pytest.fixture(scope="module")
 def full(tmp_path_factory):
-    """The bundled scenario, with simulation, written as a report (what `sfc-verify --report`
-    does)."""
-    v = verify(None)
+    """The bundled scenario, with simulation and the certificate, written as a report (what
+    `sfc-verify --report` does)."""
+    v = verify(None, certify=True)
     out = tmp_path_factory.mktemp("report")
     write_report(v, out)
     return v, out
@@ -94,6 +94,39 @@ def test_markdown_latex_json_show_the_same_numbers(full):
         assert num(variants["tight"]["value"]) in md
         assert tex(num(variants["tight"]["value"])) in tx
     assert "FAILS" in md and "FAILS" in tx
+
+
+def _section(text: str, start: str, end: str) -> str:
+    return text.split(start)[1].split(end)[0]
+
+
+def test_what_can_be_proven_instead_beside_the_verdict(full):
+    """The default (the paper's own plant): certify finds no certificate for SFC+FF, and the
+    witness names joint 1, its saturation margin and its Coulomb friction (issue 23's target), in
+    the section right after the verdict and in the verdict itself, in Markdown and LaTeX; the JSON
+    carries the sfc-verify/certificate/1 record."""
+    v, out = full
+    c = v.record.certificate
+    assert c is not None and c.ran and c.result is not None and c.proof_max_boxes == 20_000
+    w = c.result.witness
+    assert c.result.status == "none" and w is not None and w.joint == 1 and w.vdot > 0
+    md = (out / f"{REPORT_STEM}.md").read_text()
+    tx = (out / f"{REPORT_STEM}.tex").read_text()
+    js = json.loads((out / f"{REPORT_STEM}.json").read_text())
+    assert re.findall(r"^## (.+)$", md, re.M)[:2] == ["Verdict", "What can be proven instead"]
+    sec_md = _section(md, "## What can be proven instead", "## Inputs")
+    sec_tx = _section(tx, r"\section{What can be proven instead}", r"\section{Inputs}")
+    verdict_md = _section(md, "## Verdict", "## What can be proven instead")
+    margin, coulomb = num(w.margin_N_m[0], 4), num(abs(w.coulomb_N_m[0]), 4)
+    line = f"at joint 1 (joint1), where the saturation margin is {margin} N m against {coulomb} N m"
+    assert line in sec_md and line in verdict_md and tex(line) in sec_tx
+    assert "NONE" in sec_md and "NONE" in sec_tx
+    assert "Floating point is not proof" in sec_md and "Floating point is not proof" in sec_tx
+    assert "sfc-verify certify --scenario paper_cicese --controller sfc-ff" in sec_md
+    cert = js["certificate"]
+    assert cert["result"]["schema"] == "sfc-verify/certificate/1"
+    assert cert["result"]["status"] == "none" and cert["result"]["witness"]["joint"] == 1
+    assert cert["plant"]["effort_limit_N_m"] == [150.0, 15.0] and cert["ran"] is True
 
 
 @pytest.mark.skipif(
@@ -205,11 +238,13 @@ def test_check_exit_codes(capsys):
 def test_report_alias(tmp_path, capsys):
     out = tmp_path / "r"
     assert (
-        main(["--report", "--out", str(out), "--no-simulate"]) == 0
+        main(["--report", "--out", str(out), "--no-simulate", "--no-certify"]) == 0
     )  # written; the verdict is in the files
     assert (out / f"{REPORT_STEM}.md").exists() and (out / f"{REPORT_STEM}.json").exists()
     rec = json.loads((out / f"{REPORT_STEM}.json").read_text())
     assert rec["simulation"] is None and rec["delta_condition"] is None
+    assert "certificate" not in rec
+    assert "Not run (--no-certify" in (out / f"{REPORT_STEM}.md").read_text()
 
 
 def test_a_scenario_that_passes_is_proven(tmp_path, capsys):
