@@ -47,7 +47,7 @@ def test_init_gains_prove_pd_ff_on_a_2dof_arm(tmp_path, capsys):
 
 
 def test_the_report_states_the_baseline_and_that_it_ignores_saturation(tmp_path, capsys):
-    assert main(["report", "--out", str(tmp_path / "r"), "--no-simulate"]) == 0
+    assert main(["report", "--out", str(tmp_path / "r"), "--no-simulate", "--no-certify"]) == 0
     md = (tmp_path / "r" / "sfc-verify-report.md").read_text()
     verdict = md.split("## Inputs")[0]
     assert "Baseline PD+FF" in verdict and "ignores torque saturation" in verdict

@@ -75,7 +75,11 @@ def test_check_simulate_and_report_run_on_a_2dof_arm(tmp_path, capsys):
     for m in sim["controllers"].values():
         assert all(np.isfinite(m["rms_deg"]["total"]))
     assert (
-        main(["report", "--scenario", str(out), "--out", str(tmp_path / "r"), "--no-simulate"]) == 0
+        main(
+            ["report", "--scenario", str(out), "--out", str(tmp_path / "r")]
+            + ["--no-simulate", "--no-certify"]
+        )
+        == 0
     )
     assert (tmp_path / "r" / "sfc-verify-report.md").is_file()
 

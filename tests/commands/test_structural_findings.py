@@ -75,7 +75,10 @@ def test_check_and_report_say_first_that_no_damping_rules_out_78b(tmp_path, caps
     assert lines[1].startswith("  STRUCTURAL FINDING: joint(s) 'joint1', 'joint2' have no viscous")
     assert "(78b) fails for every gamma" in lines[1] and "what-if" in lines[1]
     assert (
-        main(["report", "--scenario", str(path), "--out", str(tmp_path / "r"), "--no-simulate"])
+        main(
+            ["report", "--scenario", str(path), "--out", str(tmp_path / "r")]
+            + ["--no-simulate", "--no-certify"]
+        )
         == 0
     )
     capsys.readouterr()

@@ -61,7 +61,7 @@ def test_a_signal_at_each_stage_of_a_report(tmp_path, monkeypatch, verification,
     out = tmp_path / "rep"
     old = _previous_report(out)
     proc = subprocess.Popen(
-        cli_command("report", "--no-simulate", "--out", out),
+        cli_command("report", "--no-simulate", "--no-certify", "--out", out),
         cwd=tmp_path,
         env=cli_env(),
         stdout=subprocess.PIPE,
@@ -115,7 +115,7 @@ def test_two_reports_into_one_folder_at_once(tmp_path):
     _previous_report(out)
     procs = [
         subprocess.Popen(
-            cli_command("report", "--no-simulate", "--out", out),
+            cli_command("report", "--no-simulate", "--no-certify", "--out", out),
             cwd=tmp_path,
             env=cli_env(),
             stdout=subprocess.PIPE,
