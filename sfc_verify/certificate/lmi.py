@@ -47,55 +47,86 @@ class LmiSolution:
     status: str  #: the solver's status
 
 
-def solve_lmi(
-    samples: Sequence[LinearSample],
-    coulomb_N_m: np.ndarray,
-    alpha: float,
-    c_out: float,
-    scale: np.ndarray | None = None,
-) -> LmiSolution:
-    """Solve (L1)-(L2) over ``samples`` with the decay rate ``alpha`` (1/s) and the outer level
-    ``c_out`` (> 1); Clarabel through cvxpy. ``scale`` (2n, rad and rad/s): the LMI is solved in
-    x / scale (conditioning only; the result is P of x)."""
-    import cvxpy as cp
+def coulomb_active(coulomb_N_m: np.ndarray) -> tuple[int, ...]:
+    """The joints of positive Coulomb bound (N m): the disturbance channels of (L1)."""
+    return tuple(i for i in range(len(coulomb_N_m)) if coulomb_N_m[i] > 0)
 
-    n = samples[0].B.shape[0]
-    D = np.diag(np.ones(2 * n) if scale is None else np.asarray(scale, float))
-    Di = np.linalg.inv(D)
-    samples = [LinearSample(s.t_s, Di @ s.A @ D, s.B, s.K @ D, s.margin_N_m) for s in samples]
-    pos_scale2 = np.diag(D)[:n] ** 2
-    N = 2 * n
-    active = [i for i in range(n) if coulomb_N_m[i] > 0]
-    nw = len(active)
-    W = cp.Variable((N, N), symmetric=True)
-    rho = cp.Variable()
-    cons = [W >> 1e-9 * np.eye(N)]
-    cons += [W[i, i] * pos_scale2[i] <= rho for i in range(n)]
-    for s in samples:
+
+class LmiProblem:
+    """(L1)-(L2) over fixed samples, scale and Coulomb-active joints, built once.
+
+    The values that change between attempts are cvxpy Parameters, all entering affinely (DPP):
+    alpha (1/s), m_k,i^2 / c_out (N^2 m^2) per sample and saturating joint, 1 / F_c,i^2
+    (1/(N m)^2) per active joint. cvxpy canonicalises on the first solve and then only maps the
+    parameter values into the cached solver data. Those data are the ones of the problem with
+    the values as constants up to round-off (about 1e-16 relative: cvxpy sums the coefficients in
+    another order)."""
+
+    def __init__(
+        self,
+        samples: Sequence[LinearSample],
+        active: tuple[int, ...],
+        scale: np.ndarray | None = None,
+    ) -> None:
+        import cvxpy as cp
+
+        n = samples[0].B.shape[0]
+        self.n, self.active = n, active
+        self.D = np.diag(np.ones(2 * n) if scale is None else np.asarray(scale, float))
+        Di = np.linalg.inv(self.D)
+        scaled = [
+            LinearSample(s.t_s, Di @ s.A @ self.D, s.B, s.K @ self.D, s.margin_N_m) for s in samples
+        ]
+        #: per sample: the saturating joints and their margins (N m)
+        self.sat = [[i for i in range(n) if np.isfinite(s.margin_N_m[i])] for s in scaled]
+        self.margins = [
+            np.array([float(s.margin_N_m[i]) for i in sat])
+            for s, sat in zip(scaled, self.sat, strict=True)
+        ]
+        self.alpha = cp.Parameter(nonneg=True)
+        self.inv_f2 = cp.Parameter(len(active), nonneg=True) if active else None
+        self.bound = [cp.Parameter(len(sat), nonneg=True) if sat else None for sat in self.sat]
+        self.W = cp.Variable((2 * n, 2 * n), symmetric=True)
+        self.rho = cp.Variable()
+        cons = [self.W >> 1e-9 * np.eye(2 * n)]
+        pos_scale2 = np.diag(self.D)[:n] ** 2
+        cons += [self.W[i, i] * pos_scale2[i] <= self.rho for i in range(n)]
+        for s, sat, q in zip(scaled, self.sat, self.bound, strict=True):
+            cons += self._sample_constraints(s, Di, sat, q)
+        if active:
+            self.problem = cp.Problem(cp.Minimize(self.rho), cons)
+        else:  # no disturbance: (L1) is homogeneous; the largest ellipsoid (L2) allows instead
+            lam = cp.Variable()
+            cons.append(self.W >> lam * np.eye(2 * n))
+            self.problem = cp.Problem(cp.Maximize(lam), cons)
+
+    def _sample_constraints(
+        self, s: LinearSample, Di: np.ndarray, sat: list[int], q: object
+    ) -> list:
+        """(L1) and (L2) at one (scaled) sample; ``q``: its Parameter m_i^2 / c_out."""
+        import cvxpy as cp
+
+        n, N, W = self.n, 2 * self.n, self.W
+        cons: list = []
         E = Di @ np.vstack([np.zeros((n, n)), s.B])
-        sat = [i for i in range(n) if np.isfinite(s.margin_N_m[i])]
-        top = s.A @ W + W @ s.A.T + alpha * W
+        top = s.A @ W + W @ s.A.T + self.alpha * W
         row0: list = [top]
         blocks_diag: list = []
         if sat:
+            assert isinstance(q, cp.Parameter)
             S = cp.Variable(len(sat), nonneg=True)
             Y = cp.Variable((len(sat), N))
-            Es = E[:, sat]
-            row0.append(Es @ cp.diag(S) + Y.T)
+            row0.append(E[:, sat] @ cp.diag(S) + Y.T)
             blocks_diag.append(-2 * cp.diag(S))
             cons.append(S >= 1e-9)
             for j, i in enumerate(sat):
-                m = float(s.margin_N_m[i])
-                if m <= 0:
-                    return LmiSolution(False, alpha, c_out, None, np.inf, "no torque margin")
-                ki = s.K[i : i + 1, :]
-                g = ki @ W - Y[j : j + 1, :]
-                cons.append(cp.bmat([[np.array([[m * m / c_out]]), g], [g.T, W]]) >> 0)
-        if nw:  # per-joint S-procedure weights mu_i >= 0, sum mu_i = alpha
-            mu = cp.Variable(nw, nonneg=True)
-            cons.append(cp.sum(mu) == alpha)
-            row0.append(E[:, active])
-            blocks_diag.append(-cp.diag(cp.multiply(mu, 1.0 / coulomb_N_m[active] ** 2)))
+                g = s.K[i : i + 1, :] @ W - Y[j : j + 1, :]
+                cons.append(cp.bmat([[cp.reshape(q[j], (1, 1), order="F"), g], [g.T, W]]) >> 0)
+        if self.active:  # per-joint S-procedure weights mu_i >= 0, sum mu_i = alpha
+            mu = cp.Variable(len(self.active), nonneg=True)
+            cons.append(cp.sum(mu) == self.alpha)
+            row0.append(E[:, list(self.active)])
+            blocks_diag.append(-cp.diag(cp.multiply(mu, self.inv_f2)))
         sizes = [N] + [b.shape[0] for b in blocks_diag]
         rows = [row0]
         for k, b in enumerate(blocks_diag):
@@ -105,26 +136,76 @@ def solve_lmi(
             rows.append(row)
         L = cp.bmat(rows)
         cons.append(0.5 * (L + L.T) << 0)
-    if nw:
-        prob = cp.Problem(cp.Minimize(rho), cons)
-    else:  # no disturbance: (L1) is homogeneous; the largest ellipsoid (L2) allows instead
-        lam = cp.Variable()
-        cons.append(W >> lam * np.eye(N))
-        prob = cp.Problem(cp.Maximize(lam), cons)
-    import warnings
+        return cons
 
-    try:
-        with warnings.catch_warnings():  # "inaccurate" is reported in the status instead
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        return LmiSolution(False, alpha, c_out, None, np.inf, f"solver error: {exc}")
-    Wval = W.value
-    if prob.status not in ("optimal", "optimal_inaccurate") or Wval is None:
-        return LmiSolution(False, alpha, c_out, None, np.inf, str(prob.status))
-    Wv = D @ (0.5 * (Wval + Wval.T)) @ D
-    if np.min(np.linalg.eigvalsh(Wv)) <= 0:
-        return LmiSolution(False, alpha, c_out, None, np.inf, "W not positive definite")
-    P = np.linalg.inv(Wv)
-    rho_v = float(np.asarray(rho.value))
-    return LmiSolution(True, alpha, c_out, 0.5 * (P + P.T), rho_v, str(prob.status))
+    def solve(self, coulomb_N_m: np.ndarray, alpha: float, c_out: float) -> LmiSolution:
+        """Solve with the decay rate ``alpha`` (1/s), the outer level ``c_out`` (> 1) and the
+        Coulomb bound ``coulomb_N_m`` (N m, positive on exactly :attr:`active`)."""
+        if coulomb_active(coulomb_N_m) != self.active:
+            raise ValueError(
+                f"Coulomb-active joints {coulomb_active(coulomb_N_m)} != {self.active}"
+            )
+        if any(np.any(m <= 0) for m in self.margins):
+            return LmiSolution(False, alpha, c_out, None, np.inf, "no torque margin")
+        self.alpha.value = alpha
+        for q, m in zip(self.bound, self.margins, strict=True):
+            if q is not None:
+                q.value = m * m / c_out
+        if self.inv_f2 is not None:
+            self.inv_f2.value = 1.0 / coulomb_N_m[list(self.active)] ** 2
+        return self._solve(alpha, c_out)
+
+    def _solve(self, alpha: float, c_out: float) -> LmiSolution:
+        """Clarabel on the current parameter values; P of x (unscaled)."""
+        import warnings
+
+        import cvxpy as cp
+
+        prob = self.problem
+        try:
+            with warnings.catch_warnings():  # "inaccurate" is reported in the status instead
+                warnings.simplefilter("ignore", UserWarning)
+                # warm_start=False: a new Clarabel solver per solve, as for a new problem (no
+                # update of the previous solve's solver object)
+                prob.solve(solver=cp.CLARABEL, warm_start=False)
+        except cp.error.SolverError as exc:
+            return LmiSolution(False, alpha, c_out, None, np.inf, f"solver error: {exc}")
+        Wval = self.W.value
+        if prob.status not in ("optimal", "optimal_inaccurate") or Wval is None:
+            return LmiSolution(False, alpha, c_out, None, np.inf, str(prob.status))
+        Wv = self.D @ (0.5 * (Wval + Wval.T)) @ self.D
+        if np.min(np.linalg.eigvalsh(Wv)) <= 0:
+            return LmiSolution(False, alpha, c_out, None, np.inf, "W not positive definite")
+        P = np.linalg.inv(Wv)
+        rho_v = float(np.asarray(self.rho.value))
+        return LmiSolution(True, alpha, c_out, 0.5 * (P + P.T), rho_v, str(prob.status))
+
+
+class LmiSolver:
+    """:class:`LmiProblem` s of one sample set and scale, one per Coulomb-active joint set, each
+    built on first use and re-solved after."""
+
+    def __init__(self, samples: Sequence[LinearSample], scale: np.ndarray | None = None) -> None:
+        self.samples, self.scale = list(samples), scale
+        self._problems: dict[tuple[int, ...], LmiProblem] = {}
+
+    def solve(self, coulomb_N_m: np.ndarray, alpha: float, c_out: float) -> LmiSolution:
+        """As :func:`solve_lmi` on this solver's samples and scale."""
+        active = coulomb_active(coulomb_N_m)
+        if active not in self._problems:
+            self._problems[active] = LmiProblem(self.samples, active, self.scale)
+        return self._problems[active].solve(coulomb_N_m, alpha, c_out)
+
+
+def solve_lmi(
+    samples: Sequence[LinearSample],
+    coulomb_N_m: np.ndarray,
+    alpha: float,
+    c_out: float,
+    scale: np.ndarray | None = None,
+) -> LmiSolution:
+    """Solve (L1)-(L2) over ``samples`` with the decay rate ``alpha`` (1/s) and the outer level
+    ``c_out`` (> 1); Clarabel through cvxpy. ``scale`` (2n, rad and rad/s): the LMI is solved in
+    x / scale (conditioning only; the result is P of x). Builds the problem for this one solve:
+    use :class:`LmiSolver` to re-solve one sample set with other values."""
+    return LmiProblem(samples, coulomb_active(coulomb_N_m), scale).solve(coulomb_N_m, alpha, c_out)

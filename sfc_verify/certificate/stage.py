@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sfc_verify.certificate.dynamics import CERTIFIED_CONTROLLERS, ErrorDynamics
-from sfc_verify.certificate.lmi import LinearSample, LmiSolution, solve_lmi
+from sfc_verify.certificate.lmi import LinearSample, LmiSolution, LmiSolver
 from sfc_verify.certificate.result import CertificateResult, ellipsoid_extents
 from sfc_verify.certificate.sampled import refine_maximum, scan_levels
 from sfc_verify.certificate.witness import explain
@@ -85,16 +85,17 @@ def choose_samples(fine: list[LinearSample], uniform: int, worst: int) -> list[L
 
 
 def find_lmi(
-    samples: list[LinearSample], dyn: ErrorDynamics, opt: CertifyOptions, say: Progress
+    solver: LmiSolver, dyn: ErrorDynamics, opt: CertifyOptions, say: Progress
 ) -> tuple[LmiSolution, list[dict]]:
-    """The first feasible (c_out, alpha) of the grid, largest c_out first; the attempts."""
+    """The first feasible (c_out, alpha) of the grid, largest c_out first; the attempts (one
+    problem, built on the first and re-solved with the next values)."""
     tried = []
     F = dyn.coulomb_max_N_m()
     last: LmiSolution | None = None
     for c_out in opt.c_outs:
         for alpha in opt.alphas:
             t0 = time.perf_counter()
-            sol = solve_lmi(samples, F, alpha, c_out, _scale(dyn.n))
+            sol = solver.solve(F, alpha, c_out)
             tried.append(
                 {
                     "c_out": c_out,
@@ -112,25 +113,27 @@ def find_lmi(
 
 
 def _fallback(
-    samples: list[LinearSample],
+    solver: LmiSolver,
     dyn: ErrorDynamics,
     opt: CertifyOptions,
     method: dict,
     say: Progress,
 ) -> np.ndarray | None:
     """P of the LMI with the Coulomb bound scaled down (0.75, 0.5, 0.25, 0), else without
-    saturation: the best V of a relaxed loop, for the witness on the real one."""
+    saturation: the best V of a relaxed loop, for the witness on the real one. ``solver``: the
+    one of :func:`find_lmi`, re-solved while the Coulomb-active joints stay the same."""
     F = dyn.coulomb_max_N_m()
     n = dyn.n
     for factor in (0.75, 0.5, 0.25, 0.0) if np.any(F > 0) else ():
-        sol = solve_lmi(samples, F * factor, opt.alphas[0], opt.c_outs[-1], _scale(n))
+        sol = solver.solve(F * factor, opt.alphas[0], opt.c_outs[-1])
         say(f"LMI with Coulomb friction x {factor:g} (relaxed, for the witness): {sol.status}")
         if sol.P is not None:
             method["lmi"]["fallback"] = f"P of the LMI with the Coulomb bound x {factor:g}"
             return sol.P
-    free = [LinearSample(s.t_s, s.A, s.B, s.K, np.full(n, np.inf)) for s in samples]
+    free = [LinearSample(s.t_s, s.A, s.B, s.K, np.full(n, np.inf)) for s in solver.samples]
+    free_solver = LmiSolver(free, _scale(n))
     for alpha in (opt.alphas[-1], 0.1):
-        alt = solve_lmi(free, F, alpha, opt.c_outs[0], _scale(n))
+        alt = free_solver.solve(F, alpha, opt.c_outs[0])
         say(f"LMI without saturation, alpha = {alpha:g}/s (relaxed, for the witness): {alt.status}")
         if alt.P is not None:
             method["lmi"]["fallback"] = f"P of the LMI without saturation (alpha = {alpha:g}/s)"
@@ -182,7 +185,8 @@ def certify(
     names = tuple(j.name for j in scenario.robot.joints)
     fine = linear_samples(dyn, np.linspace(0.0, T, opt.grid))
     samples = choose_samples(fine, opt.lmi_uniform, opt.lmi_worst)
-    sol, tried = find_lmi(samples, dyn, opt, say)
+    solver = LmiSolver(samples, _scale(dyn.n))
+    sol, tried = find_lmi(solver, dyn, opt, say)
     method: dict = {
         "lyapunov": "V = x^T P x, x = (q~ rad, dq~ rad/s)",
         "time_domain_s": [0.0, T],
@@ -190,7 +194,7 @@ def certify(
     }
     P = sol.P
     if P is None:  # the best V of a relaxed loop: the candidate the witness speaks against
-        P = _fallback(samples, dyn, opt, method, say)
+        P = _fallback(solver, dyn, opt, method, say)
     if P is None:
         method["description"] = (
             "no quadratic V: the LMI of the linearised loop is infeasible, even without "
