@@ -20,8 +20,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import cvxpy as cp
 
 
 @dataclass(frozen=True)
@@ -83,9 +87,10 @@ class LmiProblem:
             np.array([float(s.margin_N_m[i]) for i in sat])
             for s, sat in zip(scaled, self.sat, strict=True)
         ]
-        self.alpha = cp.Parameter(nonneg=True)
-        self.inv_f2 = cp.Parameter(len(active), nonneg=True) if active else None
-        self.bound = [cp.Parameter(len(sat), nonneg=True) if sat else None for sat in self.sat]
+        # no sign attributes: the values are not restricted beyond what the old constants were
+        self.alpha = cp.Parameter()
+        self.inv_f2 = cp.Parameter(len(active)) if active else None
+        self.bound = [cp.Parameter(len(sat)) if sat else None for sat in self.sat]
         self.W = cp.Variable((2 * n, 2 * n), symmetric=True)
         self.rho = cp.Variable()
         cons = [self.W >> 1e-9 * np.eye(2 * n)]
@@ -101,7 +106,7 @@ class LmiProblem:
             self.problem = cp.Problem(cp.Maximize(lam), cons)
 
     def _sample_constraints(
-        self, s: LinearSample, Di: np.ndarray, sat: list[int], q: object
+        self, s: LinearSample, Di: np.ndarray, sat: list[int], q: cp.Parameter | None
     ) -> list:
         """(L1) and (L2) at one (scaled) sample; ``q``: its Parameter m_i^2 / c_out."""
         import cvxpy as cp
@@ -113,7 +118,7 @@ class LmiProblem:
         row0: list = [top]
         blocks_diag: list = []
         if sat:
-            assert isinstance(q, cp.Parameter)
+            assert q is not None
             S = cp.Variable(len(sat), nonneg=True)
             Y = cp.Variable((len(sat), N))
             row0.append(E[:, sat] @ cp.diag(S) + Y.T)
