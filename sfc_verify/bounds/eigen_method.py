@@ -158,6 +158,25 @@ FLATTENING_MAX_TERMS = 25_000
 #: T_(i) is 7-10 % closer to k_C1, on 6-joint arms the two are within 0.5 %.
 C1_MODES = ("k", "i")
 
+#: Largest factored search, in terms of its family (:func:`factor_family_size`, the monomial
+#: terms of T times 1 + d + d (d + 1) / 2; the Fourier families measured 0.7 times that).
+#: Measured here (serial, machine shared): Kinova's k_C2 (estimate 328 000) 4.5 ms per box,
+#: 20 000 boxes in 90 s; xArm7's k_C1 (582 000) 2.5 ms per box and k_C2 (2 820 000) 36 ms per
+#: box, both still at a gap of 0.95 of the square after 20 000 boxes (50 s, 713 s): in 6 angles
+#: the default budget does not get below the Frobenius bound, so those are not searched.
+FACTOR_MAX_TERMS = 400_000
+
+
+def factor_family_size(T: Mat) -> int:
+    """The size of the factored search's family of T (its values, gradients and Hessians in d
+    angles), estimated as T's monomial terms times 1 + d + d (d + 1) / 2."""
+    used: set[int] = set()
+    for row in T:
+        for p in row:
+            used |= p.variables()
+    d = len(used)
+    return sum(len(p.terms) for row in T for p in row) * (1 + d + d * (d + 1) // 2)
+
 
 def flattening_factor(P: RobotPolys, name: str, mode: str = "k") -> Mat:
     """The flattening T (K x m) of the tensor of ``name``: k_M (dM_ij/dq_k, rows k), k_C1
@@ -231,15 +250,22 @@ def flattening_gram(P: RobotPolys, name: str, max_terms: int | None = None) -> M
 
 
 def flattening_upper(
-    P: RobotPolys, name: str, rel_tol: float, work: Work, max_terms: int = FLATTENING_MAX_TERMS
-) -> tuple[float, SearchResult, str]:
+    P: RobotPolys,
+    name: str,
+    rel_tol: float,
+    work: Work,
+    max_terms: int = FLATTENING_MAX_TERMS,
+    factor_max_terms: int = FACTOR_MAX_TERMS,
+) -> tuple[float, SearchResult, str] | tuple[None, str]:
     """Certified upper end of ``name`` (k_M, k_C1, k_C2) from a flattening: sqrt of the
     certified sup lambda_max(T T'), searched to the gap that gives ``rel_tol`` on the square
     root, and the words saying how. Up to ``max_terms`` terms the Gram (:func:`flattening_gram`)
     is expanded and searched as an eigenvalue problem; beyond, the search runs on enclosures of
     the factor (:func:`flattening_factor`, :class:`GramEigenMaxObjective`), for k_C1 on the
-    flattening in :data:`C1_MODES` whose sampled top value is smaller. Valid for every n; an upper
-    end only (the flattening's attained values are not attained values of the constant)."""
+    flattening in :data:`C1_MODES` whose sampled top value is smaller, unless the factor's family
+    would exceed ``factor_max_terms`` (:func:`factor_family_size`): then (None, why). Valid for
+    every n; an upper end only (the flattening's attained values are not attained values of the
+    constant)."""
     tol = 1.0 - (1.0 - rel_tol) ** 2  # the gap of the square that gives rel_tol on its root
     label = f"{name} (flattening)"
     F = flattening_gram(P, name, max_terms)
@@ -253,20 +279,29 @@ def flattening_upper(
         return up(arb(max(res.upper, 0.0)).sqrt()), res, how
     modes = C1_MODES if name == "k_C1" else ("k",)
     best = None
+    sizes = []
     for mode in modes:
         T = flattening_factor(P, name, mode)
+        size = factor_family_size(T)
+        sizes.append(f"T_({mode}): {size}")
+        if size > factor_max_terms:
+            continue
         obj = GramEigenMaxObjective(T, joint_domain(P.n))
         lower, wit = sample_lower(obj, count=512)
         if best is None or lower < best[0]:
             best = (lower, wit, obj, mode, len(T), len(T[0]))
-    assert best is not None  # modes is not empty
+    if best is None:
+        return None, (
+            f"not searched: its Gram has more than {max_terms} terms, and the factor's family "
+            f"would have about {', '.join(sizes)} terms (above {factor_max_terms})"
+        )
     lower, wit, obj, mode, K, m = best
     res = prove_max(obj, tol, work, lower=lower, witness=wit, label=label)
     how = (
         f"T_({mode}) ({K} x {m}) T_({mode})', searched on enclosures of the factor (its Gram "
         f"has more than {max_terms} terms)"
     )
-    if len(modes) > 1:
+    if len(modes) > 1 and len(sizes) == len(modes):
         how += f"; T_({mode}) had the smaller sampled top value of T_(k), T_(i)"
     return up(arb(max(res.upper, 0.0)).sqrt()), res, how
 

@@ -675,8 +675,11 @@ def _relaxed_tensor_norm(
     why = "the operator norm is <= the Frobenius norm"
     method = "sos" if fro < book.value and "SOS" in how else "interval"
     if work is not None and n > MAX_SPHERE_SEARCH_DOF:
-        flat, res, route = flattening_upper(polys, name, rel_tol, work)
-        if flat < hi:
+        got = flattening_upper(polys, name, rel_tol, work)
+        if got[0] is None:
+            why += f"; the flattening bound was {got[1]}"
+        elif got[0] < hi:
+            flat, res, route = got
             hi, method = flat, "interval"
             src = (
                 f"sqrt(sup_q lambda_max(T T')), T a flattening of the tensor ({route}; "
@@ -690,7 +693,7 @@ def _relaxed_tensor_norm(
                 "||T(w, x, y)|| <= ||T_(k)||_2 ||w|| ||x (x) y||"
             )
         else:
-            why += f"; also searched: the flattening bound {flat:.6g} (not lower)"
+            why += f"; also searched: the flattening bound {got[0]:.6g} (not lower)"
     return make_result(
         "max",
         est,

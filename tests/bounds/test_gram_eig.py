@@ -12,6 +12,7 @@ import pytest
 
 from sfc_verify.bounds.eig2 import EigenMaxObjective
 from sfc_verify.bounds.eigen_method import (
+    factor_family_size,
     flattening_factor,
     flattening_gram,
     flattening_upper,
@@ -94,6 +95,7 @@ def test_factor_enclosures_contain_the_expanded_values(ur5):
             assert np.max(bh[: fact.E] - bl[: fact.E]) < 0.05 * np.max(np.abs(ph[: fact.E]))
 
 
+@pytest.mark.slow
 def test_factored_search_matches_the_expanded_one(ur5):
     """The certified supremum of lambda_max(T T') on the 6-DOF UR5 by both routes: both above
     every sampled value, their enclosures overlap, and the factored one is within 10 % of the
@@ -141,3 +143,15 @@ def test_factor_has_no_zero_rows_or_columns(ur5, name):
     T = flattening_factor(P, name)
     assert T and all(any(not p.is_zero() for p in row) for row in T)
     assert all(any(not row[j].is_zero() for row in T) for j in range(len(T[0])))
+
+
+def test_a_factor_above_its_size_limit_is_not_searched(ur5):
+    """Beyond both limits nothing is searched, and the answer says why with the sizes."""
+    _, P = ur5
+    got = flattening_upper(P, "k_C1", 0.05, Work(max_boxes=100), max_terms=100, factor_max_terms=10)
+    assert got[0] is None
+    assert "not searched" in got[1] and "T_(k): " in got[1] and "T_(i): " in got[1], got[1]
+    T = flattening_factor(P, "k_C1")
+    terms = sum(len(p.terms) for row in T for p in row)
+    d = len(GramEigenMaxObjective(T, joint_domain(P.n)).variables)
+    assert factor_family_size(T) == terms * (1 + d + d * (d + 1) // 2)
