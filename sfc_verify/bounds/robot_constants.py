@@ -684,7 +684,11 @@ def _relaxed_tensor_norm(
             src = (
                 f"sqrt(sup_q lambda_max(T T')), T a flattening of the tensor ({route}; "
                 f"Fourier-basis eigenvalue branch and bound, {res.boxes} boxes"
-                + ("" if res.converged else f", budget of {work.max_boxes} boxes spent")
+                + (
+                    f", budget of {work.max_boxes} boxes spent"
+                    if not res.converged and res.boxes >= work.max_boxes
+                    else ""
+                )
                 + ("; stopped by the wall-clock budget_s" if res.timed_out else "")
                 + f"; the Frobenius-norm bound: {fro:.6g})"
             )
