@@ -93,6 +93,23 @@ class EigenMaxObjective:
         self.n = n
         self.pairs = [(i, j) for i in range(n) for j in range(i, n)]
         entries = [A[i][j] for i, j in self.pairs]
+        self._taylor_family(entries, domain, order, basis)
+        self.E = len(entries)
+        self.I = np.array([i for i, _ in self.pairs])
+        self.J = np.array([j for _, j in self.pairs])
+        self.stats = {"tracked": 0, "first_order": 0}
+
+    def _taylor_family(
+        self,
+        entries: list[TrigPoly],
+        domain: dict[int, tuple[float, float]],
+        order: int,
+        basis: str,
+    ) -> None:
+        """Set ``variables`` (the domain's angles the entries use), ``domain``, ``order``,
+        ``hpairs`` and ``fam``: one family (shared monomial table) of the entries, then their
+        gradients, then (order 2, the second-order Taylor model) their Hessians d2/dp_k dp_j,
+        k <= j."""
         used: set[int] = set()
         for p in entries:
             used |= p.variables()
@@ -104,18 +121,13 @@ class EigenMaxObjective:
         self.hpairs = [(k, j) for k in range(d) for j in range(k, d)]
         fam = [p.absorb_residues() for p in entries]
         fam += [q.absorb_residues() for row in dpolys for q in row]
-        if self.order >= 2:  # second-order Taylor model: d2A/dp_k dp_j (k <= j)
+        if self.order >= 2:
             fam += [
                 dpolys[k][e].diff(self.variables[j]).absorb_residues()
                 for k, j in self.hpairs
                 for e in range(len(entries))
             ]
-        #: one family (shared monomial table): values, then gradients, then Hessians
         self.fam = PolyFamily(fam, self.variables, basis)
-        self.E = len(entries)
-        self.I = np.array([i for i, _ in self.pairs])
-        self.J = np.array([j for _, j in self.pairs])
-        self.stats = {"tracked": 0, "first_order": 0}
 
     def _sym(self, X: np.ndarray) -> np.ndarray:
         """(..., E, N) entry values -> (N, ..., n, n) symmetric matrices."""

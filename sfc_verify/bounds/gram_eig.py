@@ -23,7 +23,6 @@ from __future__ import annotations
 import numpy as np
 
 from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.polyfam import PolyFamily
 from sfc_verify.bounds.trigpoly import TrigPoly
 
 _EPS = float(np.finfo(float).eps)
@@ -82,26 +81,8 @@ class GramEigenMaxObjective(EigenMaxObjective):
         self.n = K
         self.m = m
         self.pairs = [(i, j) for i in range(K) for j in range(i, K)]
-        entries = [p for row in T for p in row]
-        used: set[int] = set()
-        for p in entries:
-            used |= p.variables()
-        self.variables = sorted(v for v in domain if v in used)
-        self.domain = {v: domain[v] for v in self.variables}
-        d = len(self.variables)
-        self.order = order if d else 1
-        self.hpairs = [(k, j) for k in range(d) for j in range(k, d)]
-        dpolys = [[p.diff(v) for p in entries] for v in self.variables]
-        fam = [p.absorb_residues() for p in entries]
-        fam += [q.absorb_residues() for row in dpolys for q in row]
-        if self.order >= 2:
-            fam += [
-                dpolys[k][e].diff(self.variables[j]).absorb_residues()
-                for k, j in self.hpairs
-                for e in range(len(entries))
-            ]
-        #: T, then dT/dp_k, then d2T/dp_k dp_j (k <= j): one family, K m polynomials each
-        self.fam = PolyFamily(fam, self.variables, basis)
+        # the family: T, then dT/dp_k, then d2T/dp_k dp_j (k <= j), K m polynomials each
+        self._taylor_family([p for row in T for p in row], domain, order, basis)
         self.E = len(self.pairs)
         self.I = np.array([i for i, _ in self.pairs])
         self.J = np.array([j for _, j in self.pairs])
