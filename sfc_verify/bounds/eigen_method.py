@@ -153,6 +153,15 @@ def problems(P: RobotPolys, name: str) -> list[tuple[Mat, dict[int, tuple[float,
 #: tensor's own polynomials.
 FLATTENING_MAX_TERMS = 25_000
 
+#: Largest expanded Gram attempted, in monomial products (:func:`gram_products`, known before
+#: any is multiplied; :data:`FLATTENING_MAX_TERMS` can only stop the build after its first
+#: diagonal entry). The products cost about 37 us each here (pure Python), so this is about a
+#: minute. Measured: the arms whose Grams fit FLATTENING_MAX_TERMS need at most 766 000 (UR3,
+#: UR5, UR10's k_C2); SO-100's k_M 758 000 (stopped by its size); Kinova 0.5-4.6 million, Z1
+#: 2.9-26 million, xArm7 11-122 million and Panda 26-307 million, where the first diagonal entry
+#: alone of k_C2 (xArm7: 1.8 x 10^7 products) ran ~11 min before the size limit could stop it.
+FLATTENING_MAX_PRODUCTS = 2_000_000
+
 #: The flattenings of k_C1 searched on the factor: by the output index k (T_(k), the one the
 #: expanded Gram uses) and by a velocity index i (T_(i), columns (j, k)); sampled on 7-joint arms
 #: T_(i) is 7-10 % closer to k_C1, on 6-joint arms the two are within 0.5 %.
@@ -209,11 +218,8 @@ def flattening_factor(P: RobotPolys, name: str, mode: str = "k") -> Mat:
     return [[r[c] for c in cols] for r in rows]
 
 
-def flattening_gram(P: RobotPolys, name: str, max_terms: int | None = None) -> Mat | None:
-    """F = T_(k) T_(k)' of ``name`` (k_M, k_C1, k_C2; see the module docstring): F_kl = the sum
-    over the other indices of the products of slice k's and slice l's entries; all-zero slices
-    (k_M: the first joint) are left out. None once its entries exceed ``max_terms`` terms
-    (built entry by entry, so a large arm costs about the budget, not the whole product)."""
+def _gram_rows(P: RobotPolys, name: str) -> Mat:
+    """The rows of T_(k) whose products make :func:`flattening_gram` (all-zero slices left out)."""
     n = P.n
     if name == "k_M":
         rows = [[P.dM[k][i][j] for i in range(n) for j in range(n)] for k in range(n)]
@@ -226,7 +232,29 @@ def flattening_gram(P: RobotPolys, name: str, max_terms: int | None = None) -> M
         ]
     else:
         raise KeyError(name)
-    rows = [r for r in rows if any(_nonzero(p) for p in r)]
+    return [r for r in rows if any(_nonzero(p) for p in r)]
+
+
+def gram_products(P: RobotPolys, name: str) -> int:
+    """The monomial products :func:`flattening_gram` of ``name`` would multiply: the sum over
+    the upper triangle of F of |a| |b| over the pairs (a, b) its entries add up (|a| = a's
+    terms). Known from the term counts alone, before anything is multiplied."""
+    rows = _gram_rows(P, name)
+    sizes = [[len(p.terms) for p in r] for r in rows]
+    K = len(sizes)
+    return sum(
+        sum(x * y for x, y in zip(sizes[a], sizes[b], strict=True))
+        for a in range(K)
+        for b in range(a, K)
+    )
+
+
+def flattening_gram(P: RobotPolys, name: str, max_terms: int | None = None) -> Mat | None:
+    """F = T_(k) T_(k)' of ``name`` (k_M, k_C1, k_C2; see the module docstring): F_kl = the sum
+    over the other indices of the products of slice k's and slice l's entries; all-zero slices
+    (k_M: the first joint) are left out. None once its entries exceed ``max_terms`` terms
+    (built entry by entry, so a large arm costs about the budget, not the whole product)."""
+    rows = _gram_rows(P, name)
     K = len(rows)
     F: Mat = [[TrigPoly() for _ in range(K)] for _ in range(K)]
     # the diagonal first: its entries are at least as large as the others (UR10: ~1.4x), so
@@ -256,19 +284,27 @@ def flattening_upper(
     work: Work,
     max_terms: int = FLATTENING_MAX_TERMS,
     factor_max_terms: int = FACTOR_MAX_TERMS,
+    max_products: int = FLATTENING_MAX_PRODUCTS,
 ) -> tuple[float, SearchResult, str] | tuple[None, str]:
     """Certified upper end of ``name`` (k_M, k_C1, k_C2) from a flattening: sqrt of the
     certified sup lambda_max(T T'), searched to the gap that gives ``rel_tol`` on the square
     root, and the words saying how. Up to ``max_terms`` terms the Gram (:func:`flattening_gram`)
-    is expanded and searched as an eigenvalue problem; beyond, the search runs on enclosures of
-    the factor (:func:`flattening_factor`, :class:`GramEigenMaxObjective`), for k_C1 on the
-    flattening in :data:`C1_MODES` whose sampled top value is smaller, unless the factor's family
-    would exceed ``factor_max_terms`` (:func:`factor_family_size`): then (None, why). Valid for
-    every n; an upper end only (the flattening's attained values are not attained values of the
-    constant)."""
+    is expanded and searched as an eigenvalue problem (not attempted when it would take more
+    than ``max_products`` monomial products, :func:`gram_products`); beyond, the search runs on
+    enclosures of the factor (:func:`flattening_factor`, :class:`GramEigenMaxObjective`), for
+    k_C1 on the flattening in :data:`C1_MODES` whose sampled top value is smaller, unless the
+    factor's family would exceed ``factor_max_terms`` (:func:`factor_family_size`): then (None,
+    why). Valid for every n; an upper end only (the flattening's attained values are not
+    attained values of the constant)."""
     tol = 1.0 - (1.0 - rel_tol) ** 2  # the gap of the square that gives rel_tol on its root
     label = f"{name} (flattening)"
-    F = flattening_gram(P, name, max_terms)
+    products = gram_products(P, name)
+    F = flattening_gram(P, name, max_terms) if products <= max_products else None
+    big = (
+        f"its Gram has more than {max_terms} terms"
+        if products <= max_products
+        else f"its Gram was not expanded: {products} monomial products, above {max_products}"
+    )
     if F is not None:
         if not F:
             zero = SearchResult(lower=0.0, upper=0.0, witness=None, boxes=0, converged=True)
@@ -292,15 +328,12 @@ def flattening_upper(
             best = (lower, wit, obj, mode, len(T), len(T[0]))
     if best is None:
         return None, (
-            f"not searched: its Gram has more than {max_terms} terms, and the factor's family "
+            f"not searched: {big}, and the factor's family "
             f"would have about {', '.join(sizes)} terms (above {factor_max_terms})"
         )
     lower, wit, obj, mode, K, m = best
     res = prove_max(obj, tol, work, lower=lower, witness=wit, label=label)
-    how = (
-        f"T_({mode}) ({K} x {m}) T_({mode})', searched on enclosures of the factor (its Gram "
-        f"has more than {max_terms} terms)"
-    )
+    how = f"T_({mode}) ({K} x {m}) T_({mode})', searched on enclosures of the factor ({big})"
     if len(modes) > 1 and len(sizes) == len(modes):
         how += f"; T_({mode}) had the smaller sampled top value of T_(k), T_(i)"
     return up(arb(max(res.upper, 0.0)).sqrt()), res, how

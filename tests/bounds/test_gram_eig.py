@@ -16,6 +16,7 @@ from sfc_verify.bounds.eigen_method import (
     flattening_factor,
     flattening_gram,
     flattening_upper,
+    gram_products,
     search_sup,
 )
 from sfc_verify.bounds.forms import joint_domain
@@ -155,3 +156,47 @@ def test_a_factor_above_its_size_limit_is_not_searched(ur5):
     terms = sum(len(p.terms) for row in T for p in row)
     d = len(GramEigenMaxObjective(T, joint_domain(P.n)).variables)
     assert factor_family_size(T) == terms * (1 + d + d * (d + 1) // 2)
+
+
+def test_a_gram_above_its_product_limit_is_not_expanded(ur5, monkeypatch):
+    """The expanded Gram's cost is known before it is built (gram_products): above the product
+    limit flattening_gram is never called, the factor is searched, and the note says why; at the
+    limit itself the Gram is expanded as before."""
+    import sfc_verify.bounds.eigen_method as em
+
+    _, P = ur5
+    need = gram_products(P, "k_M")
+    assert need > 0
+    _, _, how = flattening_upper(P, "k_M", 0.05, Work(max_boxes=200), max_products=need)
+    assert how.startswith("expanded Gram")
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("flattening_gram called above the product limit")
+
+    monkeypatch.setattr(em, "flattening_gram", refuse)
+    upper, res, how = flattening_upper(P, "k_M", 0.05, Work(max_boxes=200), max_products=need - 1)
+    assert "enclosures of the factor" in how and f"{need} monomial products" in how, how
+    assert res.boxes > 0 and upper > 0
+    got = flattening_upper(
+        P, "k_C1", 0.05, Work(max_boxes=100), max_products=0, factor_max_terms=10
+    )
+    assert got[0] is None and "was not expanded" in got[1], got
+
+
+@pytest.mark.parametrize("name", ["k_M", "k_C1", "k_C2"])
+def test_gram_products_counts_the_pairs_the_gram_multiplies(ur5, name, monkeypatch):
+    """gram_products is the number of monomial products flattening_gram performs (counted by
+    wrapping the product of its pairs)."""
+    import sfc_verify.bounds.eigen_method as em
+
+    _, P = ur5
+    count = [0]
+    real = em._scaled_sum
+
+    def counting(terms):
+        count[0] += sum(len(a.terms) * len(b.terms) for a, b in terms)
+        return real(terms)
+
+    monkeypatch.setattr(em, "_scaled_sum", counting)
+    assert flattening_gram(P, name) is not None
+    assert count[0] == gram_products(P, name)
