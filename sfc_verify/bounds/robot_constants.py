@@ -54,6 +54,7 @@ from sfc_verify.bounds.eigen_method import (
     flattening_upper,
     problems,
 )
+from sfc_verify.bounds.entrywise import EntrywiseBound, entrywise_frobenius
 from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
@@ -678,6 +679,22 @@ def _relaxed_tensor_norm(
         got = flattening_upper(polys, name, rel_tol, work)
         if got[0] is None:
             why += f"; the flattening bound was {got[1]}"
+            ent = _entrywise(polys, name, rel_tol, work)
+            if ent.upper < hi:
+                hi, method = ent.upper, "interval"
+                src = (
+                    "the Frobenius norm with each entry's sup |p| certified (entrywise branch "
+                    f"and bound in the Fourier basis: {ent.searched} of {ent.distinct} distinct "
+                    f"entries searched, {ent.boxes} boxes"
+                    + (
+                        f", budget of {work.max_boxes} boxes spent"
+                        if not ent.converged and ent.boxes >= work.max_boxes
+                        else ""
+                    )
+                    + ("; stopped by the wall-clock budget_s" if ent.timed_out else "")
+                    + "; the other entries bounded by their coefficient sums; "
+                    f"the coefficient-sum bound: {fro:.6g})"
+                )
         elif got[0] < hi:
             flat, res, route = got
             hi, method = flat, "interval"
@@ -709,6 +726,22 @@ def _relaxed_tensor_norm(
         f"n = {n}: upper = {src} (valid, not tight: {why}); "
         "lower = best local maximum of sampled multilinear forms (floating point)",
     )
+
+
+def _entrywise(polys: RobotPolys, name: str, rel_tol: float, work: Work) -> EntrywiseBound:
+    """sup_q ||T(q)||_F of the tensor behind ``name`` from certified sups of its entries
+    (:func:`~sfc_verify.bounds.entrywise.entrywise_frobenius`, the budget of ``work``)."""
+    family, _ = BOOK[name]
+
+    def flat(x):
+        if hasattr(x, "terms"):
+            yield x
+        else:
+            for y in x:
+                yield from flat(y)
+
+    entries = [p for p in flat(getattr(polys, family)) if not p.is_zero()]
+    return entrywise_frobenius(entries, joint_domain(polys.n), rel_tol, work, label=name)
 
 
 def _tighter(a: BoundResult, b: BoundResult) -> BoundResult:
