@@ -15,18 +15,20 @@ from sfc_verify.errors import InputError
 from sfc_verify.outdir import atomic_file, check_output_dir
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.scenario.starter import KINDS, design
+from sfc_verify.scenario.starter import KINDS, GainChoice, design
 from sfc_verify.warn import InputWarning
 
 HELP = "write a complete, commented starting scenario for a URDF arm"
 DESCRIPTION = """Write a scenario for the arm of --urdf (reduced with --lock / --tip as for the
 other commands) on which `check`, `simulate` and `report` run: a trajectory of --trajectory KIND
 (paper, fourier, quintic, samples) inside the position and velocity limits; one sectorial fuzzy
-controller per joint with the paper's table shape, its outputs scaled to the joint's torque limit
-and gravity torque; PD+FF and SFC+ANN settings scaled the same way; [plant] = the URDF's friction; a
-step size from the arm's fastest closed-loop rate; the [analysis] settings. Every key is commented
-with the rule that set it. Without --out the scenario goes to standard output (kind samples needs
---out: its CSV is written beside it). An existing file is not replaced unless --force."""
+controller per joint with the paper's table shape, its outputs sized to condition (78a) on the
+PD+FF design's k_h2 where the joint's torque limit allows (else to its gravity and inertia);
+PD+FF gains from PD+FF's sufficient conditions; SFC+ANN with the paper's settings and Delta =
+0.005 Y2; [plant] = the URDF's friction; a step size from the arm's fastest closed-loop rate; the
+[analysis] settings. Every key is commented with the rule that set it. Without --out the
+scenario goes to standard output (kind samples needs --out: its CSV is written beside it). An
+existing file is not replaced unless --force."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -102,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     found = [InputWarning.of("init", "controllers.pd_ff", f, "init.pd-limit") for f in st.findings]
     found += structural(robot, st, designed[0].estimates.k_h1 if designed else None)
     if designed:
-        found += torque_findings(robot, st, designed[0].estimates.k_h2)
+        found += torque_findings(robot, st)
     warn.emit(tuple(found))
     ref = str(urdf.resolve())
     if out is not None:
@@ -220,40 +222,51 @@ def _same_trajectory(path: str, est, traj) -> None:
         )
 
 
-def _pd_gains(
-    robot: RobotModel, traj, inertia: np.ndarray, keep: list, given=None
-) -> tuple[np.ndarray, np.ndarray, str]:
-    """K_p, K_v from the PD+FF sufficient conditions (:mod:`sfc_verify.stability.pdff_design`);
-    the design is appended to ``keep``."""
-    from sfc_verify.stability.pdff_design import design_gains
+def _pd_gains(robot: RobotModel, traj, inertia: np.ndarray, keep: list, given=None) -> GainChoice:
+    """K_p, K_v from the PD+FF sufficient conditions (:mod:`sfc_verify.stability.pdff_design`),
+    with the k_h2 they were designed on (the SFC's outputs are sized to it); the design is
+    appended to ``keep``."""
+    from sfc_verify.stability.pdff_design import MARGIN, design_gains
 
     g = design_gains(robot, traj, inertia, given=given)
     keep.append(g)
-    return g.kp, g.kv, g.rule
+    return GainChoice(g.kp, g.kv, g.rule, g.used.k_h2, MARGIN)
 
 
-def torque_findings(robot: RobotModel, st, k_h2: float) -> list[InputWarning]:
-    """What the effort limits rule out, with the design's k_h2: SFC+ANN's (78a) when k_h2 >= 2
-    min_i effort_i (alpha_i <= 2 Y2_i <= 2 effort_i, Property 7 as |q~| -> infinity); and where
-    PD+FF's K_p saturates (the analysis, like the paper's, assumes it does not)."""
+def torque_findings(robot: RobotModel, st) -> list[InputWarning]:
+    """What the effort limits rule out: SFC+ANN's (78a) on every joint init could not size to
+    it (``st.alpha_short``: effort_i < 2 alpha*, since init's table gives alpha_i = min(Y1, Y2 -
+    Y1) min(1, 1 / P1) <= Y2_i / 2 <= effort_i / 2, :mod:`sfc_verify.scenario.sfc_outputs`); and
+    where PD+FF's K_p saturates the weakest joint (the analysis, like the paper's, assumes it
+    does not)."""
     eff = np.array([j.effort for j in robot.joints])
-    if not np.any(np.isfinite(eff)):
-        return []
-    i = int(np.argmin(eff))
-    name = robot.joints[i].name
     out = []
-    if k_h2 >= 2.0 * eff[i]:
+    if st.alpha_short and st.alpha_target is not None and st.alpha_margin is not None:
+        target, margin = st.alpha_target, st.alpha_margin
+        joints = ", ".join(f"'{robot.joints[i].name}' ({eff[i]:.4g} N m)" for i in st.alpha_short)
+        met = [i for i in range(robot.n) if i not in st.alpha_short]
+        rest = (
+            f"; the other joints meet alpha* (alpha_i >= {float(np.min(st.alpha[met])):.4g} N m)"
+            if met
+            else ""
+        )
         out.append(
             InputWarning.of(
                 "init",
                 "condition (78a)",
-                f"SFC+ANN's (78a) lambda_min{{A}} > k_h2 (about {k_h2:.4g} N m on the design's "
-                "constants) cannot be met by SFC outputs within the torque limits: alpha_i <= 2 "
-                f"Y2_i <= 2 effort_i, and joint '{name}' has {eff[i]:.4g} N m (it would need "
-                f"{k_h2 / 2:.4g} N m)",
+                f"SFC+ANN's (78a) lambda_min{{A}} > k_h2 (k_h2 = {target / margin:.4g} N m "
+                f"on the design's constants, target alpha* = {margin:g} k_h2 = "
+                f"{target:.4g} N m) is out of reach of SFC outputs within the torque limits on "
+                f"joint(s) {joints}: with init's table alpha_i <= Y2_i / 2 <= effort_i / 2, and "
+                f"each would need an effort limit of 2 alpha* = {2 * target:.4g} N m; their "
+                f"outputs follow the acceleration rule{rest}",
                 "structure.78a-torque-limit",
             )
         )
+    if not np.any(np.isfinite(eff)):
+        return out
+    i = int(np.argmin(eff))
+    name = robot.joints[i].name
     kp = float(st.kp[i])
     out.append(
         InputWarning.of(

@@ -23,14 +23,26 @@ joint i feels with the others free; G_i = max_q |g_i(q)|; sampled):
   of the effort limit (so the run starts inside the region the saturation-free analysis
   describes); a joint whose feedforward and Coulomb friction alone, max_t |tau_d,i| + F_c,i,
   reach 80 % of its limit is a finding (``findings``): no gains fit there;
-- SFC: the paper's table shape (five sets per input, three singletons). Outputs: Y2 = twice the
-  torque the joint needs (G_i + M_i 20 rad/s^2 + its URDF Coulomb friction F_c,i + viscous
-  friction at v_i), at most the effort limit; Y1 = 1.5 max(G_i, F_c,i) kept within [0.2, 0.5] Y2.
-  Partitions: P1 such that the slopes at the origin, Y1 / P1, give a 20 rad/s critically damped
+- SFC: the paper's table shape (five sets per input, three singletons). Outputs
+  (:mod:`sfc_verify.scenario.sfc_outputs`), first the acceleration rule: Y2 = twice the torque
+  the joint needs (G_i + M_i 20 rad/s^2 + its URDF Coulomb friction F_c,i + viscous friction at
+  v_i), at most the effort limit; Y1 = 1.5 max(G_i, F_c,i) kept within [0.2, 0.5] Y2. Then
+  condition (78a), lambda_min{A} > k_h2, joint by joint: with this table and P1 <= 1 rad,
+  alpha_i (Property 7) = min(Y1, Y2 - Y1) = Y1, at most Y2 / 2 <= effort_i / 2. The target is
+  alpha* = the PD+FF design's margin (pdff_design.MARGIN, 1.3, given with the gains) x the k_h2
+  the PD+FF gains were designed on (``pd_gains``: sampled x 1.5, or certified). Where Y1 <
+  alpha*: Y1 = alpha* and Y2 = the larger of 2 alpha* and the acceleration rule's Y2, when 2
+  alpha* fits the effort limit (a joint without one always fits); where it does not (effort_i
+  < 2 alpha*) the acceleration rule stays and the joint is named (``alpha_short``: init's
+  warning and the joint's comment say the limit and the 2 alpha* it would need). Without
+  ``pd_gains`` (no k_h2): the acceleration rule.
+  Partitions (from the final Y1, so a larger Y1 moves P1 out and the slope keeps its
+  bandwidth): P1 such that the slopes at the origin, Y1 / P1, give a 20 rad/s critically damped
   loop on M_i, or a stiffer one where F_c,i would otherwise hold the joint more than 0.5 deg
   away (error P1 <= Y1 0.5 deg / F_c,i, the rate P1 critically damping that loop: SFC+FF has
-  no integral action); error P1 in [0.005, 0.5] rad, rate P1 in [0.05, 5] rad/s; then the
-  paper's proportions (error 1 : 5 : 15, rate 1 : 2 : 7);
+  no integral action); error P1 in [0.005, 0.5] rad (so alpha_i = Y1 above; a large Y1 on a
+  light joint gives a stiffer loop at P1 = 0.5 rad, which the step rule below takes in), rate
+  P1 in [0.05, 5] rad/s; then the paper's proportions (error 1 : 5 : 15, rate 1 : 2 : 7);
 - PD+FF (``sfc-verify init``): gains from the classical PD+FF sufficient conditions
   (:mod:`sfc_verify.stability.pdff_design`, given as ``pd_gains``): the same K_p on every joint,
   1.3 x the smallest lambda_min{K_p} that meets (P63)-(P80) for some gamma on sampled constants
@@ -68,6 +80,7 @@ from typing import Any
 
 import numpy as np
 
+from sfc_verify.scenario.sfc_outputs import sfc_outputs, table_alpha
 from sfc_verify.trajectory import (
     FourierTrajectory,
     PaperTrajectory,
@@ -167,6 +180,15 @@ class Starter:
     #: per joint: the error P1 was set by the Coulomb friction (STICK_ERROR_RAD), not the loop
     #: (where Y1 exceeds the friction, the SFC breaks it away within STICK_ERROR_RAD)
     stick: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    #: alpha* = alpha_margin x the design's k_h2 (N m), None without them (no ``pd_gains``)
+    alpha_target: float | None = None
+    alpha_margin: float | None = None  #: the margin of alpha* over k_h2 (GainChoice.margin)
+    #: alpha_i of Property 7 (N m) of the designed SFC (:func:`sfc_outputs.table_alpha`)
+    alpha: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: per joint, the rule that set Y1 and Y2 (the scenario's comment)
+    output_rules: tuple[str, ...] = ()
+    #: joints whose effort limit is below 2 alpha*: (78a) out of reach, the acceleration rule kept
+    alpha_short: tuple[int, ...] = ()
 
 
 def _nice_step(limit: float) -> float:
@@ -250,8 +272,22 @@ def fastest_rate(robot: Any, kp: np.ndarray, kv: np.ndarray, configurations: np.
     return lam
 
 
-#: PD+FF gain rule: (robot, trajectory, M_i) -> (K_p, K_v, the rule in words)
-PDRule = Callable[[Any, Any, np.ndarray], tuple[np.ndarray, np.ndarray, str]]
+@dataclass(frozen=True)
+class GainChoice:
+    """What a PD+FF gain rule gives :func:`design`."""
+
+    kp: np.ndarray  #: N m/rad
+    kv: np.ndarray  #: N m s/rad
+    rule: str  #: the rule in words (the scenario's comment)
+    #: N m, the k_h2 the gains were designed on (sampled x SAFETY, or certified); None: unknown
+    k_h2: float | None = None
+    #: the margin the gains keep over their conditions (init: pdff_design.MARGIN); the SFC's
+    #: outputs are sized to (78a) with the same one, alpha_i >= alpha* = margin x k_h2
+    margin: float | None = None
+
+
+#: PD+FF gain rule: (robot, trajectory, M_i) -> the gains, their rule and the design's k_h2
+PDRule = Callable[[Any, Any, np.ndarray], GainChoice]
 TORQUE_SHARE = 0.8  #: the initial PD+FF torque stays within this share of the effort limit
 #: the trajectory stays centred in the position range while its feedforward peak is within this
 #: share of every effort limit: 3/4 of TORQUE_SHARE, so a quarter of the PD+FF start's budget is
@@ -445,7 +481,9 @@ def design(
     robot: Any, kind: str = "paper", seed: int = 0, pd_gains: PDRule | None = None
 ) -> Starter:
     """The starting values for ``robot`` (a RobotModel) with a trajectory of ``kind``;
-    ``pd_gains`` chooses K_p, K_v (the fallback rule without it: see the module docstring)."""
+    ``pd_gains`` chooses K_p, K_v and gives the k_h2 they were designed on, to which the SFC's
+    outputs are sized ((78a); without it: the fallback PD rule and the SFC's acceleration rule,
+    see the module docstring)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}")
     sc = arm_scales(robot, seed)
@@ -465,32 +503,18 @@ def design(
     sc = replace(sc, inertia=np.median(eff, axis=0))
     viscous = np.array([j.damping for j in robot.joints])
     coulomb = np.array([j.friction for j in robot.joints])
-    # torque the joint needs: gravity, the design acceleration, friction at the velocity scale
-    need = sc.gravity + sc.inertia * DESIGN_ACCELERATION + coulomb + viscous * sc.velocity
     has_effort = np.isfinite(sc.effort)
-    Y2 = np.where(has_effort, np.minimum(sc.effort, 2.0 * need), 2.0 * need)
-    Y1 = np.clip(1.5 * np.maximum(sc.gravity, coulomb), 0.2 * Y2, 0.5 * Y2)
-    out = np.c_[np.zeros(n), Y1, Y2]
-    # partitions: the SFC's slopes at the origin (Y1 / P1) give the bandwidth SFC_BANDWIDTH, or
-    # more where the Coulomb friction would hold the joint at more than STICK_ERROR_RAD
-    p1_loop = Y1 / (sc.inertia * SFC_BANDWIDTH**2)
-    p1_stick = np.where(
-        coulomb > 0, Y1 * STICK_ERROR_RAD / np.where(coulomb > 0, coulomb, 1.0), np.inf
-    )
-    stick = p1_stick < p1_loop  # (the promise holds where Y1 > F_c: see ``weak``)
-    p1e = np.clip(np.minimum(p1_loop, p1_stick), 0.005, 0.5)
-    w_damp = np.where(stick, np.sqrt(Y1 / (p1e * sc.inertia)), SFC_BANDWIDTH)
-    p1r = np.clip(Y1 / (2.0 * sc.inertia * w_damp), 0.05, 5.0)
-    err = p1e[:, None] * np.array([0.0, 1.0, 5.0, 15.0])
-    rate = p1r[:, None] * np.array([0.0, 1.0, 2.0, 7.0])
     kp = sc.inertia * PD_BANDWIDTH**2
     kv = 2.0 * sc.inertia * PD_BANDWIDTH
     pd_rule = f"K_p = M_ii w^2, K_v = 2 M_ii w, w = {PD_BANDWIDTH:g} rad/s"
     findings: list[str] = []
     names = [j.name for j in robot.joints]
     e0_rule = "0.1 r_i (<= 0.1 rad) from q_d(0), towards mid-range"
+    k_h2 = margin = None
     if pd_gains is not None:
-        kp, kv, pd_rule = pd_gains(robot, traj, sc.inertia)
+        chosen = pd_gains(robot, traj, sc.inertia)
+        kp, kv, pd_rule = chosen.kp, chosen.kv, chosen.rule
+        k_h2, margin = chosen.k_h2, chosen.margin
         kp, pd_rule = _against_coulomb(kp, coulomb, names, pd_rule)
         kp, kv, pd_rule = _within_step(robot, kp, kv, pd_rule, along, findings)
         ff = feedforward_peak(robot, traj)
@@ -525,6 +549,24 @@ def design(
                 f"; reduced on joint(s) {', '.join(names[i] for i in np.flatnonzero(shrink))} so "
                 f"that K_p e0 + max|tau_d| + F_c <= {TORQUE_SHARE:g} x the effort limit"
             )
+    # torque the joint needs: gravity, the design acceleration, friction at the velocity scale
+    need = sc.gravity + sc.inertia * DESIGN_ACCELERATION + coulomb + viscous * sc.velocity
+    alpha_target = None if k_h2 is None or margin is None else margin * k_h2
+    outputs = sfc_outputs(need, sc.gravity, coulomb, sc.effort, alpha_target)
+    Y1, Y2 = outputs.y1, outputs.y2
+    out = np.c_[np.zeros(n), Y1, Y2]
+    # partitions: the SFC's slopes at the origin (Y1 / P1) give the bandwidth SFC_BANDWIDTH, or
+    # more where the Coulomb friction would hold the joint at more than STICK_ERROR_RAD
+    p1_loop = Y1 / (sc.inertia * SFC_BANDWIDTH**2)
+    p1_stick = np.where(
+        coulomb > 0, Y1 * STICK_ERROR_RAD / np.where(coulomb > 0, coulomb, 1.0), np.inf
+    )
+    stick = p1_stick < p1_loop  # (the promise holds where Y1 > F_c: see ``weak``)
+    p1e = np.clip(np.minimum(p1_loop, p1_stick), 0.005, 0.5)
+    w_damp = np.where(stick, np.sqrt(Y1 / (p1e * sc.inertia)), SFC_BANDWIDTH)
+    p1r = np.clip(Y1 / (2.0 * sc.inertia * w_damp), 0.05, 5.0)
+    err = p1e[:, None] * np.array([0.0, 1.0, 5.0, 15.0])
+    rate = p1r[:, None] * np.array([0.0, 1.0, 2.0, 7.0])
     for i in np.flatnonzero((coulomb > 0) & (coulomb >= Y1)):
         findings.append(
             f"joint '{names[i]}': its Coulomb friction {coulomb[i]:.4g} N m is at or above the "
@@ -570,4 +612,9 @@ def design(
         findings=tuple(findings),
         integrator=integrator,
         stick=stick,
+        alpha_target=outputs.target,
+        alpha_margin=None if outputs.target is None else margin,
+        alpha=table_alpha(Y1, Y2, err[:, 1]),
+        output_rules=outputs.rules,
+        alpha_short=outputs.short,
     )

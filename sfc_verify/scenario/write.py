@@ -39,7 +39,14 @@ def _vec(xs: Any) -> str:
 def _error_rule(st: Starter, i: int, coulomb: float) -> str:
     """The comment of joint ``i``'s error partition: which rule set P1 (starter's docstring)."""
     if not (st.stick.size and st.stick[i]):
-        return f"P0..P3 rad: slope Y1/P1 = a {SFC_BANDWIDTH:g} rad/s loop on M_ii"
+        p1, y1, m = st.error_partition[i, 1], st.output[i, 1], st.scales.inertia[i]
+        w = math.sqrt(y1 / (p1 * m)) if p1 > 0 and m > 0 else SFC_BANDWIDTH
+        if abs(w - SFC_BANDWIDTH) <= 1e-6 * SFC_BANDWIDTH:
+            return f"P0..P3 rad: slope Y1/P1 = a {SFC_BANDWIDTH:g} rad/s loop on M_ii"
+        return (
+            f"P0..P3 rad: P1 = {p1:.3g} rad, the bound of [0.005, 0.5] rad: slope Y1/P1 = a "
+            f"{w:.3g} rad/s loop on M_ii (the rule's {SFC_BANDWIDTH:g} needs P1 outside the bound)"
+        )
     stick = math.degrees(STICK_ERROR_RAD)
     if st.output[i, 1] > coulomb:
         return (
@@ -50,6 +57,44 @@ def _error_rule(st: Starter, i: int, coulomb: float) -> str:
         f"P0..P3 rad: P1 from the Coulomb friction {coulomb:.3g} N m, which is above Y1: it "
         "breaks away only beyond P1"
     )
+
+
+def _rate_rule(st: Starter, i: int) -> str:
+    """The comment of joint ``i``'s rate partition: the damping ratio its slope Y1/P1' gives the
+    loop of the error's slope Y1/P1 on M_ii (1: critical, the rule; else a bound held P1 or P1')."""
+    stick = bool(st.stick.size and st.stick[i])
+    y1, m = st.output[i, 1], st.scales.inertia[i]
+    p1, p1r = st.error_partition[i, 1], st.rate_partition[i, 1]
+    if not (y1 > 0 and m > 0):
+        return "P0..P3 rad/s: critical damping" + (" of that loop" if stick else "")
+    ratio = (y1 / p1r) / (2.0 * math.sqrt(y1 / p1 * m))
+    if abs(ratio - 1.0) <= 1e-6:
+        return "P0..P3 rad/s: critical damping" + (" of that loop" if stick else "")
+    if not 0.05 < p1r < 5.0:
+        return (
+            f"P0..P3 rad/s: P1 = {p1r:.3g} rad/s, the bound of [0.05, 5] rad/s: damping ratio "
+            f"{ratio:.3g} of the error's loop"
+        )
+    return (
+        f"P0..P3 rad/s: critical damping of a {SFC_BANDWIDTH:g} rad/s loop, damping ratio "
+        f"{ratio:.3g} of the error's loop"
+    )
+
+
+def _output(st: Starter, i: int) -> str:
+    """Joint ``i``'s output line, after a comment saying which rule set Y1 and Y2 (the
+    acceleration rule, or condition (78a): starter's docstring)."""
+    sc = st.scales
+    accel = (
+        f"Y2 = 2 x (gravity {sc.gravity[i]:.3g} + inertia x {DESIGN_ACCELERATION:g} rad/s^2 + "
+        "friction), <= the effort limit"
+    )
+    if not st.output_rules:
+        return _line("output", _vec(st.output[i]), f"Y0..Y2 N m: {accel}")
+    lines = textwrap.wrap(f"Y1, Y2: {st.output_rules[i]}", 94)
+    head = "".join(f"# {'  ' if k else ''}{line}\n" for k, line in enumerate(lines))
+    alpha = f", alpha_{i + 1} = {st.alpha[i]:.4g} (Property 7)" if st.alpha.size else ""
+    return head + _line("output", _vec(st.output[i]), f"Y0..Y2 N m{alpha}")
 
 
 def _rows(rows: Any) -> str:
@@ -161,18 +206,10 @@ def scenario_toml(
             _line(
                 "rate_partition",
                 _vec(st.rate_partition[i]),
-                "P0..P3 rad/s: critical damping"
-                + (" of that loop" if st.stick.size and st.stick[i] else ""),
+                _rate_rule(st, i),
             )
         )
-        w(
-            _line(
-                "output",
-                _vec(st.output[i]),
-                f"Y0..Y2 N m: Y2 = 2 x (gravity {sc.gravity[i]:.3g} + inertia x "
-                f"{DESIGN_ACCELERATION:g} rad/s^2 + friction), <= the effort limit",
-            )
-        )
+        w(_output(st, i))
 
     w("\n# ---- closed-loop simulation (sfc-verify simulate) ----\n")
     w("[controllers.pd_ff]                   # PD + feedforward, eq. (17)\n")

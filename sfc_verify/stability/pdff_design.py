@@ -148,8 +148,10 @@ class PDGains:
     kp_needed: float  #: the smallest uniform lambda_min{K_p} meeting the conditions (estimates)
     damping: float  #: lambda_min{K_v + F_v} the design uses (N m s/rad)
     gamma: float  #: 1/s, the gamma of the design (the proof's free parameter)
-    estimates: Estimates  #: as sampled (before the safety factor)
+    estimates: Estimates  #: as sampled (before the safety factor), or as given
     rule: str
+    #: the constants the conditions were met on: the sampled ones x SAFETY, or the given ones
+    used: Estimates
 
 
 def required_kp(est: Estimates, d_max_floor: float) -> tuple[float, float, float]:
@@ -232,4 +234,4 @@ def design_gains(
         f"= {gam:.3g} 1/s)"
         + (f", raised to {2 * DAMPING_RATIO:g} sqrt(K_p,i M_i)" if settled else "")
     )
-    return PDGains(kp, kv, need, D_req, gam, est, rule)
+    return PDGains(kp, kv, need, D_req, gam, est, rule, inf)

@@ -116,13 +116,15 @@ def test_78a_out_of_reach_of_the_torque_limits_is_a_structural_finding(tmp_path)
 
 
 def test_init_says_what_the_torque_limits_rule_out(tmp_path, capsys):
-    """UR5: the design's k_h2 (~216 N m) is above 2 x 28 N m (the wrists), so no SFC within the
-    limits meets (78a); PD+FF's K_p saturates the wrists beyond a small error. SO-100 (35 N m
-    limits, k_h2 ~2.5 N m): no (78a) finding."""
+    """UR5: the design's k_h2 (~324 N m, sampled x 1.5) is above 150 / 2 and 28 / 2 N m, so no
+    SFC within the limits meets (78a) on any joint (all six named); PD+FF's K_p saturates the
+    wrists beyond a small error. SO-100 (35 N m limits, k_h2 ~3.7 N m): no (78a) finding."""
     out = tmp_path / "ur5.toml"
     assert main(["init", "--urdf", str(BY_ID["ur5"].path), "--out", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "(78a) lambda_min{A} > k_h2" in err and "joint 'wrist_1_joint' has 28 N m" in err
+    line = next(x for x in err.splitlines() if "(78a) lambda_min{A} > k_h2" in x)
+    assert "'wrist_1_joint' (28 N m)" in line and "'shoulder_pan_joint' (150 N m)" in line
+    assert "alpha_i <= Y2_i / 2 <= effort_i / 2" in line and "the other joints" not in line
     assert "saturates joint 'wrist_1_joint'" in err
     head = out.read_text().split("schema =")[0]
     assert "FINDING: condition (78a)" in head and "FINDING: controllers.pd_ff" in head

@@ -9,10 +9,16 @@ import pytest
 from robot_corpus import BY_ID
 
 from sfc_verify.robot.model import RobotModel
-from sfc_verify.scenario.starter import STICK_ERROR_RAD, TORQUE_SHARE, design, feedforward_peak
+from sfc_verify.scenario.starter import (
+    STICK_ERROR_RAD,
+    TORQUE_SHARE,
+    GainChoice,
+    design,
+    feedforward_peak,
+)
 from sfc_verify.stability import pdff
 from sfc_verify.stability.conditions import Quantity
-from sfc_verify.stability.pdff_design import design_gains, estimate_constants
+from sfc_verify.stability.pdff_design import MARGIN, design_gains, estimate_constants
 
 
 def _inputs(est, kp, kv, fv) -> dict[str, Quantity]:
@@ -33,7 +39,9 @@ def _inputs(est, kp, kv, fv) -> dict[str, Quantity]:
 
 
 def _gains(robot):
-    return lambda r, traj, inertia: (lambda g: (g.kp, g.kv, g.rule))(design_gains(r, traj, inertia))
+    return lambda r, traj, inertia: (lambda g: GainChoice(g.kp, g.kv, g.rule, g.used.k_h2, MARGIN))(
+        design_gains(r, traj, inertia)
+    )
 
 
 @pytest.mark.parametrize("arm", ["cicese", "so100"])
@@ -106,7 +114,7 @@ def test_gains_with_a_fast_oscillatory_mode_are_scaled_down_and_said():
     n = robot.n
 
     def stiff(r, traj, inertia):
-        return np.full(n, 1e6), np.full(n, 1e-3), "stiff"
+        return GainChoice(np.full(n, 1e6), np.full(n, 1e-3), "stiff")
 
     st = design(robot, pd_gains=stiff)
     along = configurations_along(st.trajectory, st.q0)
