@@ -137,8 +137,9 @@ def run(args: argparse.Namespace) -> int:
     lim = np.array([j.effort for j in robot.joints])
     if not np.all(np.isfinite(lim)):
         print(
-            "note: joints without an effort limit get SFC outputs from their gravity and inertia "
-            "alone; give [robot.joints.NAME] effort_N_m to bound them",
+            "note: joints without an effort limit get SFC outputs bounded by no torque limit "
+            "(from their gravity and inertia, raised to (78a)'s target); give "
+            "[robot.joints.NAME] effort_N_m to bound them",
             file=sys.stderr,
         )
     return 0

@@ -86,10 +86,14 @@ def sfc_outputs(
         if met[i]:
             rules.append(f"{accel[i]}; that gives alpha_i = Y1 >= alpha* = {target:.4g} N m (78a)")
         elif raise_[i]:
+            limit = (
+                f"within the effort limit {effort[i]:.4g} N m"
+                if np.isfinite(effort[i])
+                else "no effort limit: alpha* is always reachable"
+            )
             rules.append(
                 f"Y1 = alpha* = {target:.4g} N m for (78a) (alpha_i = Y1); Y2 = the larger of 2 "
-                f"alpha* and the acceleration rule's {y2_accel[i]:.4g} N m (Y1 <= Y2/2), <= the "
-                "effort limit"
+                f"alpha* and the acceleration rule's {y2_accel[i]:.4g} N m (Y1 <= Y2/2), {limit}"
             )
         else:
             rules.append(

@@ -18,7 +18,7 @@ from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario.load import load_scenario
 from sfc_verify.scenario.sfc_outputs import sfc_outputs, table_alpha
-from sfc_verify.scenario.starter import GainChoice, design
+from sfc_verify.scenario.starter import MAX_STEP_S, MIN_STEP_S, GainChoice, design
 from sfc_verify.stability.pdff_design import MARGIN, design_gains
 
 
@@ -67,7 +67,9 @@ def test_the_rule_keeps_raises_or_names_each_joint():
     np.testing.assert_array_equal(after.y2[[1, 3]], [20.0, 20.0])
     assert after.short == (2,)
     assert "it would need an effort limit of 20 N m" in after.rules[2]
-    assert "Y1 = alpha* = 10 N m" in after.rules[1] and "already" not in after.rules[1]
+    assert "Y1 = alpha* = 10 N m" in after.rules[1]
+    assert "within the effort limit 50 N m" in after.rules[1]
+    assert "no effort limit: alpha* is always reachable" in after.rules[3]
     assert "alpha_i = Y1 >= alpha*" in after.rules[0]
     assert np.all(after.y1 <= 0.5 * after.y2) and np.all(after.y2 <= effort)
 
@@ -110,8 +112,9 @@ def test_where_the_limits_allow_every_joint_meets_the_78a_target(tmp_path, capsy
     assert np.all(alpha >= st.alpha_target * (1 - 1e-12)), (alpha, st.alpha_target)
     np.testing.assert_allclose(st.alpha, alpha, rtol=1e-12)
     assert not st.alpha_short and np.all(st.output[:, 2] <= 1000.0)
-    # Delta = 0.005 Y2 follows the raised Y2; the step is still one the rule accepts
+    # Delta = 0.005 Y2 follows the raised Y2; the step rule still gives a step it accepts
     np.testing.assert_allclose(st.delta, 0.005 * st.output[:, 2])
+    assert MIN_STEP_S <= st.step_s <= MAX_STEP_S
     out = tmp_path / "arm.toml"
     assert main(["init", "--urdf", str(path), "--out", str(out)]) == 0
     assert "condition (78a)" not in capsys.readouterr().err
