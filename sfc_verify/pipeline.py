@@ -371,25 +371,28 @@ def structural_warnings(
 
 def _78a_torque_limit(sc: LoadedScenario, q: dict[str, Quantity]) -> tuple[InputWarning, ...]:
     """(78a) lambda_min{A} > k_h2 is out of reach of SFC outputs within the torque limits when
-    k_h2 >= 2 min_i effort_i: Property 7 at |q~| -> infinity gives alpha_i <= |phi(q~, .) -
-    phi(0, .)| <= 2 max|phi_i| = 2 Y2_i, and Y2_i <= effort_i for an output the actuator can
-    give."""
+    k_h2 >= min_i effort_i: Property 7 (alpha_i = inf [phi(q~, r) - phi(0, r)] / tanh(q~) over
+    both signs of q~) as q~ -> +infinity and -infinity gives phi(+inf, r) - phi(0, r) >= alpha_i
+    and phi(0, r) - phi(-inf, r) >= alpha_i, so 2 alpha_i <= phi(+inf, r) - phi(-inf, r) <=
+    2 max|phi_i| = 2 delta_i, and delta_i <= effort_i for an output the actuator can give: alpha_i
+    <= effort_i, whatever the rule table."""
     eff = np.array([j.effort for j in sc.robot.joints])
     if not np.any(np.isfinite(eff)):
         return ()
     i = int(np.argmin(eff))
     k_h2 = q["k_h2"].value
-    if not (q["k_h2"].certified and k_h2 >= 2.0 * eff[i]):
+    if not (q["k_h2"].certified and k_h2 >= eff[i]):
         return ()
     return (
         InputWarning.of(
             "structure",
             "condition (78a)",
             f"lambda_min{{A}} > k_h2 = {k_h2:.4g} N m (tight, certified) cannot hold with SFC "
-            f"outputs within the torque limits: alpha_i <= 2 Y2_i <= 2 effort_i (Property 7 as "
-            f"|q~| -> infinity), and joint '{sc.robot.joints[i].name}' has {eff[i]:.4g} N m, so "
-            f"lambda_min{{A}} <= {2 * eff[i]:.4g} N m; only a smaller k_h2 (a slower trajectory "
-            "does not remove its gravity part) or tighter bounds could change this",
+            "outputs within the torque limits: alpha_i <= delta_i <= effort_i (Property 7 as "
+            "q~ -> +infinity and -infinity, any rule table; delta_i the largest output), and "
+            f"joint '{sc.robot.joints[i].name}' has {eff[i]:.4g} N m, so lambda_min{{A}} <= "
+            f"{eff[i]:.4g} N m; only a smaller k_h2 (a slower trajectory does not remove its "
+            "gravity part) or tighter bounds could change this",
             "structure.78a-torque-limit",
         ),
     )

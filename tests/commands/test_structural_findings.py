@@ -94,8 +94,9 @@ def test_check_and_report_say_first_that_no_damping_rules_out_78b(tmp_path, caps
 
 
 def test_78a_out_of_reach_of_the_torque_limits_is_a_structural_finding(tmp_path):
-    """The paper's arm: tight k_h2 = 122.7 N m >= 2 x 15 N m (joint 2), and alpha_i <= 2 Y2_i <=
-    2 effort_i, so no SFC within the limits meets (78a); with 1000 N m limits it is not said."""
+    """The paper's arm: tight k_h2 = 122.7 N m >= 15 N m (joint 2), and alpha_i <= delta_i <=
+    effort_i for any table, so no SFC within the limits meets (78a); with 1000 N m limits it is
+    not said."""
     from sfc_verify.pipeline import verify
 
     raw = tomllib.loads((sim_dir() / "paper_cicese.toml").read_text())
@@ -107,7 +108,8 @@ def test_78a_out_of_reach_of_the_torque_limits_is_a_structural_finding(tmp_path)
     found = [w for w in rec.warnings if w.code == "structure.78a-torque-limit"]
     assert len(found) == 1 and "joint 'joint2' has 15 N m" in found[0].message
     kh2 = rec.condition_inputs["tight"]["k_h2"].value
-    assert kh2 >= 30.0 and f"k_h2 = {kh2:.4g} N m" in found[0].message
+    assert kh2 >= 15.0 and f"k_h2 = {kh2:.4g} N m" in found[0].message
+    assert "lambda_min{A} <= 15 N m" in found[0].message
     for j in ("joint1", "joint2"):
         raw["robot"]["joints"][j]["effort_N_m"] = 1000.0
     path.write_text(dumps(raw))
