@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from sfc_verify.certificate.interval_ad import evaluate
+from sfc_verify.certificate.rewrite import cancel_differences
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation.loop import closed_loop, plant_terms
 from sfc_verify.simulation.run import parameter_vector
@@ -87,10 +88,16 @@ def extents_upper(P: np.ndarray, c: float) -> np.ndarray:
 
 
 def vdot_functions(
-    scenario: LoadedScenario, controller: str, P: np.ndarray, T: np.ndarray
+    scenario: LoadedScenario,
+    controller: str,
+    P: np.ndarray,
+    T: np.ndarray,
+    cancel: bool = True,
 ) -> tuple[ca.Function, ca.Function]:
     """(vdot(t, y, sigma), dq(t, y)): dV/dt of the simulated loop with sgn(dq) as the input sigma,
-    and the joint velocities dq = dq_d - dq~ (rad/s), at x = T y."""
+    and the joint velocities dq = dq_d - dq~ (rad/s), at x = T y. ``cancel``: the graph with
+    q_d(t) - (q_d(t) - q~) written q~ (:func:`~sfc_verify.certificate.rewrite.cancel_differences`,
+    the same real function, far narrower enclosures over a t interval)."""
     exp = scenario.experiment
     setup = Setup(scenario, scenario.robot, scenario.sfc, exp)
     n = setup.n
@@ -115,6 +122,8 @@ def vdot_functions(
     ddq = ca.solve(M, tau - rest)
     fx = ca.vertcat(de, ddqd - ddq)
     vd = 2 * ca.mtimes(ca.mtimes(x.T, ca.DM(P)), fx)
+    if cancel:
+        vd = cancel_differences(vd)
     return (
         ca.Function("vdot", [t, y, sigma], [vd], ["t", "y", "sigma"], ["vdot"]),
         ca.Function("dq", [t, y], [dq], ["t", "y"], ["dq"]),
@@ -167,10 +176,11 @@ def prove_shell(
     bands: int = 8,
     progress: Callable[[str], None] | None = None,
     eta_required: float = 0.0,
+    cancel: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
-    t it is proven)."""
+    t it is proven). ``cancel``: see :func:`vdot_functions` (False only to measure its gain)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -180,7 +190,7 @@ def prove_shell(
     eps = shell_eps(P, T)
     if not eps < 0.5:
         return ProofResult(False, t_range[0], None, (), 0, 0.0, None, f"ill-conditioned P ({eps})")
-    vdot_f, dq_f = vdot_functions(scenario, controller, P, T)
+    vdot_f, dq_f = vdot_functions(scenario, controller, P, T, cancel)
     n2 = T.shape[0]
     R = math.sqrt(c_out / (1 - eps))
     edges = np.linspace(c_in, c_out, bands + 1)

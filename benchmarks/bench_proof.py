@@ -1,0 +1,85 @@
+"""Cost of the interval proof of ``certify`` per 0.01 s time window (issue 23).
+
+Run: ``PYTHONPATH=.:tests python benchmarks/bench_proof.py [--budget N] [--windows 0,5]
+[--json FILE]``
+
+On the target case (the paper's arm, Coulomb friction x 0.5 in [robot] and [plant], SFC+FF) the
+LMI candidate and the sampled shell of ``certify`` are computed once; then every proof variant
+runs on the same windows [t0, t0 + 0.01] s in this process: boxes evaluated, seconds, and whether
+the window closed within ``--budget`` boxes. Ratios are against the first variant (the graph as
+the simulation builds it). The machine is shared: the load average is printed with the timings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+from certificate_reference import paper_scenario
+
+from sfc_verify.certificate.proof import prove_shell
+from sfc_verify.certificate.stage import CertifyOptions, certify
+
+#: (name, keyword arguments of prove_shell)
+VARIANTS: list[tuple[str, dict]] = [
+    ("as built", {"cancel": False}),
+    ("q_d - (q_d - q~) cancelled", {"cancel": True}),
+]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--budget", type=int, default=150_000)
+    ap.add_argument("--windows", default="0,5")
+    ap.add_argument("--width", type=float, default=0.01)
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    sc = paper_scenario(0.5)
+    res = certify(sc, "sfc-ff", CertifyOptions(prove=False))
+    assert res.P is not None and res.c_in is not None and res.c_out is not None
+    assert res.eta_per_s is not None
+    eta = CertifyOptions().eta_fraction * res.eta_per_s
+    print(f"shell {res.c_in:.4g} <= V <= {res.c_out:.4g}, eta required {eta:.4g}/s")
+    rows = []
+    for t0 in (float(v) for v in a.windows.split(",")):
+        base = None
+        for name, kw in VARIANTS:
+            pr = prove_shell(
+                sc,
+                "sfc-ff",
+                res.P,
+                res.c_in,
+                res.c_out,
+                (t0, t0 + a.width),
+                a.budget,
+                t_pieces=1,
+                eta_required=eta,
+                **kw,
+            )
+            row = {
+                "t0_s": t0,
+                "variant": name,
+                "proven": pr.proven,
+                "boxes": pr.boxes,
+                "seconds": round(pr.seconds, 2),
+                "load": os.getloadavg()[0],
+            }
+            if base is None:
+                base = row
+            ratio = base["boxes"] / pr.boxes, base["seconds"] / pr.seconds
+            print(
+                f"t in [{t0:g}, {t0 + a.width:g}] s  {name:30s} proven={pr.proven!s:5s} "
+                f"boxes {pr.boxes:8d}  {pr.seconds:7.1f} s  (x{ratio[0]:.3g} fewer boxes, "
+                f"x{ratio[1]:.3g} faster than '{base['variant']}'"
+                f"{'' if base['proven'] else ', a lower bound: it did not close'})  "
+                f"load {row['load']:.2f}"
+            )
+            rows.append(row)
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
