@@ -23,8 +23,9 @@ from sfc_verify.certificate.stage import CertifyOptions, certify
 
 #: (name, keyword arguments of prove_shell)
 VARIANTS: list[tuple[str, dict]] = [
-    ("as built", {"cancel": False}),
-    ("q_d - (q_d - q~) cancelled", {"cancel": True}),
+    ("as built", {"cancel": False, "sequential": False}),
+    ("cancelled", {"cancel": True, "sequential": False}),
+    ("cancelled + sequential", {"cancel": True, "sequential": True}),
 ]
 
 

@@ -94,15 +94,20 @@ def _div(a: IV, b: IV, grad: bool) -> IV:
 
 
 def evaluate(
-    f: ca.Function, inputs: list[tuple[np.ndarray, np.ndarray]], grad: bool = True
+    f: ca.Function,
+    inputs: list[tuple[np.ndarray, np.ndarray]],
+    grad: bool = True,
+    seeds: list[np.ndarray] | None = None,
 ) -> list[IV]:
     """Enclosures of every output nonzero of ``f`` (in order, outputs concatenated) over boxes.
 
     ``inputs``: per input of ``f`` a pair (lo, hi) of shape (B, nnz of that input). The gradient
-    is with respect to all input nonzeros, in order (D = their total count)."""
+    is with respect to all input nonzeros, in order (D = their total count); with ``seeds`` (per
+    input an array of shape (B, nnz, D), one set of D directions per box) it is the derivative
+    along those directions instead (forward mode seeded with them)."""
     B = inputs[0][0].shape[0]
     offsets = np.cumsum([0] + [lo.shape[1] for lo, _ in inputs])
-    D = int(offsets[-1])
+    D = int(offsets[-1]) if seeds is None else int(seeds[0].shape[2])
     w: dict[int, IV] = {}
     out: dict[tuple[int, int], IV] = {}
     for k in range(f.n_instructions()):
@@ -112,8 +117,11 @@ def evaluate(
             lo, hi = inputs[ii[0]]
             v = IV(lo[:, ii[1]].copy(), hi[:, ii[1]].copy())
             if grad:
-                g = np.zeros((B, D))
-                g[:, offsets[ii[0]] + ii[1]] = 1.0
+                if seeds is None:
+                    g = np.zeros((B, D))
+                    g[:, offsets[ii[0]] + ii[1]] = 1.0
+                else:
+                    g = np.array(seeds[ii[0]][:, ii[1], :], dtype=float)
                 v.glo, v.ghi = g, g.copy()
             w[oo[0]] = v
             continue

@@ -9,8 +9,10 @@ branch and bound over boxes of (t, y), x = T y (T = L^-T, P = L L^T, so V ~ |y|^
   the effort limits, plant with viscous friction), with sgn(dq_i) replaced by an input sigma_i:
   sigma_i = +1 or -1 where the box's enclosure of dq_i has that sign, [-1, 1] where dq_i may vanish
   (the Coulomb term 0.5 (c+ + c-) sigma + 0.5 (c+ - c-) sigma^2 then encloses every value it takes).
-- A box is proven when the centred form dV/dt(m) + grad(box) (box - m) (or the plain enclosure) is
-  < 0; otherwise it is split along the variable of largest |grad| x radius. A box midpoint whose
+- dV/dt's graph has q_d(t) - (q_d(t) - q~) written q~ (:mod:`.rewrite`: the same function).
+- A box is proven when the centred form dV/dt(m) + grad(box) (box - m) (or the plain enclosure),
+  else the sequential centred form (:mod:`.forms`), is < 0; otherwise it is split along the
+  variable of largest |grad| x radius. A box midpoint whose
   enclosure is >= 0 and surely inside the shell is a rigorous counterexample.
 """
 
@@ -25,6 +27,7 @@ from fractions import Fraction
 import casadi as ca
 import numpy as np
 
+from sfc_verify.certificate.forms import gradient_terms, sequential_spread
 from sfc_verify.certificate.interval_ad import evaluate
 from sfc_verify.certificate.rewrite import cancel_differences
 from sfc_verify.scenario.load import LoadedScenario
@@ -163,6 +166,11 @@ def _inputs(lo: np.ndarray, hi: np.ndarray, n2: int) -> list[tuple[np.ndarray, n
     ]
 
 
+def _seeds(d: np.ndarray, n2: int) -> list[np.ndarray]:
+    """One direction d (B, 1 + n2 + n) of (t, y, sigma) as the seeds of :func:`evaluate`."""
+    return [d[:, :1, None], d[:, 1 : 1 + n2, None], d[:, 1 + n2 :, None]]
+
+
 def prove_shell(
     scenario: LoadedScenario,
     controller: str,
@@ -177,10 +185,13 @@ def prove_shell(
     progress: Callable[[str], None] | None = None,
     eta_required: float = 0.0,
     cancel: bool = True,
+    sequential: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
-    t it is proven). ``cancel``: see :func:`vdot_functions` (False only to measure its gain)."""
+    t it is proven). ``cancel``: see :func:`vdot_functions`; ``sequential``: boxes the centred form
+    leaves undecided are tried by the sequential centred form (:mod:`.forms`) before a split (both
+    False only to measure their gain)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -243,6 +254,17 @@ def prove_shell(
             spread = np.nextafter(np.sum(gabs * rad, axis=1) * (1 + 1e-12), np.inf)
             ub = np.minimum(g.hi, np.nextafter(pm.hi + spread, np.inf))
             ok = (ub < 0) & (ub <= -eta_required)
+            if sequential and not np.all(ok):
+                # the undecided boxes again, by the sequential centred form (forms.py)
+                u = np.flatnonzero(~ok)
+                sp = sequential_spread(
+                    lambda a, b, d: evaluate(vdot_f, _inputs(a, b, n2), seeds=_seeds(d, n2))[0],
+                    flo[u],
+                    fhi[u],
+                    gradient_terms(g, rad)[u],
+                )
+                ub[u] = np.minimum(ub[u], np.nextafter(pm.hi[u] + sp, np.inf))
+                ok = (ub < 0) & (ub <= -eta_required)
             if np.any(ok):
                 eta = min(eta, float(np.min(-ub[ok])))
                 for k in range(bands):
