@@ -23,9 +23,10 @@ from sfc_verify.certificate.stage import CertifyOptions, certify
 
 #: (name, keyword arguments of prove_shell)
 VARIANTS: list[tuple[str, dict]] = [
-    ("as built", {"cancel": False, "sequential": False}),
-    ("cancelled", {"cancel": True, "sequential": False}),
-    ("cancelled + sequential", {"cancel": True, "sequential": True}),
+    ("as built, centred", {"cancel": False, "product": False, "sequential": False}),
+    ("cancelled, centred", {"cancel": True, "product": False, "sequential": False}),
+    ("cancelled, sequential", {"cancel": True, "product": False, "sequential": True}),
+    ("cancelled, product", {"cancel": True, "product": True, "sequential": False}),
 ]
 
 

@@ -10,9 +10,10 @@ branch and bound over boxes of (t, y), x = T y (T = L^-T, P = L L^T, so V ~ |y|^
   sigma_i = +1 or -1 where the box's enclosure of dq_i has that sign, [-1, 1] where dq_i may vanish
   (the Coulomb term 0.5 (c+ + c-) sigma + 0.5 (c+ - c-) sigma^2 then encloses every value it takes).
 - dV/dt's graph has q_d(t) - (q_d(t) - q~) written q~ (:mod:`.rewrite`: the same function).
-- A box is proven when the centred form dV/dt(m) + grad(box) (box - m) (or the plain enclosure),
-  else the sequential centred form (:mod:`.forms`), is < 0; otherwise it is split along the
-  variable of largest |grad| x radius. A box midpoint whose
+- A box is proven when the product form (:mod:`.product`: dV/dt = 2 (P T y)^T f expanded at the
+  midpoint with f's interval Jacobian) is < 0; otherwise it is split along the variable of
+  largest share in that bound. (The centred form dV/dt(m) + grad(box) (box - m) and the sequential
+  centred form of :mod:`.forms` remain as options, for the benchmark.) A box midpoint whose
   enclosure is >= 0 and surely inside the shell is a rigorous counterexample.
 """
 
@@ -28,7 +29,8 @@ import casadi as ca
 import numpy as np
 
 from sfc_verify.certificate.forms import gradient_terms, sequential_spread
-from sfc_verify.certificate.interval_ad import evaluate
+from sfc_verify.certificate.interval_ad import IV, evaluate
+from sfc_verify.certificate.product import exact_product, product_upper
 from sfc_verify.certificate.rewrite import cancel_differences
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation.loop import closed_loop, plant_terms
@@ -90,17 +92,11 @@ def extents_upper(P: np.ndarray, c: float) -> np.ndarray:
     return np.array(out)
 
 
-def vdot_functions(
-    scenario: LoadedScenario,
-    controller: str,
-    P: np.ndarray,
-    T: np.ndarray,
-    cancel: bool = True,
-) -> tuple[ca.Function, ca.Function]:
-    """(vdot(t, y, sigma), dq(t, y)): dV/dt of the simulated loop with sgn(dq) as the input sigma,
-    and the joint velocities dq = dq_d - dq~ (rad/s), at x = T y. ``cancel``: the graph with
-    q_d(t) - (q_d(t) - q~) written q~ (:func:`~sfc_verify.certificate.rewrite.cancel_differences`,
-    the same real function, far narrower enclosures over a t interval)."""
+def _loop(
+    scenario: LoadedScenario, controller: str, T: np.ndarray
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+    """(t, y, sigma, x, f, dq): symbols, x = T y, the state rate f = (dq~, ddq_d - ddq) of the loop
+    the simulation integrates with sgn(dq) = sigma, and dq = dq_d - dq~ (rad/s)."""
     exp = scenario.experiment
     setup = Setup(scenario, scenario.robot, scenario.sfc, exp)
     n = setup.n
@@ -123,7 +119,21 @@ def vdot_functions(
         tau = tau + ca.DM(amp) * ca.sin(2 * math.pi * fr * t)
     M, rest, _ = plant_terms(setup, q, dq, Pv[:npl], lambda _v: sigma)
     ddq = ca.solve(M, tau - rest)
-    fx = ca.vertcat(de, ddqd - ddq)
+    return t, y, sigma, x, ca.vertcat(de, ddqd - ddq), dq
+
+
+def vdot_functions(
+    scenario: LoadedScenario,
+    controller: str,
+    P: np.ndarray,
+    T: np.ndarray,
+    cancel: bool = True,
+) -> tuple[ca.Function, ca.Function]:
+    """(vdot(t, y, sigma), dq(t, y)): dV/dt of the simulated loop with sgn(dq) as the input sigma,
+    and the joint velocities dq = dq_d - dq~ (rad/s), at x = T y. ``cancel``: the graph with
+    q_d(t) - (q_d(t) - q~) written q~ (:func:`~sfc_verify.certificate.rewrite.cancel_differences`,
+    the same real function, far narrower enclosures over a t interval)."""
+    t, y, sigma, x, fx, dq = _loop(scenario, controller, T)
     vd = 2 * ca.mtimes(ca.mtimes(x.T, ca.DM(P)), fx)
     if cancel:
         vd = cancel_differences(vd)
@@ -131,6 +141,13 @@ def vdot_functions(
         ca.Function("vdot", [t, y, sigma], [vd], ["t", "y", "sigma"], ["vdot"]),
         ca.Function("dq", [t, y], [dq], ["t", "y"], ["dq"]),
     )
+
+
+def rate_function(scenario: LoadedScenario, controller: str, T: np.ndarray) -> ca.Function:
+    """f(t, y, sigma) = (dq~, ddq_d - ddq) at x = T y (rad/s, rad/s^2), the graph rewritten as in
+    :func:`vdot_functions`: dV/dt = 2 (P T y)^T f."""
+    t, y, sigma, _, fx, _ = _loop(scenario, controller, T)
+    return ca.Function("rate", [t, y, sigma], [cancel_differences(fx)], ["t", "y", "sigma"], ["f"])
 
 
 @dataclass(frozen=True)
@@ -166,9 +183,60 @@ def _inputs(lo: np.ndarray, hi: np.ndarray, n2: int) -> list[tuple[np.ndarray, n
     ]
 
 
+def _jacobian(rows: list[IV]) -> tuple[np.ndarray, np.ndarray]:
+    """The gradient enclosures of the outputs stacked: (B, outputs, D)."""
+    lo, hi = [], []
+    for v in rows:
+        assert v.glo is not None and v.ghi is not None
+        lo.append(v.glo)
+        hi.append(v.ghi)
+    return np.stack(lo, axis=1), np.stack(hi, axis=1)
+
+
 def _seeds(d: np.ndarray, n2: int) -> list[np.ndarray]:
     """One direction d (B, 1 + n2 + n) of (t, y, sigma) as the seeds of :func:`evaluate`."""
     return [d[:, :1, None], d[:, 1 : 1 + n2, None], d[:, 1 + n2 :, None]]
+
+
+def _upper_bounds(
+    vdot_f: ca.Function,
+    rate_f: ca.Function | None,
+    pt: tuple[np.ndarray, np.ndarray],
+    flo: np.ndarray,
+    fhi: np.ndarray,
+    n2: int,
+    eta_required: float,
+    sequential: bool,
+) -> tuple[np.ndarray, IV, np.ndarray]:
+    """(upper bound of dV/dt per box, enclosure at the midpoints, share of each coordinate in the
+    bound's spread): the product form when ``rate_f`` is given, else the centred form and the
+    plain enclosure; then, where ``sequential`` and still undecided, the sequential centred form."""
+    mid = 0.5 * (flo + fhi)
+    rad = np.nextafter(np.maximum(fhi - mid, mid - flo), np.inf)
+    pm = evaluate(vdot_f, _inputs(mid, mid, n2), grad=False)[0]
+    g = None
+    if rate_f is not None:
+        fm = evaluate(rate_f, _inputs(mid, mid, n2), grad=False)
+        fmid = (np.stack([v.lo for v in fm], 1), np.stack([v.hi for v in fm], 1))
+        jac = _jacobian(evaluate(rate_f, _inputs(flo, fhi, n2)))
+        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac)
+    else:
+        g = evaluate(vdot_f, _inputs(flo, fhi, n2))[0]
+        share = gradient_terms(g, rad)
+        spread = np.nextafter(np.sum(share, axis=1) * (1 + 1e-12), np.inf)
+        ub = np.minimum(g.hi, np.nextafter(pm.hi + spread, np.inf))
+    u = np.flatnonzero(~((ub < 0) & (ub <= -eta_required)))
+    if sequential and len(u):
+        gu = evaluate(vdot_f, _inputs(flo[u], fhi[u], n2))[0] if g is None else None
+        terms = gradient_terms(gu, rad[u]) if gu is not None else share[u]
+        sp = sequential_spread(
+            lambda a, b, d: evaluate(vdot_f, _inputs(a, b, n2), seeds=_seeds(d, n2))[0],
+            flo[u],
+            fhi[u],
+            terms,
+        )
+        ub[u] = np.minimum(ub[u], np.nextafter(pm.hi[u] + sp, np.inf))
+    return ub, pm, share
 
 
 def prove_shell(
@@ -185,13 +253,15 @@ def prove_shell(
     progress: Callable[[str], None] | None = None,
     eta_required: float = 0.0,
     cancel: bool = True,
-    sequential: bool = True,
+    sequential: bool = False,
+    product: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
-    t it is proven). ``cancel``: see :func:`vdot_functions`; ``sequential``: boxes the centred form
-    leaves undecided are tried by the sequential centred form (:mod:`.forms`) before a split (both
-    False only to measure their gain)."""
+    t it is proven). ``cancel``: see :func:`vdot_functions`; ``product``: boxes bounded by the
+    product form (:mod:`.product`), else by the centred form; ``sequential``: the boxes left
+    undecided tried by the sequential centred form (:mod:`.forms`) before a split (no gain
+    measured after the product form)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -202,6 +272,8 @@ def prove_shell(
     if not eps < 0.5:
         return ProofResult(False, t_range[0], None, (), 0, 0.0, None, f"ill-conditioned P ({eps})")
     vdot_f, dq_f = vdot_functions(scenario, controller, P, T, cancel)
+    rate_f = rate_function(scenario, controller, T) if product else None
+    pt = exact_product(P, T)
     n2 = T.shape[0]
     R = math.sqrt(c_out / (1 - eps))
     edges = np.linspace(c_in, c_out, bands + 1)
@@ -245,26 +317,11 @@ def prove_shell(
             slo = np.stack([np.where(d.lo > 0, 1.0, -1.0) for d in dq], axis=1)
             shi = np.stack([np.where(d.hi < 0, -1.0, 1.0) for d in dq], axis=1)
             flo, fhi = np.concatenate([blo, slo], 1), np.concatenate([bhi, shi], 1)
-            g = evaluate(vdot_f, _inputs(flo, fhi, n2))[0]
+            ub, pm, share = _upper_bounds(
+                vdot_f, rate_f, pt, flo, fhi, n2, eta_required, sequential
+            )
             mid = 0.5 * (flo + fhi)
-            rad = np.nextafter(np.maximum(fhi - mid, mid - flo), np.inf)
-            pm = evaluate(vdot_f, _inputs(mid, mid, n2), grad=False)[0]
-            assert g.glo is not None and g.ghi is not None
-            gabs = np.maximum(np.abs(g.glo), np.abs(g.ghi))
-            spread = np.nextafter(np.sum(gabs * rad, axis=1) * (1 + 1e-12), np.inf)
-            ub = np.minimum(g.hi, np.nextafter(pm.hi + spread, np.inf))
             ok = (ub < 0) & (ub <= -eta_required)
-            if sequential and not np.all(ok):
-                # the undecided boxes again, by the sequential centred form (forms.py)
-                u = np.flatnonzero(~ok)
-                sp = sequential_spread(
-                    lambda a, b, d: evaluate(vdot_f, _inputs(a, b, n2), seeds=_seeds(d, n2))[0],
-                    flo[u],
-                    fhi[u],
-                    gradient_terms(g, rad)[u],
-                )
-                ub[u] = np.minimum(ub[u], np.nextafter(pm.hi[u] + sp, np.inf))
-                ok = (ub < 0) & (ub <= -eta_required)
             if np.any(ok):
                 eta = min(eta, float(np.min(-ub[ok])))
                 for k in range(bands):
@@ -293,7 +350,7 @@ def prove_shell(
                 continue
             # split the undecided boxes along the variable (t or y) of largest |grad| x radius
             blo, bhi = blo[bad], bhi[bad]
-            dim = np.argmax((gabs * rad)[bad][:, : 1 + n2], axis=1)
+            dim = np.argmax(share[bad][:, : 1 + n2], axis=1)
             rows = np.arange(len(blo))
             cut = 0.5 * (blo[rows, dim] + bhi[rows, dim])
             left_hi, right_lo = bhi.copy(), blo.copy()

@@ -249,8 +249,8 @@ def certify(
             eta_required=opt.eta_fraction * eta,
         )
         method["proof"] = {
-            "method": "interval branch and bound (centred and sequential centred forms, "
-            "outward rounding) over t x shell",
+            "method": "interval branch and bound (product form of 2 (P x)^T f with f's interval "
+            "Jacobian, outward rounding) over t x shell",
             "proven": pr.proven,
             "proven_for_t_s": [0.0, pr.proven_until_s],
             "eta_required_per_s": opt.eta_fraction * eta,
