@@ -4,9 +4,11 @@ With z = (t, y, sigma), m the box's midpoint, d = z - m (|d_i| <= r_i) and J an 
 Jacobian of b over the box (each row b_k(z) - b_k(m) = grad b_k(xi_k) d, xi_k in the box, by the
 mean-value theorem for the locally Lipschitz b with Clarke's gradient):
     dV/dt(z) = 2 a_m^T b_m + c^T d + 2 d_y^T (PT)^T J d,   c = 2 (PT)^T b_m (on y) + 2 J^T a_m,
-so dV/dt(box) <= dV/dt(m) + sum_i |c_i| r_i + 2 sum_(j,i) w_ji r_j r_i with w = |(PT)^T J|
-(max(., 0) on the diagonal d_j^2 terms). Unlike the centred form of 2 a^T b, the large
-skew-symmetric parts of the linear terms meet point values a_m, b_m, not intervals.
+so dV/dt(box) <= dV/dt(m) + sum_i |c_i| r_i + 2 sum_(j,i) w_ji r_j r_i with w = |(PT)^T J| on the
+t and sigma columns, |M_jl + M_lj| / 2 on the y-y block (M = (PT)^T J: its skew part cancels in
+the quadratic form) and max(M_jj, 0) on the diagonal d_j^2 terms. Unlike the centred form of
+2 a^T b, the large skew-symmetric parts of the linear terms meet point values a_m, b_m, not
+intervals.
 Every product and sum is rounded outward (PT too: the exact product of the float P and T).
 """
 
@@ -74,14 +76,17 @@ def product_upper(
     lin = np.nextafter(np.maximum(np.abs(clo), np.abs(chi)) * rad, np.inf)  # (B, D)
     M = imatmul(ptT[0], ptT[1], jac[0], jac[1])  # (B, m, D): (PT)^T J
     w = np.maximum(np.abs(M[0]), np.abs(M[1]))
+    # y-y block: d_j M_jl d_l + d_l M_lj d_j = d_j (M_jl + M_lj) d_l, so its skew part cancels
+    ys = slice(1, 1 + m)
+    slo = np.nextafter(M[0][:, :, ys] + np.swapaxes(M[0][:, :, ys], 1, 2), -np.inf)
+    shi = np.nextafter(M[1][:, :, ys] + np.swapaxes(M[1][:, :, ys], 1, 2), np.inf)
+    w[:, :, ys] = 0.5 * np.maximum(np.abs(slo), np.abs(shi))  # each pair (j, l) counted twice
     diag = np.arange(m)
-    w[:, diag, diag + 1] = np.maximum(
-        M[1][:, diag, diag + 1], 0.0
-    )  # 2 M_jj d_j^2 <= 2 max(M_jj, 0) r_j^2
-    quad = np.nextafter(2 * w * rad[:, 1 : 1 + m, None] * rad[:, None, :], np.inf)  # (B, m, D)
+    w[:, diag, diag + 1] = np.maximum(M[1][:, diag, diag + 1], 0.0)  # 2 M_jj d_j^2 <= 2 max(.) r^2
+    quad = np.nextafter(2 * w * rad[:, ys, None] * rad[:, None, :], np.inf)  # (B, m, D)
     share = lin.copy()
     share += np.sum(quad, axis=1)
-    share[:, 1 : 1 + m] += np.sum(quad, axis=2)
+    share[:, ys] += np.sum(quad, axis=2)
     # nonnegative terms, each with a relative rounding error far below 1e-12
     total = np.nextafter((np.sum(lin, axis=1) + np.sum(quad, axis=(1, 2))) * (1 + 1e-12), np.inf)
     return np.nextafter(vdot_mid_hi + total, np.inf), share
