@@ -23,10 +23,14 @@ from sfc_verify.certificate.stage import CertifyOptions, certify
 
 #: (name, keyword arguments of prove_shell)
 VARIANTS: list[tuple[str, dict]] = [
-    ("as built, centred", {"cancel": False, "product": False, "sequential": False}),
-    ("cancelled, centred", {"cancel": True, "product": False, "sequential": False}),
-    ("cancelled, sequential", {"cancel": True, "product": False, "sequential": True}),
-    ("cancelled, product", {"cancel": True, "product": True, "sequential": False}),
+    ("as built, centred", {"cancel": False, "product": False, "sign_cases": False}),
+    ("cancelled, centred", {"cancel": True, "product": False, "sign_cases": False}),
+    (
+        "cancelled, sequential",
+        {"cancel": True, "product": False, "sequential": True, "sign_cases": False},
+    ),
+    ("cancelled, product", {"cancel": True, "product": True, "sign_cases": False}),
+    ("cancelled, product, sign cases", {"cancel": True, "product": True, "sign_cases": True}),
 ]
 
 

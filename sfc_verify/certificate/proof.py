@@ -32,6 +32,7 @@ from sfc_verify.certificate.forms import gradient_terms, sequential_spread
 from sfc_verify.certificate.interval_ad import IV, evaluate
 from sfc_verify.certificate.product import exact_product, product_upper
 from sfc_verify.certificate.rewrite import cancel_differences
+from sfc_verify.certificate.signs import coulomb_sign_values, sign_copies, worst_copy
 from sfc_verify.scenario.load import LoadedScenario
 from sfc_verify.simulation.loop import closed_loop, plant_terms
 from sfc_verify.simulation.run import parameter_vector
@@ -255,13 +256,16 @@ def prove_shell(
     cancel: bool = True,
     sequential: bool = False,
     product: bool = True,
+    sign_cases: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
     t it is proven). ``cancel``: see :func:`vdot_functions`; ``product``: boxes bounded by the
     product form (:mod:`.product`), else by the centred form; ``sequential``: the boxes left
     undecided tried by the sequential centred form (:mod:`.forms`) before a split (no gain
-    measured after the product form)."""
+    measured after the product form); ``sign_cases``: where sgn(dq_i) is not known on a box,
+    the box is bounded once per value of sgn(dq_i) (:mod:`.signs`) instead of with sigma_i in
+    [-1, 1]."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -274,6 +278,8 @@ def prove_shell(
     vdot_f, dq_f = vdot_functions(scenario, controller, P, T, cancel)
     rate_f = rate_function(scenario, controller, T) if product else None
     pt = exact_product(P, T)
+    plant = scenario.experiment.plant
+    sign_values = coulomb_sign_values(plant.coulomb_positive, plant.coulomb_negative)
     n2 = T.shape[0]
     R = math.sqrt(c_out / (1 - eps))
     edges = np.linspace(c_in, c_out, bands + 1)
@@ -317,10 +323,14 @@ def prove_shell(
             slo = np.stack([np.where(d.lo > 0, 1.0, -1.0) for d in dq], axis=1)
             shi = np.stack([np.where(d.hi < 0, -1.0, 1.0) for d in dq], axis=1)
             flo, fhi = np.concatenate([blo, slo], 1), np.concatenate([bhi, shi], 1)
-            ub, pm, share = _upper_bounds(
+            owner = np.arange(len(flo))
+            if sign_cases:
+                flo, fhi, owner = sign_copies(flo, fhi, 1 + n2, sign_values)
+            ub_c, pm_c, share_c = _upper_bounds(
                 vdot_f, rate_f, pt, flo, fhi, n2, eta_required, sequential
             )
-            mid = 0.5 * (flo + fhi)
+            ub, pm_lo, share = worst_copy(owner, len(blo), ub_c, pm_c.lo, share_c)
+            mid = 0.5 * (np.concatenate([blo, slo], 1) + np.concatenate([bhi, shi], 1))
             ok = (ub < 0) & (ub <= -eta_required)
             if np.any(ok):
                 eta = min(eta, float(np.min(-ub[ok])))
@@ -330,8 +340,8 @@ def prove_shell(
                         band_eta[k] = min(band_eta[k], float(np.min(-ub[inb])))
             bad = ~ok
             # a rigorous counterexample: the midpoint's enclosure >= 0, sgn(dq) known there
-            cand = bad & (pm.lo >= 0) & np.all(slo == shi, axis=1)
-            for k in np.flatnonzero(cand)[np.argsort(-pm.lo[cand])][:10]:
+            cand = bad & (pm_lo >= 0) & np.all(slo == shi, axis=1)
+            for k in np.flatnonzero(cand)[np.argsort(-pm_lo[cand])][:10]:
                 ym = mid[k, 1 : 1 + n2]
                 r2 = float(ym @ ym)
                 if r2 * (1 - eps) * (1 - 1e-12) >= c_in and r2 * (1 + eps) * (1 + 1e-12) <= c_out:
