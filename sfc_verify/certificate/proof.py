@@ -256,7 +256,7 @@ def prove_shell(
     cancel: bool = True,
     sequential: bool = False,
     product: bool = True,
-    sign_cases: bool = True,
+    sign_cases: bool = False,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
@@ -265,7 +265,7 @@ def prove_shell(
     undecided tried by the sequential centred form (:mod:`.forms`) before a split (no gain
     measured after the product form); ``sign_cases``: where sgn(dq_i) is not known on a box,
     the box is bounded once per value of sgn(dq_i) (:mod:`.signs`) instead of with sigma_i in
-    [-1, 1]."""
+    [-1, 1] (off: x1.36 fewer boxes near t = 0 but x1.2-1.6 more seconds, bench_proof)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
