@@ -22,15 +22,14 @@ from sfc_verify.certificate.proof import prove_shell
 from sfc_verify.certificate.stage import CertifyOptions, certify
 
 #: (name, keyword arguments of prove_shell)
+_OLD = {"sign_cases": False, "clip": False}
 VARIANTS: list[tuple[str, dict]] = [
-    ("as built, centred", {"cancel": False, "product": False, "sign_cases": False}),
-    ("cancelled, centred", {"cancel": True, "product": False, "sign_cases": False}),
-    (
-        "cancelled, sequential",
-        {"cancel": True, "product": False, "sequential": True, "sign_cases": False},
-    ),
-    ("cancelled, product", {"cancel": True, "product": True, "sign_cases": False}),
-    ("cancelled, product, sign cases", {"cancel": True, "product": True, "sign_cases": True}),
+    ("as built, centred", {**_OLD, "cancel": False, "product": False}),
+    ("cancelled, centred", {**_OLD, "cancel": True, "product": False}),
+    ("cancelled, sequential", {**_OLD, "cancel": True, "product": False, "sequential": True}),
+    ("cancelled, product", {**_OLD, "cancel": True, "product": True}),
+    ("+ clipped to the ball (default)", {"cancel": True, "product": True, "clip": True}),
+    ("+ sign cases", {"cancel": True, "product": True, "clip": True, "sign_cases": True}),
 ]
 
 

@@ -199,6 +199,24 @@ def _seeds(d: np.ndarray, n2: int) -> list[np.ndarray]:
     return [d[:, :1, None], d[:, 1 : 1 + n2, None], d[:, 1 + n2 :, None]]
 
 
+def clip_to_ball(lo: np.ndarray, hi: np.ndarray, r2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes (t, y) cut to contain every point of theirs with |y|^2 <= r2: |y_i| <= b_i with
+    b_i^2 = r2 - sum_(j != i) min over the box of y_j^2 (rounded so b_i is an upper bound)."""
+    ylo, yhi = lo[:, 1:], hi[:, 1:]
+    amin = np.where((ylo <= 0) & (yhi >= 0), 0.0, np.minimum(np.abs(ylo), np.abs(yhi)))
+    a2 = np.nextafter(amin * amin, -np.inf)
+    rest = np.maximum(
+        np.nextafter((np.sum(a2, axis=1, keepdims=True) - a2) * (1 - 1e-15), -np.inf), 0
+    )
+    b = np.nextafter(
+        np.sqrt(np.maximum(np.nextafter(r2 - rest, np.inf), 0.0)) * (1 + 1e-15), np.inf
+    )
+    out_lo, out_hi = lo.copy(), hi.copy()
+    out_lo[:, 1:] = np.maximum(ylo, -b)
+    out_hi[:, 1:] = np.minimum(yhi, b)
+    return out_lo, out_hi
+
+
 def _upper_bounds(
     vdot_f: ca.Function,
     rate_f: ca.Function | None,
@@ -257,6 +275,7 @@ def prove_shell(
     sequential: bool = False,
     product: bool = True,
     sign_cases: bool = False,
+    clip: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
@@ -265,7 +284,8 @@ def prove_shell(
     undecided tried by the sequential centred form (:mod:`.forms`) before a split (no gain
     measured after the product form); ``sign_cases``: where sgn(dq_i) is not known on a box,
     the box is bounded once per value of sgn(dq_i) (:mod:`.signs`) instead of with sigma_i in
-    [-1, 1] (off: x1.36 fewer boxes near t = 0 but x1.2-1.6 more seconds, bench_proof)."""
+    [-1, 1] (off: x1.36 fewer boxes near t = 0 but x1.2-1.6 more seconds, bench_proof); ``clip``:
+    each box cut to the bounding box of its part inside |y|^2 <= c_out / (1 - eps)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -282,6 +302,7 @@ def prove_shell(
     sign_values = coulomb_sign_values(plant.coulomb_positive, plant.coulomb_negative)
     n2 = T.shape[0]
     R = math.sqrt(c_out / (1 - eps))
+    r2_out = float(np.nextafter(c_out / (1 - eps) * (1 + 1e-15), np.inf))  # |y|^2 on the shell
     edges = np.linspace(c_in, c_out, bands + 1)
     band_eta = np.full(bands, np.inf)
     eta = np.inf
@@ -318,6 +339,8 @@ def prove_shell(
             blo, bhi, vlo, vhi = blo[keep], bhi[keep], vlo[keep], vhi[keep]
             if not len(blo):
                 continue
+            if clip:
+                blo, bhi = clip_to_ball(blo, bhi, r2_out)
             # sgn(dq) per box: +1, -1, or [-1, 1] where dq_i may vanish
             dq = evaluate(dq_f, _inputs(blo, bhi, n2)[:2], grad=False)
             slo = np.stack([np.where(d.lo > 0, 1.0, -1.0) for d in dq], axis=1)

@@ -101,3 +101,21 @@ def test_a_closed_proof_holds_at_independent_samples(half_friction, half_frictio
         x = np.linalg.solve(L.T, u / np.linalg.norm(u)) * np.sqrt(c)
         t = rng.uniform(*window)
         assert vdot(P, t, x, 0.5) <= -res.eta_per_s
+
+
+def test_clipping_to_the_ball_keeps_every_point_of_the_shell():
+    """clip_to_ball: every point of a box with |y|^2 <= r2 stays in the cut box; boxes that
+    reach outside the ball get smaller."""
+    from sfc_verify.certificate.proof import clip_to_ball
+
+    rng = np.random.default_rng(7)
+    lo = np.column_stack([np.zeros(500), rng.uniform(-2.2, 2.0, (500, 4))])
+    hi = lo + np.column_stack([np.full(500, 0.01), rng.uniform(0.0, 1.0, (500, 4))])
+    clo, chi = clip_to_ball(lo, hi, 4.0)
+    assert np.all(clo >= lo) and np.all(chi <= hi)
+    assert np.mean(np.any((clo > lo) | (chi < hi), axis=1)) > 0.2
+    for _ in range(200):
+        p = lo + (hi - lo) * rng.uniform(size=lo.shape)
+        inside = np.sum(p[:, 1:] ** 2, axis=1) <= 4.0
+        kept = np.all((clo <= p) & (p <= chi), axis=1)
+        assert np.all(kept[inside])
