@@ -6,13 +6,22 @@
 3. dV/dt sampled on level sets of V (:mod:`.sampled`): the widest shell c_in <= V <= c_out with no
    sample of dV/dt >= 0, or the worst point as a witness (:mod:`.witness`);
 4. the shell proven by interval branch and bound (:mod:`.proof`) — the only way to "proven".
+
+The levels are those of the LMI: V <= 1 is the set the Coulomb disturbance (normalised by its
+bound) keeps attracting, V <= c_out the set where the sector condition of the torque margins holds
+(:mod:`.lmi`), so they carry the arm's friction and torque scale. What ties them to the arm's error
+scale is :mod:`.scale` (cells: the SFC's first breakpoints P1 rad and R1 rad/s per joint): a P
+whose V <= c_out is thinner than 1e-3 cell in some direction is a collapsed SDP solution and is
+rejected; without Coulomb friction (P free up to a factor) P is scaled up until V <= c_out lies in
+the first cell; a witness below 1e-3 cell (or at round-off of dV/dt) is reported as "undecided"
+with the reason, never as an obstruction. With Coulomb friction nothing is rescaled.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -20,6 +29,13 @@ from sfc_verify.certificate.dynamics import CERTIFIED_CONTROLLERS, ErrorDynamics
 from sfc_verify.certificate.lmi import LinearSample, LmiSolution, LmiSolver
 from sfc_verify.certificate.result import CertificateResult, ellipsoid_extents
 from sfc_verify.certificate.sampled import refine_maximum, scan_levels
+from sfc_verify.certificate.scale import (
+    MIN_EXTENT,
+    arm_scale,
+    below_scale,
+    fit_to_cells,
+    smallest_extent,
+)
 from sfc_verify.certificate.witness import explain
 from sfc_verify.errors import InputError
 from sfc_verify.scenario.load import LoadedScenario
@@ -44,6 +60,9 @@ class CertifyOptions:
     proof_t_pieces: int = 1000  #: t pieces, proven one after the other
     eta_fraction: float = 0.25  #: the proof requires dV/dt <= -this x the sampled eta
     grid: int = 2001  #: fine time grid for margins and the LMI's sample choice
+    #: reject a P whose V <= c_out is thinner than this many partition cells (:mod:`.scale`; 0:
+    #: accept every P the solver returns)
+    min_extent: float = MIN_EXTENT
 
 
 def _quiet(_: str) -> None:
@@ -84,11 +103,29 @@ def choose_samples(fine: list[LinearSample], uniform: int, worst: int) -> list[L
     return [fine[k] for k in sorted(idx)]
 
 
+def _reject(sol: LmiSolution, cells: np.ndarray, opt: CertifyOptions, record: dict) -> LmiSolution:
+    """``sol`` as infeasible when its P is below the arm's scale (:mod:`.scale`); the smallest
+    extent (partition cells) and the reason go into ``record``."""
+    if sol.P is None:
+        return sol
+    record["smallest_extent_cells"] = smallest_extent(sol.P, sol.c_out, cells)
+    why = below_scale(sol.P, sol.c_out, cells, opt.min_extent)
+    if why is None:
+        return sol
+    record["rejected"] = why
+    return replace(sol, feasible=False, P=None, rho_rad2=np.inf, status=f"{sol.status}, rejected")
+
+
 def find_lmi(
-    solver: LmiSolver, dyn: ErrorDynamics, opt: CertifyOptions, say: Progress
+    solver: LmiSolver,
+    dyn: ErrorDynamics,
+    opt: CertifyOptions,
+    say: Progress,
+    cells: np.ndarray,
 ) -> tuple[LmiSolution, list[dict]]:
-    """The first feasible (c_out, alpha) of the grid, largest c_out first; the attempts (one
-    problem, built on the first and re-solved with the next values)."""
+    """The first feasible (c_out, alpha) of the grid, largest c_out first, whose P is not below
+    the arm's scale ``cells`` (:func:`.scale.arm_scale`); the attempts (one problem, built on the
+    first and re-solved with the next values)."""
     tried = []
     F = dyn.coulomb_max_N_m()
     last: LmiSolution | None = None
@@ -96,15 +133,18 @@ def find_lmi(
         for alpha in opt.alphas:
             t0 = time.perf_counter()
             sol = solver.solve(F, alpha, c_out)
-            tried.append(
-                {
-                    "c_out": c_out,
-                    "alpha_per_s": alpha,
-                    "status": sol.status,
-                    "seconds": round(time.perf_counter() - t0, 3),
-                }
+            rec = {
+                "c_out": c_out,
+                "alpha_per_s": alpha,
+                "status": sol.status,
+                "seconds": round(time.perf_counter() - t0, 3),
+            }
+            sol = _reject(sol, cells, opt, rec)
+            tried.append(rec)
+            say(
+                f"LMI c_out = {c_out:g}, alpha = {alpha:g}/s: {rec['status']}"
+                + (f" ({rec['rejected']})" if "rejected" in rec else "")
             )
-            say(f"LMI c_out = {c_out:g}, alpha = {alpha:g}/s: {sol.status}")
             last = sol
             if sol.feasible:
                 return sol, tried
@@ -118,6 +158,7 @@ def _fallback(
     opt: CertifyOptions,
     method: dict,
     say: Progress,
+    cells: np.ndarray,
 ) -> np.ndarray | None:
     """P of the LMI with the Coulomb bound scaled down (0.75, 0.5, 0.25, 0), else without
     saturation: the best V of a relaxed loop, for the witness on the real one. ``solver``: the
@@ -125,20 +166,30 @@ def _fallback(
     F = dyn.coulomb_max_N_m()
     n = dyn.n
     for factor in (0.75, 0.5, 0.25, 0.0) if np.any(F > 0) else ():
-        sol = solver.solve(F * factor, opt.alphas[0], opt.c_outs[-1])
-        say(f"LMI with Coulomb friction x {factor:g} (relaxed, for the witness): {sol.status}")
+        rec: dict = {}
+        sol = _reject(solver.solve(F * factor, opt.alphas[0], opt.c_outs[-1]), cells, opt, rec)
+        say(
+            f"LMI with Coulomb friction x {factor:g} (relaxed, for the witness): {sol.status}"
+            + (f" ({rec['rejected']})" if "rejected" in rec else "")
+        )
         if sol.P is not None:
             method["lmi"]["fallback"] = f"P of the LMI with the Coulomb bound x {factor:g}"
             return sol.P
     free = [LinearSample(s.t_s, s.A, s.B, s.K, np.full(n, np.inf)) for s in solver.samples]
     free_solver = LmiSolver(free, _scale(n))
     for alpha in (opt.alphas[-1], 0.1):
-        alt = free_solver.solve(F, alpha, opt.c_outs[0])
-        say(f"LMI without saturation, alpha = {alpha:g}/s (relaxed, for the witness): {alt.status}")
+        rec = {}
+        alt = _reject(free_solver.solve(F, alpha, opt.c_outs[0]), cells, opt, rec)
+        say(
+            f"LMI without saturation, alpha = {alpha:g}/s (relaxed, for the witness): {alt.status}"
+            + (f" ({rec['rejected']})" if "rejected" in rec else "")
+        )
         if alt.P is not None:
             method["lmi"]["fallback"] = f"P of the LMI without saturation (alpha = {alpha:g}/s)"
             return alt.P
-    method["lmi"]["fallback"] = "none: the LMI is infeasible even without saturation"
+    method["lmi"]["fallback"] = (
+        "none: the LMI is infeasible (or its P below the arm's scale) even without saturation"
+    )
     return None
 
 
@@ -186,15 +237,22 @@ def certify(
     fine = linear_samples(dyn, np.linspace(0.0, T, opt.grid))
     samples = choose_samples(fine, opt.lmi_uniform, opt.lmi_worst)
     solver = LmiSolver(samples, _scale(dyn.n))
-    sol, tried = find_lmi(solver, dyn, opt, say)
+    cells = arm_scale(scenario)
+    sol, tried = find_lmi(solver, dyn, opt, say, cells)
     method: dict = {
         "lyapunov": "V = x^T P x, x = (q~ rad, dq~ rad/s)",
         "time_domain_s": [0.0, T],
+        "arm_scale": {
+            "q_error_rad": cells[: dyn.n].tolist(),
+            "rate_error_rad_s": cells[dyn.n :].tolist(),
+            "rule": f"the SFC's first breakpoints; a P with V <= c_out thinner than "
+            f"{opt.min_extent:g} of them is rejected, a witness below that scale is no obstruction",
+        },
         "lmi": {"samples": len(samples), "attempts": tried, "feasible": sol.feasible},
     }
     P = sol.P
     if P is None:  # the best V of a relaxed loop: the candidate the witness speaks against
-        P = _fallback(solver, dyn, opt, method, say)
+        P = _fallback(solver, dyn, opt, method, say, cells)
     if P is None:
         method["description"] = (
             "no quadratic V: the LMI of the linearised loop is infeasible, even without "
@@ -204,6 +262,14 @@ def certify(
             controller, "none", method=method, seconds=time.perf_counter() - t_start
         )
     c_ref = sol.c_out if sol.feasible else opt.c_outs[0]
+    if not np.any(dyn.coulomb_max_N_m() > 0):  # P free up to a factor: fit V <= c_ref to the arm
+        P, k = fit_to_cells(P, c_ref, cells)
+        method["lmi"]["normalisation"] = (
+            f"no Coulomb friction: P x {k:.6g} so that V <= {c_ref:g} lies in the SFC's first "
+            "partition cell"
+            if k > 1
+            else f"no Coulomb friction: V <= {c_ref:g} already lies in the first partition cell"
+        )
     levels = c_ref * np.asarray(opt.level_factors)
     times = np.unique(np.concatenate([np.linspace(0, T, opt.scan_times), [s.t_s for s in samples]]))
     say(f"sampling dV/dt on {len(levels)} levels x {len(times)} times x {opt.scan_points} points")
@@ -221,11 +287,19 @@ def certify(
         t_w, x_w, _ = refine_maximum(
             dyn, P, float(scan.levels[k]), float(scan.argmax_t_s[k]), scan.argmax_x[k], (0.0, T)
         )
-        wit = explain(dyn, P, t_w, x_w, names)
+        wit = explain(dyn, P, t_w, x_w, names, cells)
         say(f"witness: {wit.explanation}")
         method["description"] = "LMI candidate, sampled level sets: a point with dV/dt > 0"
+        status = "none"
+        if wit.not_obstruction is not None:
+            status = "undecided"
+            method["undecided_reason"] = wit.not_obstruction
+            method["description"] = (
+                "LMI candidate, sampled level sets: dV/dt > 0 only at round-off scale (no "
+                "obstruction, no certificate)"
+            )
         return CertificateResult(
-            controller, "none", P, witness=wit, method=method, seconds=time.perf_counter() - t_start
+            controller, status, P, witness=wit, method=method, seconds=time.perf_counter() - t_start
         )
     first = run[0] + 1 if run[1] - run[0] >= 2 else run[0]  # one level of margin when possible
     c_in, c_out = float(scan.levels[first]), float(scan.levels[run[1]])
@@ -261,11 +335,15 @@ def certify(
         }
         if pr.counterexample is not None:
             t_c, x_c = pr.counterexample
-            wit = explain(dyn, P, t_c, x_c, names)
+            wit = explain(dyn, P, t_c, x_c, names, cells)
             method["description"] = "interval proof: dV/dt >= 0 proven at a point of the shell"
+            status = "none"
+            if wit.not_obstruction is not None:
+                status = "undecided"
+                method["undecided_reason"] = wit.not_obstruction
             return CertificateResult(
                 controller,
-                "none",
+                status,
                 P,
                 c_in,
                 c_out,

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from sfc_verify.certificate.dynamics import ErrorDynamics
+from sfc_verify.certificate.scale import roundoff_reason
 
 _DEG = 180.0 / math.pi
 
@@ -40,6 +41,8 @@ class Witness:
     tau_ff_N_m: np.ndarray
     vdot_without_saturation: float
     explanation: str
+    #: why the point is no obstruction (round-off scale, :mod:`.scale`), else None
+    not_obstruction: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         n = len(self.x) // 2
@@ -53,9 +56,16 @@ class Witness:
 
 
 def explain(
-    dyn: ErrorDynamics, P: np.ndarray, t: float, x: np.ndarray, names: tuple[str, ...]
+    dyn: ErrorDynamics,
+    P: np.ndarray,
+    t: float,
+    x: np.ndarray,
+    names: tuple[str, ...],
+    scale: np.ndarray | None = None,
 ) -> Witness:
-    """The witness record of the point (t, x) for V = x^T P x."""
+    """The witness record of the point (t, x) for V = x^T P x. ``scale`` (2n, rad and rad/s, see
+    :func:`.scale.arm_scale`): when given, a point at round-off scale is marked
+    :attr:`Witness.not_obstruction` and its explanation says so first."""
     n = dyn.n
     e, de = x[:n], x[n:]
     M, u, u_app, fc, r, tff = (np.asarray(v, float) for v in dyn.parts(t, e, de))
@@ -95,6 +105,12 @@ def explain(
     )
     vd_free = vd - float(sat_cost.sum())
     parts.append(f"Without saturation dV/dt would be {vd_free:+.4g}.")
+    why = None
+    if scale is not None:
+        terms = np.concatenate([2 * Px[:n] * de, -2 * nu * u_app, 2 * nu * fc, 2 * nu * r])
+        why = roundoff_reason(x, vd, terms, scale)
+        if why is not None:
+            parts.insert(0, f"NOT AN OBSTRUCTION: {why}.")
     return Witness(
         t,
         x.copy(),
@@ -112,4 +128,5 @@ def explain(
         tff,
         vd_free,
         " ".join(parts),
+        why,
     )

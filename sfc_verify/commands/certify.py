@@ -35,7 +35,10 @@ Status (JSON schema sfc-verify/certificate/1):
              invariant and V <= c_in is entered within (c_out - c_in) / eta s (exit 0)
   none       a point (t, q~, dq~) with dV/dt > 0 for the best V found: the witness, with the
              joint, its saturation margin, its Coulomb friction and the residual named (exit 1)
-  undecided  no sample has dV/dt >= 0 but the proof did not close (exit 1)
+  undecided  no sample has dV/dt >= 0 but the proof did not close, or dV/dt > 0 was found only at
+             round-off scale (a point below 1e-3 of the SFC's first partition cell, or dV/dt
+             within 1e3 eps of its terms): no obstruction, no certificate; the reason is in
+             method.undecided_reason (exit 1)
 Bad input (scenario, an unknown controller, non-finite numbers) exits 2. Progress on stderr."""
 
 
@@ -104,6 +107,8 @@ def run(args: argparse.Namespace) -> int:
         return exit_code(res.status)
     print(f"scenario {sc.name}, controller {res.controller}: {res.status.upper()}")
     print(f"  method: {d['method'].get('description', '')}")
+    if "undecided_reason" in d["method"]:
+        print(f"  undecided: {d['method']['undecided_reason']}")
     if res.c_in is not None and res.c_out is not None:
         print(f"  shell {res.c_in:.4g} <= V <= {res.c_out:.4g}, dV/dt <= -{res.eta_per_s:.4g}")
         inv = d["invariant_set"]
