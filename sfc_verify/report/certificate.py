@@ -57,6 +57,10 @@ def certificate_summary(c: CertificateRecord) -> str:
             f"{_degs(d['ultimate_bound_deg'])}, entered within {num(r.entry_time_s, 4)} s, for "
             f"{_time_domain(r)}"
         )
+    if r.status == "undecided" and "undecided_reason" in r.method:
+        return (
+            f"{head}: UNDECIDED (dV/dt > 0 only at round-off scale): {r.method['undecided_reason']}"
+        )
     if r.status == "undecided":
         return (
             f"{head}: {word}: sampled (not proven) ultimate bound |q~| ≤ "
@@ -148,6 +152,11 @@ def _cert_proven(names: list[str], r: CertificateResult) -> list[Block]:
 
 
 def _cert_undecided(names: list[str], r: CertificateResult) -> list[Block]:
+    if "undecided_reason" in r.method:  # a witness at round-off scale: no shell, no obstruction
+        out: list[Block] = [Para(f"Undecided: {r.method['undecided_reason']}.")]
+        if r.witness is not None:
+            out.append(Para(f"The point: {r.witness.explanation}"))
+        return out
     proof = r.method.get("proof")
     if proof is None:
         closed = "The interval proof was not run, so nothing of the shell is proven."
@@ -248,9 +257,12 @@ def _cert_lmi(r: CertificateResult) -> str:
         return ""
     tried = "; ".join(
         f"c_out = {num(a['c_out'])}, α = {num(a['alpha_per_s'])}/s: {a['status']}"
+        + (f", rejected ({a['rejected']})" if "rejected" in a else "")
         for a in lmi.get("attempts", [])
     )
     fallback = f" Fallback: {lmi['fallback']}." if "fallback" in lmi else ""
+    if "normalisation" in lmi:
+        fallback += f" Normalisation: {lmi['normalisation']}."
     return (
         f"Candidate: {r.method.get('lyapunov', 'V = x^T P x')}, P from an LMI over "
         f"{lmi.get('samples', '—')} trajectory samples (the loop linearised at x = 0, Coulomb "
@@ -270,6 +282,11 @@ def _cert_floating_point(r: CertificateResult) -> str:
             base + " 'proven' rests on neither: it comes from the interval branch and bound "
             "(outward rounding, sgn(dq_i) as [−1, 1] where dq_i may vanish) on the rounded P, "
             "checked positive definite in exact rationals; the extents are rounded up."
+        )
+    if r.status == "undecided" and "undecided_reason" in r.method:
+        return (
+            base + " The point above is one floating-point evaluation at round-off scale: it "
+            "neither refutes this V nor supports it."
         )
     if r.status == "undecided":
         return (

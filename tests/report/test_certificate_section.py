@@ -5,6 +5,7 @@ arm of more than two joints."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -253,3 +254,30 @@ def test_the_command_names_a_bundled_scenario_and_the_arm_selection():
     assert cmd == (
         "sfc-verify certify --scenario paper_cicese --lock wrist=0.5 --tip hand --controller sfc-ff"
     )
+
+
+def test_undecided_at_roundoff_scale_is_no_obstruction_and_names_the_rejection():
+    """A witness at round-off scale (sfc_verify.certificate.scale): UNDECIDED with the reason, no
+    sets table of a shell, no "NONE"; a rejected LMI attempt is named in the method line."""
+    why = "the point is at round-off scale for this arm: its largest error is 2e-07 of a cell"
+    lmi = dict(
+        LMI,
+        attempts=[
+            dict(LMI["attempts"][0], rejected="below the arm's scale: V <= 2 reaches 2.2e-07"),
+            {"c_out": 2.0, "alpha_per_s": 5.0, "status": "optimal", "seconds": 1.0},
+        ],
+        normalisation="no Coulomb friction: P x 2.6e+05 so that V <= 2 lies in the cell",
+    )
+    w = replace(witness(1), explanation=f"NOT AN OBSTRUCTION: {why}. dV/dt = +15.65 > 0")
+    method = _method(undecided_reason=why, description="round-off")
+    method["lmi"] = lmi
+    r = CertificateResult("sfc-ff", "undecided", P, witness=w, method=method)
+    c = _record(r)
+    md, tx = _render(c)
+    assert "UNDECIDED (dV/dt > 0 only at round-off scale)" in certificate_summary(c)
+    assert why in certificate_summary(c) and "NONE" not in md and "not invariant" not in md
+    assert f"Undecided: {why}." in md and "NOT AN OBSTRUCTION" in md
+    assert "neither refutes this V nor supports it" in md
+    assert "10/s: optimal, rejected (below the arm's scale" in md
+    assert "Normalisation: no Coulomb friction: P x 2.6e+05" in md
+    assert "invariant set |q~|" not in md and "round-off" in tx
