@@ -5,7 +5,8 @@ the behaviour: a change of any value is either a regression or an intended chang
 making it states (by updating the file, with `python tests/golden.py --update NAME`, and saying why
 in its commit and closing note).
 
-Comparison (:func:`differences`): same structure, equal strings, numbers within 1e-9 relative;
+Comparison (:func:`differences`): same structure, equal strings, numbers within 1e-9 relative
+(the certificate's SDP-derived record: 1e-6 and solver statuses by class, see :data:`SDP_PATH`);
 volatile fields (timings, timestamps, versions, platform) are ignored; paths of bundled files and of
 tests/data are written as ``bundled:NAME`` / ``tests/data/NAME``. A closed loop that is sensitive to
 1e-9 rad changes of its initial state (its recorded RMS spread is wider than round-off: SFC+ANN with
@@ -83,6 +84,26 @@ INTENDED = {
     ),
     ("check", "$.reproducibility.scenario_sha256"): "as for $.scenario.sha256",
 }
+
+
+#: The certificate's record (the report's ``certificate.result``): its numbers come from an SDP
+#: (Clarabel) and everything downstream of its P (levels' max dV/dt, the witness). One ulp of
+#: solver input moved P by about 1e-8 relative (measured), and flipped a solver status between
+#: "infeasible" and "infeasible_inaccurate" (the same class). So under this path numbers are
+#: compared at :data:`SDP_REL_TOL` (100 x that move; a different LMI or level set moves them far
+#: more) and solver statuses by class (without the "_inaccurate" suffix). Strings other than the
+#: LMI attempts' statuses (descriptions, explanations) stay exact.
+SDP_PATH = "$.certificate.result"
+SDP_REL_TOL = 1e-6
+
+
+def status_class(status: str) -> str:
+    """A solver status without the "_inaccurate" suffix ("optimal_inaccurate" -> "optimal")."""
+    return status.removesuffix("_inaccurate")
+
+
+def _in_sdp(path: str) -> bool:
+    return path == SDP_PATH or path.startswith(SDP_PATH + ".")
 
 
 def normalise(obj: Any) -> Any:
@@ -167,11 +188,21 @@ def differences(old: Any, new: Any, path: str = "$", chaotic: set[str] | None = 
         return out
     if _skip(path, chaotic):
         return []
+    sdp = _in_sdp(path)
+    if (
+        sdp
+        and ".lmi.attempts[" in path
+        and path.endswith(".status")
+        and isinstance(old, str)
+        and isinstance(new, str)
+    ):
+        return [] if status_class(old) == status_class(new) else [f"{path}: {old!r}, now {new!r}"]
     if isinstance(old, bool) or isinstance(new, bool) or not isinstance(old, (int, float)):
         return [] if old == new else [f"{path}: {old!r}, now {new!r}"]
     if not isinstance(new, (int, float)):
         return [f"{path}: {old!r}, now {new!r}"]
-    if old == new or math.isclose(old, new, rel_tol=1e-9, abs_tol=1e-300):
+    rel = SDP_REL_TOL if sdp else 1e-9
+    if old == new or math.isclose(old, new, rel_tol=rel, abs_tol=1e-300):
         return []
     return [f"{path}: {old!r}, now {new!r}"]
 

@@ -145,6 +145,9 @@ def _masked(text: str, chaotic: set[str]) -> str:
     (and their empirical k_omega) masked: the rows that name the controller and the rows below
     them that continue its table entry with an empty first cell (joints 2..n)."""
     text = re.sub(r"generated \d{4}-\d\d-\d\dT[\d:]+\+00:00", "generated <time>", text)
+    # the LMI attempts' solver statuses by class (tests/golden.py, SDP_PATH: round-off flips
+    # "infeasible" <-> "infeasible_inaccurate" between runs one ulp of input apart)
+    text = re.sub(r"\b(optimal|infeasible|unbounded)_inaccurate\b", r"\1", text)
     out = []
     owner = ""  # the controller of the current table row: continuation rows leave its cell empty
     for line in text.split("\n"):
@@ -164,7 +167,9 @@ def test_committed_report_matches_a_fresh_run(full):
     """reports/ is what `sfc-verify --report` writes now. The SFC+ANN closed loop with the printed
     learning rates is chaotic on the horizon (its recorded RMS spread under 1e-9 rad shifts is tens
     of degrees): its run-derived numbers differ between machines, so they are compared through
-    their structure only (tests/golden.py), and their cells are masked in the text."""
+    their structure only (tests/golden.py), and their cells are masked in the text. The
+    certificate's SDP-derived numbers are compared at 1e-6 and its solver statuses by class
+    (tests/golden.py, SDP_PATH)."""
     _, out = full
     fresh = json.loads((out / f"{REPORT_STEM}.json").read_text())
     committed = json.loads((COMMITTED / f"{REPORT_STEM}.json").read_text())
@@ -281,3 +286,24 @@ def test_simulate_refuses_a_non_sectorial_sfc(tmp_path, capsys):
     scen.write_text(text)
     assert main(["simulate", "--scenario", str(scen), "--controller", "sfc-ff"]) == 2
     assert "guideline" in capsys.readouterr().err
+
+
+def test_certificate_block_compared_by_status_class_and_at_the_sdp_tolerance():
+    """Round-off of the SDP (P by 1e-8, "infeasible" -> "infeasible_inaccurate") passes; a change
+    of status class, P by 1e-5, or any number outside the certificate by 1e-8 does not."""
+    from golden import SDP_PATH, differences
+
+    def doc(status: str, p: float, x: float = 1.0) -> dict:
+        att = {"status": status, "c_out": 2.0}
+        return {
+            "certificate": {"result": {"method": {"lmi": {"attempts": [att]}, "P": [p]}}},
+            "x": x,
+        }
+
+    assert SDP_PATH == "$.certificate.result"
+    assert differences(doc("infeasible", 1.0), doc("infeasible_inaccurate", 1.0 + 1e-8)) == []
+    assert len(differences(doc("infeasible", 1.0), doc("optimal", 1.0))) == 1
+    assert len(differences(doc("infeasible", 1.0), doc("infeasible", 1.0 + 1e-5))) == 1
+    assert len(differences(doc("infeasible", 1.0), doc("infeasible", 1.0, 1.0 + 1e-8))) == 1
+    text = "α = 10/s: infeasible_inaccurate; α = 5/s: optimal_inaccurate"
+    assert _masked(text, set()) == "α = 10/s: infeasible; α = 5/s: optimal"
