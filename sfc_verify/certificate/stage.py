@@ -172,6 +172,10 @@ def _fallback(
             f"LMI with Coulomb friction x {factor:g} (relaxed, for the witness): {sol.status}"
             + (f" ({rec['rejected']})" if "rejected" in rec else "")
         )
+        if "rejected" in rec:
+            method["lmi"].setdefault("fallback_rejected", []).append(
+                f"Coulomb bound x {factor:g}: {rec['rejected']}"
+            )
         if sol.P is not None:
             method["lmi"]["fallback"] = f"P of the LMI with the Coulomb bound x {factor:g}"
             return sol.P
@@ -184,6 +188,10 @@ def _fallback(
             f"LMI without saturation, alpha = {alpha:g}/s (relaxed, for the witness): {alt.status}"
             + (f" ({rec['rejected']})" if "rejected" in rec else "")
         )
+        if "rejected" in rec:
+            method["lmi"].setdefault("fallback_rejected", []).append(
+                f"without saturation, alpha = {alpha:g}/s: {rec['rejected']}"
+            )
         if alt.P is not None:
             method["lmi"]["fallback"] = f"P of the LMI without saturation (alpha = {alpha:g}/s)"
             return alt.P
