@@ -125,3 +125,19 @@ def test_the_paper_arm_paper_gains_fail_and_large_gains_are_proven(paper_constan
     assert d["controller"] == "pd-ff" and d["verdict"]["status"] == "proven"
     assert [x["id"] for x in d["conditions"]] == ["P63", "P78a", "P78b", "P80"]
     assert d["gamma_set"]["intervals"] and "saturation" in d["assumptions"]
+
+
+def test_a_zero_lambda_min_m_gives_a_verdict_not_a_crash():
+    """lambda_min{M} = 0 (the certified lower end on 7-joint arms) leaves no gamma > 0 for (P63),
+    so the conditions are shown at gamma = 0, where (P80)'s bound is infinite: it fails there and
+    the baseline fails; before, (P80) divided by zero and `check` crashed (xArm7, 35 min in)."""
+    q = inputs(lambda_min_M=0.0)
+    gs = pdff.feasible_gamma(q)
+    assert not gs.intervals
+    res = pdff.variant_result(q)
+    assert res.gamma == 0.0
+    c = by_id(res.conditions)
+    assert c["P63"].status == "fails"
+    assert c["P78b"].status == "holds"  # so (P80) is evaluated, not void
+    assert c["P80"].status == "fails" and math.isinf(c["P80"].rhs)
+    assert "infinite" in c["P80"].note
