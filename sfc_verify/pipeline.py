@@ -164,6 +164,7 @@ def verify(
     if certify:
         say("certificate of the real loop")
         cert = certificate(sc, arm, progress=lambda m: say(f"certify: {m}"))
+    loose = loose_bounds(constants, sc.analysis.max_boxes if max_boxes is None else max_boxes)
     record = Record(
         schema=SCHEMA,
         generated_at=datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -178,12 +179,10 @@ def verify(
             conds,
             guidelines.sectorial,
             attained=evaluate(attained_inputs(constants, sfc_consts, viscous, gamma)),
-            loose=loose_bounds(
-                constants, sc.analysis.max_boxes if max_boxes is None else max_boxes
-            ),
+            loose=loose,
         ),
         baseline=pdff.baseline(
-            constants, sc.controllers.pd_ff.kp, sc.controllers.pd_ff.kv, viscous
+            constants, sc.controllers.pd_ff.kp, sc.controllers.pd_ff.kv, viscous, loose=loose
         ),
         warnings=[
             _warning_info(w)

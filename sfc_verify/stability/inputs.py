@@ -108,14 +108,11 @@ class RobustFailures(JsonRecord):
     explanation: str
 
 
-def attained_inputs(
-    constants: RobotConstants, sfc_consts: SpecConstants, viscous: np.ndarray, gamma: float
-) -> dict[str, Quantity]:
-    """The condition inputs with every robot constant at the attained end of its tight enclosure
+def attained_robot(constants: RobotConstants, q: dict[str, Quantity]) -> dict[str, Quantity]:
+    """``q`` with every robot constant at the attained end of its tight enclosure
     (lambda_min{M}: the upper end; the others: the lower end; k_h1: the necessary lower bound),
-    i.e. what the conditions would use if the bounds were exact. Used for the "undecided: bound
-    too loose" verdict (:func:`sfc_verify.stability.conditions.overall_verdict`)."""
-    att = dict(condition_inputs(constants, sfc_consts, viscous, gamma, "tight"))
+    i.e. what a condition would use if the bounds were exact; the other inputs unchanged."""
+    att = dict(q)
     for name in ("lambda_min_M", "lambda_max_M", "k_C1", "qd_dot_max", "k_h2"):
         r = constants.get(name, "tight")
         end = r.upper if r.sense == "min" else r.lower
@@ -139,6 +136,17 @@ def attained_inputs(
         "necessary lower bound (q~ = 0 in (10))",
     )
     return att
+
+
+def attained_inputs(
+    constants: RobotConstants, sfc_consts: SpecConstants, viscous: np.ndarray, gamma: float
+) -> dict[str, Quantity]:
+    """The condition inputs with every robot constant at the attained end of its tight enclosure
+    (:func:`attained_robot`). Used for the "undecided: bound too loose" verdict
+    (:func:`sfc_verify.stability.conditions.overall_verdict`)."""
+    return attained_robot(
+        constants, condition_inputs(constants, sfc_consts, viscous, gamma, "tight")
+    )
 
 
 def robust_failures(

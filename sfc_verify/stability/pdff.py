@@ -71,13 +71,14 @@ from sfc_verify.jsonout import JsonRecord
 from sfc_verify.stability.conditions import (
     Condition,
     GammaSet,
+    LooseBound,
     Quantity,
     Verdict,
     gamma_interval,
     make_condition,
     variant_status,
 )
-from sfc_verify.stability.inputs import robot_quantities
+from sfc_verify.stability.inputs import attained_robot, robot_quantities
 from sfc_verify.stability.lyapunov import quadratic_form
 
 CONTROLLER = "pd-ff"
@@ -416,14 +417,20 @@ def baseline(
     kv_gain: np.ndarray,
     viscous: np.ndarray,
     variants: tuple[str, ...] = ("book", "tight"),
+    loose: dict[str, LooseBound] | None = None,
 ) -> Baseline:
     """PD+FF's verdict: proven when the conditions hold on certified constants of some variant
     (for a gamma of the feasible set), unproven when they hold only on constants not all
-    certified, fails otherwise (as :func:`sfc_verify.stability.conditions.overall_verdict`)."""
+    certified; otherwise undecided (bound too loose) when some gamma > 0 meets all four on the
+    attained ends of the tight enclosures (:func:`~sfc_verify.stability.inputs.attained_robot`:
+    the computed bounds, not the gains, decide it; ``loose``: the wide enclosures and the setting
+    that tightens each, named in the reason), else fails (as
+    :func:`sfc_verify.stability.conditions.overall_verdict`)."""
     per = {
         v: variant_result(pdff_inputs(constants, kp_gain, kv_gain, viscous, v)) for v in variants
     }
     statuses = {v: variant_status(r.conditions) for v, r in per.items()}
+    k = "tight" if "tight" in per else variants[0]
     if "proven" in statuses.values():
         k = next(k for k, s in statuses.items() if s == "proven")
         verdict = Verdict(
@@ -441,11 +448,16 @@ def baseline(
             statuses,
         )
     else:
-        k = "tight" if "tight" in per else variants[0]
         failing = sorted({c.id for r in per.values() for c in r.conditions if c.status != "holds"})
+        undecided = (
+            _bound_too_loose(constants, kp_gain, kv_gain, viscous, per[k], loose or {})
+            if "tight" in per
+            else None
+        )
         verdict = Verdict(
-            "fails",
-            "condition(s) "
+            "undecided" if undecided else "fails",
+            undecided
+            or "condition(s) "
             + ", ".join(f"({i})" for i in failing)
             + f" do not hold; {per[k].gamma_set.explanation}",
             statuses,
@@ -460,4 +472,36 @@ def baseline(
         variant=k,
         per_variant=per,
         assumptions=ASSUMPTIONS,
+    )
+
+
+def _bound_too_loose(
+    constants: RobotConstants,
+    kp_gain: np.ndarray,
+    kv_gain: np.ndarray,
+    viscous: np.ndarray,
+    tight: BaselineVariant,
+    loose: dict[str, LooseBound],
+) -> str | None:
+    """The reason of an "undecided" PD+FF verdict, or None when no gamma > 0 meets the four
+    conditions even on the attained ends of the tight enclosures (values some configuration
+    reaches: every valid constant is at least as bad, so the gains, not the bounds, fail)."""
+    att = variant_result(
+        attained_robot(constants, pdff_inputs(constants, kp_gain, kv_gain, viscous, "tight"))
+    )
+    if not att.gamma_set.intervals or any(c.status != "holds" for c in att.conditions):
+        return None
+    lo, hi = att.gamma_set.intervals[0]
+    fails = [c for c in tight.conditions if c.status != "holds"]
+    used = {u for c in fails for u in c.uses}
+    words = f"({', '.join(c.id for c in fails)}) fail with the computed bounds"
+    cands = [loose[u] for u in sorted(used) if u in loose]
+    if cands:
+        w = max(cands, key=lambda x: x.gap)
+        widest = f"; {w.name} has a relative gap of {100 * w.gap:.3g} % ({w.setting})"
+    else:
+        widest = ""
+    return (
+        f"bound too loose: PD+FF conditions {words} but all hold on their attained ends for "
+        f"gamma in ({lo:.4g}, {hi:.4g}) 1/s{widest}"
     )

@@ -15,7 +15,7 @@ def test_check_json_has_the_baseline_verdict(capsys):
     rec = json.loads(capsys.readouterr().out)
     b = rec["baseline"]
     assert b["controller"] == "pd-ff"
-    assert b["verdict"]["status"] in ("proven", "fails", "unproven")
+    assert b["verdict"]["status"] in ("proven", "fails", "unproven", "undecided")
     assert [c["id"] for c in b["conditions"]] == ["P63", "P78a", "P78b", "P80"]
     assert {"intervals", "gamma_63", "gamma_78b", "roots_80", "explanation"} <= set(b["gamma_set"])
     # the paper's K_p = diag(225, 10) is below k_h2 (tight): (P78a) fails for every gamma

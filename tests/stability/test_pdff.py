@@ -141,3 +141,42 @@ def test_a_zero_lambda_min_m_gives_a_verdict_not_a_crash():
     assert c["P78b"].status == "holds"  # so (P80) is evaluated, not void
     assert c["P80"].status == "fails" and math.isinf(c["P80"].rhs)
     assert "infinite" in c["P80"].note
+
+
+def _lambda_min_m_at_zero(rc):
+    """The paper arm's constants with lambda_min{M}'s certified lower end put at 0 (what the
+    7-joint arms get), its attained upper end kept."""
+    import copy
+
+    out = copy.deepcopy(rc)
+    r = out.results["lambda_min_M"]["tight"]
+    out.results["lambda_min_M"]["tight"] = r.with_(lower=0.0, value=0.0)
+    out.results["lambda_min_M"]["book"] = out.results["lambda_min_M"]["book"].with_(
+        lower=0.0, value=0.0
+    )
+    return out
+
+
+def test_a_failure_through_a_loose_bound_is_undecided_and_a_gain_failure_stays_fails(
+    paper_constants,
+):
+    """lambda_min{M} = 0 (a bound, not the arm) makes (P63) fail for every gamma; with gains for
+    which the conditions hold on the attained ends the baseline is "undecided: bound too loose",
+    naming lambda_min_M and its 100 % gap, never "fails"; with the paper's gains ((P78a) fails
+    on the attained k_h2 too) it stays "fails"."""
+    from sfc_verify.pipeline import loose_bounds
+
+    sc, rc = paper_constants
+    zero = _lambda_min_m_at_zero(rc)
+    loose = loose_bounds(zero, 100_000)
+    big_kp, big_kv = np.array([2000.0, 2000.0]), np.array([300.0, 300.0])
+    assert pdff.baseline(rc, big_kp, big_kv, sc.robot.viscous).verdict.status == "proven"
+    b = pdff.baseline(zero, big_kp, big_kv, sc.robot.viscous, loose=loose)
+    assert b.verdict.status == "undecided"
+    assert "bound too loose" in b.verdict.reason and "P63" in b.verdict.reason
+    assert "lambda_min_M" in b.verdict.reason and "100 %" in b.verdict.reason
+    assert b.verdict.per_variant == {"book": "fails", "tight": "fails"}
+    assert not b.gamma_set.intervals  # the computed bounds still admit no gamma
+    kp, kv = sc.controllers.pd_ff.kp, sc.controllers.pd_ff.kv
+    small = pdff.baseline(zero, kp, kv, sc.robot.viscous, loose=loose)
+    assert small.verdict.status == "fails" and "(P78a)" in small.verdict.reason
