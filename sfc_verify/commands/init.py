@@ -309,12 +309,19 @@ def structural(robot: RobotModel, st, k_h1: float | None) -> list[InputWarning]:
     from sfc_verify.scenario.starter import gripper_like
 
     for name, value, why in gripper_like(robot, st.scales):
+        by_name = "its name contains" in why
         out.append(
             InputWarning.of(
                 "init",
                 f"joint '{name}'",
-                f"looks like a gripper joint ({why}): to leave it out of the arm, run init "
-                f"again with --lock {name}={value:g}",
+                (
+                    f"looks like a gripper joint ({why}): to leave it out of the arm, run init "
+                    f"again with --lock {name}={value:g}"
+                    if by_name
+                    else f"moves almost no inertia ({why}): if it is a gripper's, run init again "
+                    f"with --lock {name}={value:g}; a wrist joint this light is legal, but "
+                    "lambda_min{M} <= M_ii, so it holds (63) and (P63) to a small gamma"
+                ),
                 "init.gripper-like",
             )
         )

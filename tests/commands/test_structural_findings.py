@@ -134,3 +134,35 @@ def test_init_says_what_the_torque_limits_rule_out(tmp_path, capsys):
     argv = ["init", "--urdf", str(arm.path), "--lock", "gripper=0", "--out", str(tmp_path / "s")]
     assert main(argv) == 0
     assert "(78a) lambda_min{A} > k_h2" not in capsys.readouterr().err
+
+
+def test_a_light_wrist_is_not_called_a_gripper():
+    """A joint flagged by its inertia alone (UR10's wrist_3 moves 5e-4 of 6.8 kg m^2) gets the
+    --lock suggestion worded as a question, not "looks like a gripper joint"; a joint flagged by
+    its name keeps that wording."""
+    from types import SimpleNamespace
+
+    from sfc_verify.commands.init import structural
+
+    class J:
+        def __init__(self, name):
+            self.name, self.damping = name, 1.0
+
+    M = np.array([np.diag([2.0, 0.5, 1e-4, 1e-4])] * 3)
+    scales = ArmScales(
+        lower=-np.ones(4),
+        upper=np.ones(4),
+        limited=np.ones(4, bool),
+        velocity=np.ones(4),
+        velocity_given=np.ones(4, bool),
+        effort=np.ones(4),
+        inertia=np.ones(4),
+        gravity=np.ones(4),
+        M_samples=M,
+    )
+    robot = SimpleNamespace(joints=[J("shoulder"), J("elbow"), J("wrist_3"), J("finger")])
+    msgs = {w.element: w.problem for w in structural(robot, SimpleNamespace(scales=scales), None)}
+    assert "moves almost no inertia" in msgs["joint 'wrist_3'"]
+    assert "looks like a gripper" not in msgs["joint 'wrist_3'"]
+    assert "--lock wrist_3=0" in msgs["joint 'wrist_3'"]
+    assert msgs["joint 'finger'"].startswith("looks like a gripper joint (its name contains")
