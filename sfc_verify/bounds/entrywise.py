@@ -25,9 +25,10 @@ import numpy as np
 from flint import arb
 
 from sfc_verify.bounds.eig2 import EigenMaxObjective
+from sfc_verify.bounds.forms import distinct_entries
 from sfc_verify.bounds.polyfam import PolyFamily, fourier_terms
 from sfc_verify.bounds.search import Work, prove_max, target_for
-from sfc_verify.bounds.trigpoly import TrigPoly, max_degrees, up
+from sfc_verify.bounds.trigpoly import TrigPoly, up
 
 SAMPLES = 4096  #: shared sample points of the entries' attained values (seeded)
 #: a pass searches the entries carrying this share of the remaining gap (largest first)
@@ -46,31 +47,6 @@ class EntrywiseBound:
     boxes: int
     converged: bool
     timed_out: bool
-
-
-def _key(p: TrigPoly, sign: float = 1.0) -> tuple:
-    return tuple(sorted((m, sign * float(c.mid()), float(c.rad())) for m, c in p.terms.items()))
-
-
-def distinct_entries(entries: list[TrigPoly]) -> tuple[list[TrigPoly], list[int]]:
-    """The non-zero entries merged up to sign, with multiplicities; where two have the same
-    stored terms the larger tail is kept (it bounds both)."""
-    seen: dict[tuple, int] = {}
-    out: list[TrigPoly] = []
-    mult: list[int] = []
-    for p in entries:
-        if p.is_zero():
-            continue
-        at = seen.get(_key(p), seen.get(_key(p, -1.0)))
-        if at is None:
-            seen[_key(p)] = len(out)
-            out.append(p)
-            mult.append(1)
-            continue
-        mult[at] += 1
-        if p.tail > out[at].tail:
-            out[at] = TrigPoly(out[at].terms, p.tail, max_degrees(out[at].tdeg, p.tdeg))
-    return out, mult
 
 
 def coefficient_bound(p: TrigPoly) -> float:

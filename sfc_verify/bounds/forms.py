@@ -163,11 +163,10 @@ BOOK = {
 }
 
 
-def book_entries(P: RobotPolys, name: str) -> tuple[list[TrigPoly], int]:
-    """Distinct non-zero entries whose max |.| the book formula for ``name`` uses, and its
-    multiplier."""
-    family, mult = BOOK[name]
-    arr = getattr(P, family)
+def tensor_entries(P: RobotPolys, name: str) -> list[TrigPoly]:
+    """The non-zero entry polynomials of the tensor behind ``name`` (:data:`BOOK`'s family), in
+    the family's nested order, each as often as it occurs."""
+    family, _ = BOOK[name]
 
     def flat(x):
         if isinstance(x, TrigPoly):
@@ -176,17 +175,35 @@ def book_entries(P: RobotPolys, name: str) -> tuple[list[TrigPoly], int]:
             for y in x:
                 yield from flat(y)
 
+    return [p for p in flat(getattr(P, family)) if not p.is_zero()]
+
+
+def _key(p: TrigPoly, sign: float = 1.0) -> tuple:
+    return tuple(sorted((m, sign * float(c.mid()), float(c.rad())) for m, c in p.terms.items()))
+
+
+def distinct_entries(entries: list[TrigPoly]) -> tuple[list[TrigPoly], list[int]]:
+    """The non-zero entries merged up to sign, with multiplicities; where two have the same
+    stored terms the larger tail is kept (it bounds both)."""
     seen: dict[tuple, int] = {}
     out: list[TrigPoly] = []
-    for p in flat(arr):
+    mult: list[int] = []
+    for p in entries:
         if p.is_zero():
             continue
-        key = tuple(sorted((m, float(c.mid()), float(c.rad())) for m, c in p.terms.items()))
-        neg = tuple(sorted((m, -float(c.mid()), float(c.rad())) for m, c in p.terms.items()))
-        at = seen.get(key, seen.get(neg))
+        at = seen.get(_key(p), seen.get(_key(p, -1.0)))
         if at is None:
-            seen[key] = len(out)
+            seen[_key(p)] = len(out)
             out.append(p)
-        elif p.tail > out[at].tail:  # same stored terms: the larger tail bounds both entries
+            mult.append(1)
+            continue
+        mult[at] += 1
+        if p.tail > out[at].tail:
             out[at] = TrigPoly(out[at].terms, p.tail, max_degrees(out[at].tdeg, p.tdeg))
-    return out, mult(P.n)
+    return out, mult
+
+
+def book_entries(P: RobotPolys, name: str) -> tuple[list[TrigPoly], int]:
+    """Distinct non-zero entries whose max |.| the book formula for ``name`` uses, and its
+    multiplier."""
+    return distinct_entries(tensor_entries(P, name))[0], BOOK[name][1](P.n)

@@ -55,7 +55,13 @@ from sfc_verify.bounds.eigen_method import (
     problems,
 )
 from sfc_verify.bounds.entrywise import EntrywiseBound, entrywise_frobenius
-from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
+from sfc_verify.bounds.forms import (
+    BOOK,
+    book_entries,
+    joint_domain,
+    tensor_entries,
+    tight_problem,
+)
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.search import Work
@@ -474,17 +480,7 @@ def _frobenius_upper(
     from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
     from sfc_verify.bounds.spec import gap_ok_for
 
-    family, _ = BOOK[name]
-    arr = getattr(polys, family)
-
-    def flat(x):
-        if hasattr(x, "terms"):
-            yield x
-        else:
-            for y in x:
-                yield from flat(y)
-
-    entries = [p for p in flat(arr) if not p.is_zero()]
+    entries = tensor_entries(polys, name)
     if n <= MAX_TIGHT_POLY_DOF:
         f = entries[0] * entries[0]
         for p in entries[1:]:
@@ -686,12 +682,7 @@ def _relaxed_tensor_norm(
                     "the Frobenius norm with each entry's sup |p| certified (entrywise branch "
                     f"and bound in the Fourier basis: {ent.searched} of {ent.distinct} distinct "
                     f"entries searched, {ent.boxes} boxes"
-                    + (
-                        f", budget of {work.max_boxes} boxes spent"
-                        if not ent.converged and ent.boxes >= work.max_boxes
-                        else ""
-                    )
-                    + ("; stopped by the wall-clock budget_s" if ent.timed_out else "")
+                    + _budget_words(ent.converged, ent.boxes, ent.timed_out, work)
                     + "; the other entries bounded by their coefficient sums; "
                     f"the coefficient-sum bound: {fro:.6g})"
                 )
@@ -701,12 +692,7 @@ def _relaxed_tensor_norm(
             src = (
                 f"sqrt(sup_q lambda_max(T T')), T a flattening of the tensor ({route}; "
                 f"Fourier-basis eigenvalue branch and bound, {res.boxes} boxes"
-                + (
-                    f", budget of {work.max_boxes} boxes spent"
-                    if not res.converged and res.boxes >= work.max_boxes
-                    else ""
-                )
-                + ("; stopped by the wall-clock budget_s" if res.timed_out else "")
+                + _budget_words(res.converged, res.boxes, res.timed_out, work)
                 + f"; the Frobenius-norm bound: {fro:.6g})"
             )
             why = (
@@ -728,20 +714,20 @@ def _relaxed_tensor_norm(
     )
 
 
+def _budget_words(converged: bool, boxes: int, timed_out: bool, work: Work) -> str:
+    """What stopped a search short of its gap, for a note ('' when it converged)."""
+    spent = not converged and boxes >= work.max_boxes
+    return (f", budget of {work.max_boxes} boxes spent" if spent else "") + (
+        "; stopped by the wall-clock budget_s" if timed_out else ""
+    )
+
+
 def _entrywise(polys: RobotPolys, name: str, rel_tol: float, work: Work) -> EntrywiseBound:
     """sup_q ||T(q)||_F of the tensor behind ``name`` from certified sups of its entries
     (:func:`~sfc_verify.bounds.entrywise.entrywise_frobenius`, the budget of ``work``)."""
-    family, _ = BOOK[name]
-
-    def flat(x):
-        if hasattr(x, "terms"):
-            yield x
-        else:
-            for y in x:
-                yield from flat(y)
-
-    entries = [p for p in flat(getattr(polys, family)) if not p.is_zero()]
-    return entrywise_frobenius(entries, joint_domain(polys.n), rel_tol, work, label=name)
+    return entrywise_frobenius(
+        tensor_entries(polys, name), joint_domain(polys.n), rel_tol, work, label=name
+    )
 
 
 def _tighter(a: BoundResult, b: BoundResult) -> BoundResult:

@@ -165,36 +165,41 @@ def _fallback(
     one of :func:`find_lmi`, re-solved while the Coulomb-active joints stay the same."""
     F = dyn.coulomb_max_N_m()
     n = dyn.n
-    for factor in (0.75, 0.5, 0.25, 0.0) if np.any(F > 0) else ():
+
+    def attempt(sol: LmiSolution, label: str, record_as: str) -> np.ndarray | None:
+        """Say and record one relaxed solution (before the scale test); its P if it is kept."""
         rec: dict = {}
-        sol = _reject(solver.solve(F * factor, opt.alphas[0], opt.c_outs[-1]), cells, opt, rec)
+        sol = _reject(sol, cells, opt, rec)
         say(
-            f"LMI with Coulomb friction x {factor:g} (relaxed, for the witness): {sol.status}"
+            f"{label} (relaxed, for the witness): {sol.status}"
             + (f" ({rec['rejected']})" if "rejected" in rec else "")
         )
         if "rejected" in rec:
             method["lmi"].setdefault("fallback_rejected", []).append(
-                f"Coulomb bound x {factor:g}: {rec['rejected']}"
+                f"{record_as}: {rec['rejected']}"
             )
-        if sol.P is not None:
+        return sol.P
+
+    for factor in (0.75, 0.5, 0.25, 0.0) if np.any(F > 0) else ():
+        P = attempt(
+            solver.solve(F * factor, opt.alphas[0], opt.c_outs[-1]),
+            f"LMI with Coulomb friction x {factor:g}",
+            f"Coulomb bound x {factor:g}",
+        )
+        if P is not None:
             method["lmi"]["fallback"] = f"P of the LMI with the Coulomb bound x {factor:g}"
-            return sol.P
+            return P
     free = [LinearSample(s.t_s, s.A, s.B, s.K, np.full(n, np.inf)) for s in solver.samples]
     free_solver = LmiSolver(free, _scale(n))
     for alpha in (opt.alphas[-1], 0.1):
-        rec = {}
-        alt = _reject(free_solver.solve(F, alpha, opt.c_outs[0]), cells, opt, rec)
-        say(
-            f"LMI without saturation, alpha = {alpha:g}/s (relaxed, for the witness): {alt.status}"
-            + (f" ({rec['rejected']})" if "rejected" in rec else "")
+        P = attempt(
+            free_solver.solve(F, alpha, opt.c_outs[0]),
+            f"LMI without saturation, alpha = {alpha:g}/s",
+            f"without saturation, alpha = {alpha:g}/s",
         )
-        if "rejected" in rec:
-            method["lmi"].setdefault("fallback_rejected", []).append(
-                f"without saturation, alpha = {alpha:g}/s: {rec['rejected']}"
-            )
-        if alt.P is not None:
+        if P is not None:
             method["lmi"]["fallback"] = f"P of the LMI without saturation (alpha = {alpha:g}/s)"
-            return alt.P
+            return P
     method["lmi"]["fallback"] = (
         "none: the LMI is infeasible (or its P below the arm's scale) even without saturation"
     )

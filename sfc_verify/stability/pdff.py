@@ -335,33 +335,23 @@ def evaluate(q: dict[str, Quantity], g: float) -> list[Condition]:
                 note="void: (P78b) fails, so the denominator of (P80) is not positive",
             )
         )
-    elif g <= 0.0:
+    else:
         # gamma = 0 is shown when (P63) admits no gamma > 0 (lambda_min{M} = 0: the 7-joint arms'
         # lower end): (k_h2 + gamma c)^2 / (4 gamma (...)) -> infinity as gamma -> 0+
+        at_zero = g <= 0.0
+        rhs80 = math.inf if at_zero else float(f["rhs_80"](*args))
+        note80 = "at gamma = 0 (no gamma > 0 meets (P63)) the bound of (P80) is infinite"
         out.append(
             make_condition(
                 "P80",
                 "det Q > 0",
                 latex80,
                 v["lambda_min_Kp"],
-                math.inf,
+                rhs80,
                 ">",
                 names80,
                 cert(names80),
-                note="at gamma = 0 (no gamma > 0 meets (P63)) the bound of (P80) is infinite",
-            )
-        )
-    else:
-        out.append(
-            make_condition(
-                "P80",
-                "det Q > 0",
-                latex80,
-                v["lambda_min_Kp"],
-                float(f["rhs_80"](*args)),
-                ">",
-                names80,
-                cert(names80),
+                note=note80 if at_zero else "",
             )
         )
     return out

@@ -9,23 +9,10 @@ import numpy as np
 import pytest
 from flint import arb
 
-from sfc_verify.bounds.entrywise import coefficient_bound, distinct_entries, entrywise_frobenius
-from sfc_verify.bounds.forms import BOOK, joint_domain
+from sfc_verify.bounds.entrywise import coefficient_bound, entrywise_frobenius
+from sfc_verify.bounds.forms import distinct_entries, joint_domain, tensor_entries
 from sfc_verify.bounds.search import Work
 from sfc_verify.bounds.trigpoly import TrigPoly
-
-
-def _entries(P, name):
-    family, _ = BOOK[name]
-
-    def flat(x):
-        if isinstance(x, TrigPoly):
-            yield x
-        else:
-            for y in x:
-                yield from flat(y)
-
-    return [p for p in flat(getattr(P, family)) if not p.is_zero()]
 
 
 def test_known_sups_are_reached_from_above():
@@ -56,7 +43,7 @@ def test_bound_contains_the_sampled_frobenius_norm(ur5, name):
     """On the bundled UR5: the entrywise bound is above ||T(q)||_F at random q (each entry's sup
     is certified), and below the coefficient-sum bound it starts from."""
     _, P = ur5
-    ent = _entries(P, name)
+    ent = tensor_entries(P, name)
     got = entrywise_frobenius(ent, joint_domain(P.n), 0.01, Work(max_boxes=20_000))
     coef = math.sqrt(sum(coefficient_bound(p) ** 2 for p in ent))
     assert got.upper < coef
@@ -85,7 +72,7 @@ def test_unsearched_flattening_falls_back_to_the_entrywise_bound(ur5, monkeypatc
         robot, P, "k_C1", book, 0.01, 60.0, 0.0, work=Work(max_boxes=20_000)
     )
     assert "entrywise branch and bound" in r.note and "not searched (test)" in r.note, r.note
-    ent = _entries(P, "k_C1")
+    ent = tensor_entries(P, "k_C1")
     coef = math.sqrt(sum(p.sup_abs_coefs() ** 2 for p in ent))
     assert r.certified and r.upper < coef
     assert r.upper >= r.lower
