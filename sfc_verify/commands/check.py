@@ -18,21 +18,22 @@ from sfc_verify.report.format import num
 from sfc_verify.scenario.load import load_scenario
 
 HELP = (
-    "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven, "
-    "2 bad input"
+    "check conditions (63), (78a), (78b), (80) for a scenario; exit 0 proven, 1 fails/unproven/"
+    "undecided, 2 bad input"
 )
 DESCRIPTION = """Compute every constant (robot: book and tight variants with certified enclosures;
-fuzzy
-controller: exact) and evaluate the paper's sufficient stability conditions (63), (78a), (78b), (80)
-for the scenario's gains, with margins, the feasible set of gamma and the verdict:
+fuzzy controller: exact) and evaluate the paper's sufficient stability conditions (63), (78a),
+(78b), (80) for the scenario's gains, with margins, the feasible set of gamma and the verdict:
   proven    all conditions hold on certified constants (exit 0)
   fails     some condition does not hold (exit 1)
   unproven  they hold only on constants that are not all certified, or the fuzzy controller is not
             sectorial (--allow-non-sectorial) (exit 1)
+  undecided some condition fails with the computed bounds but holds on their attained ends (values
+            some configuration reaches): the bounds, not the design, decide it (exit 1)
 The baseline PD+FF (K_p, K_v of [controllers.pd_ff]) gets its own verdict from its classical
-sufficient conditions (P63)-(P80) on the same constants (JSON key "baseline"); the exit code is the
-SFC+ANN verdict's. Bad input (scenario, URDF, a fuzzy controller that breaks a design guideline)
-exits 2."""
+sufficient conditions (P63)-(P80) on the same constants (JSON key "baseline"), by the same four
+statuses; the exit code is the SFC+ANN verdict's. Bad input (scenario, URDF, a fuzzy controller
+that breaks a design guideline) exits 2."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
