@@ -161,6 +161,8 @@ def required_kp(est: Estimates, d_max_floor: float) -> tuple[float, float, float
     least one needing at most MARGIN^(1/2) x the smallest K_p), with D at most
     DAMPING_CAP x 2 sqrt(K_p lambda_max{M}) (more damping than critical on the heaviest inertia:
     (P80) alone would trade any K_p for an unbounded D at a vanishing gamma)."""
+    if not est.lambda_min_M > 0.0:
+        raise ValueError(f"lambda_min{{M}} = {est.lambda_min_M:g}: (P63) holds for no gamma > 0")
     e = est.n * est.k_C1 + est.lambda_max_M
     g = GAMMAS[:, None]
     delta = DELTAS[None, :] * (est.k_h1 + 1.0)

@@ -77,6 +77,16 @@ def test_init_designs_on_certified_constants_with_constants(tmp_path, capsys):
     argv = ["init", "--urdf", str(other.path), "--constants", str(bounds)]
     assert main(argv) == 2
     assert "--constants" in capsys.readouterr().err
+    rec = json.loads(bounds.read_text())  # lambda_min{M} = 0, as the 7-joint arms get
+    for v in ("book", "tight"):
+        rec["constants"]["lambda_min_M"][v].update(lower=0.0, value=0.0)
+    zero = tmp_path / "zero.json"
+    zero.write_text(json.dumps(rec))
+    argv = ["init", "--urdf", str(arm.path), "--constants", str(zero), "--out", str(second)]
+    assert main(argv + ["--force"]) == 2
+    err = capsys.readouterr().err
+    assert "lambda_min{M} is not positive" in err and "zero.json" in err and "(P63)" in err
+    assert "on the certified" in second.read_text()  # the earlier scenario is left as it was
     junk = tmp_path / "junk.json"
     junk.write_text("[1, 2]")
     assert main(["init", "--urdf", str(arm.path), "--constants", str(junk)]) == 2
