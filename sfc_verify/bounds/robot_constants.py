@@ -57,6 +57,7 @@ from sfc_verify.bounds.eigen_method import (
 from sfc_verify.bounds.entrywise import EntrywiseBound, entrywise_frobenius
 from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
 from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.pivots import lambda_min_pivots, serial_revolute
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.search import Work
 from sfc_verify.bounds.sos_book import MAX_SOLVES as SOS_BOOK_SOLVES
@@ -67,7 +68,7 @@ from sfc_verify.bounds.sos_matrix import SosCertificate, gram_size, lambda_min_c
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
 from sfc_verify.bounds.trajectory_adapter import enclose_q_dq, sample_window_s
 from sfc_verify.bounds.trajectory_adapter import sup_norm as trajectory_sup_norm
-from sfc_verify.bounds.trigpoly import down, pruning, up
+from sfc_verify.bounds.trigpoly import cs_point, down, pruning, up
 from sfc_verify.parallel import TopicProgress, forwarded_progress
 from sfc_verify.trajectory import PaperTrajectory
 
@@ -91,6 +92,14 @@ MAX_SPHERE_SEARCH_DOF = 3
 MAX_DIAMETER_SEARCH_DOF = 3
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
 MAX_TIGHT_POLY_DOF = 3
+#: lambda_min{M} of serial arms with at least this many joints also tries the LDL' pivots of
+#: M - mu I (:mod:`sfc_verify.bounds.pivots`) when the eigenvalue search misses its gap; from
+#: PIVOT_FIRST_DOF joints the pivots run first and the search only when they prove nothing.
+PIVOT_MIN_DOF = 4
+PIVOT_FIRST_DOF = 7
+#: Box budget of each pivot attempt (one value of mu), and the samples of the attained value.
+PIVOT_MAX_BOXES = 200_000
+PIVOT_SAMPLES = 4000
 #: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and
 #: bound; beyond, a certified Frobenius-norm relaxation (or the book value) bounds them.
 MAX_SPHERE_DOF = 2
@@ -870,13 +879,86 @@ def _robot_constant(
         )
     elif polys.raw is not None:
         notes.append(polys.rounding.describe())
-    out = _robot_constant_on(name, robot, use, methods, rel_tol, budget_s, make_work)
+    out = None
+    pivot_ok = (
+        name == "lambda_min_M"
+        and "interval" in methods
+        and polys.n >= PIVOT_MIN_DOF
+        and serial_revolute(robot.tree)
+    )
+    if pivot_ok and polys.n >= PIVOT_FIRST_DOF:
+        # 7 joints: the pivots first (seconds), the eigenvalue search (0 there, and tens of
+        # minutes) only when they prove nothing
+        out = _pivot_lambda_min(robot, use, None, make_work())
+    if out is None:
+        out = _robot_constant_on(name, robot, use, methods, rel_tol, budget_s, make_work)
+        tight = out["tight"]
+        if (
+            pivot_ok
+            and tight.certified
+            and tight.lower is not None
+            and tight.upper is not None
+            and tight.lower < (1.0 - rel_tol) * tight.upper
+        ):
+            better = _pivot_lambda_min(robot, use, tight, make_work())
+            if better is not None:
+                out = better
     fallback = ckernel.evaluator_note()
     if polys.n >= 3 and "interval" in methods and fallback:
         notes.append(fallback + ": the same enclosures, slower")
     for note in notes:
         out = {v: _copy(r, note) for v, r in out.items()}
     return out
+
+
+def _attained_lambda_min(robot, polys: RobotPolys, samples: int = PIVOT_SAMPLES) -> float:
+    """A rigorous upper bound of inf_q lambda_min(M(q)) attained at a sampled point: the
+    Rayleigh quotient, in ball arithmetic on ``polys`` (the URDF arm's polynomials), of the
+    float eigenvector of the smallest sampled eigenvalue (fixed seed)."""
+    n = robot.n
+    rng = np.random.default_rng(0)
+    best, qb = math.inf, np.zeros(n)
+    for q in rng.uniform(-math.pi, math.pi, (samples, n)):
+        lam = float(np.linalg.eigvalsh(robot.M(q))[0])
+        if lam < best:
+            best, qb = lam, q
+    _, V = np.linalg.eigh(robot.M(qb))
+    v = [arb(float(x)) for x in V[:, 0]]
+    cs = cs_point(list(qb))
+    num = arb(0)
+    for i in range(n):
+        for j in range(n):
+            num += v[i] * v[j] * polys.M[i][j].eval_arb(cs)
+    return up(num / sum((x * x for x in v), arb(0)))
+
+
+def _pivot_lambda_min(
+    robot, polys: RobotPolys, searched: BoundResult | None, work: Work
+) -> dict[str, BoundResult] | None:
+    """lambda_min{M} from the LDL' pivots of M - mu I (:mod:`sfc_verify.bounds.pivots`), with
+    the attained upper end of ``searched`` (or one attained here when None): both variants, or
+    None when the pivots prove nothing above ``searched``'s lower end."""
+    t0 = time.perf_counter()
+    upper = searched.upper if searched is not None else _attained_lambda_min(robot, polys)
+    if upper is None or not upper > 0:
+        return None
+    bound = lambda_min_pivots(
+        robot.tree, upper, max_boxes=min(work.max_boxes, PIVOT_MAX_BOXES), deadline=work.deadline
+    )
+    if bound is None:
+        return None
+    if searched is not None and searched.lower is not None and bound.mu <= searched.lower:
+        return None
+    note = bound.describe() + "; upper = "
+    if searched is not None:
+        note += f"attained ({searched.method}: {searched.note.split(';')[0]})"
+    else:
+        note += "attained (Rayleigh quotient at the smallest of sampled eigenvalues)"
+    seconds = time.perf_counter() - t0 + (searched.seconds if searched is not None else 0.0)
+    tight = make_result(
+        "min", bound.mu, upper, UNITS["lambda_min_M"], "interval", True, seconds, note
+    )
+    return {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
 
 
 def _robot_constant_on(
