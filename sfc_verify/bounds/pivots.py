@@ -106,6 +106,7 @@ class ChainPivots:
             raise ValueError("the pivot recursion needs a serial chain (parent of joint i = i - 1)")
         n = tree.n
         self.n = n
+        self.axis = tuple(np.asarray(a, dtype=float) for a in tree.axis)
         self.body = [_spatial_inertia(tree.mass[i], tree.com[i], tree.inertia[i]) for i in range(n)]
         self.s = [_mat(np.concatenate([tree.axis[i], np.zeros(3)])[:, None]) for i in range(n)]
         self.sT = [x.transpose() for x in self.s]
@@ -416,12 +417,19 @@ class TaylorPivots(ChainPivots):
 MIN_WIDTH = 1e-7
 
 
-def stand_in(gamma: float, mass: float) -> arb_mat:
-    """diag(-gamma I_3, mass I_3) (kg m^2, kg): the constant inertia that replaces a subtree,
-    invariant under the rotations about a coordinate axis."""
+def stand_in(
+    gamma: float, mass: float, axis: np.ndarray | None = None, gamma_axis: float = 0.0
+) -> arb_mat:
+    """[[-gamma (I - a a') - gamma_axis a a', 0], [0, mass I]] (kg m^2, kg; a = ``axis``, a unit
+    coordinate vector, or none: -gamma I): the constant inertia that replaces a subtree,
+    invariant under the rotations about a."""
+    a = np.zeros(3) if axis is None else np.asarray(axis, dtype=float)
+    ga = gamma if axis is None else gamma_axis
     rows = [[arb(0)] * 6 for _ in range(6)]
     for i in range(3):
-        rows[i][i] = arb(-gamma)
+        for j in range(3):
+            aa = arb(float(a[i] * a[j]))
+            rows[i][j] = -arb(gamma) * ((arb(1) if i == j else arb(0)) - aa) - arb(ga) * aa
         rows[i + 3][i + 3] = arb(mass)
     return arb_mat(rows)
 
@@ -429,14 +437,14 @@ def stand_in(gamma: float, mass: float) -> arb_mat:
 @dataclass(frozen=True)
 class Segment:
     """Joints ``first`` down to ``last`` (0-based) of the chain; the subtree beyond ``first``
-    replaced by the stand-in (gamma_in, mass_in) at joint first + 1 (none for the tip), and,
-    unless ``last`` is 0, the segment's own articulated inertia at joint ``last`` bounded below
-    by the stand-in (gamma_out, mass_out)."""
+    replaced by the stand-in ``carried`` = (gamma, gamma_axis, mass) at joint first + 1 (none for
+    the tip; :func:`stand_in` about that joint's axis), and, unless ``last`` is 0, the segment's
+    own articulated inertia at joint ``last`` bounded below by the stand-in ``bound``."""
 
     first: int
     last: int
-    carried: tuple[float, float] | None
-    bound: tuple[float, float] | None
+    carried: tuple[float, float, float] | None
+    bound: tuple[float, float, float] | None
 
     @property
     def variables(self) -> list[int]:
@@ -462,8 +470,13 @@ def prove_segment(
     n = chain.n
     carried = None
     if seg.carried is not None:
-        carried = chain._transfer(seg.first + 1, stand_in(*seg.carried), -math.pi, math.pi)
-    J = None if seg.bound is None else stand_in(*seg.bound)
+        g, ga, m = seg.carried
+        J_in = stand_in(g, m, chain.axis[seg.first + 1], ga)
+        carried = chain._transfer(seg.first + 1, J_in, -math.pi, math.pi)
+    J = None
+    if seg.bound is not None:
+        g, ga, m = seg.bound
+        J = stand_in(g, m, chain.axis[seg.last], ga)
     var = seg.variables
 
     def check(lo, hi):
@@ -542,9 +555,10 @@ class _FloatChain:
         return Ia, low
 
 
-def _diag_j(g: float, m: float) -> np.ndarray:
+def _stand_in_np(g: float, ga: float, m: float, a: np.ndarray) -> np.ndarray:
+    P = np.outer(a, a)
     J = np.zeros((6, 6))
-    J[:3, :3] = -g * np.eye(3)
+    J[:3, :3] = -g * (np.eye(3) - P) - ga * P
     J[3:, 3:] = m * np.eye(3)
     return J
 
@@ -556,20 +570,23 @@ def choose_stand_ins(
     segments: list[tuple[int, int]],
     samples: int = 1500,
     seed: int = 0,
-    gamma_factor: float = 5.0,
-    mass_factor: float = 0.5,
 ) -> list[Segment] | None:
-    """Segments with stand-ins chosen on samples (floats; the proof checks them): each outgoing
-    stand-in has gamma = gamma_factor max(mu, -min sampled lambda_min of the rotational block of
-    the segment's articulated inertia) and mass_factor times the largest mass that keeps half of
-    the sampled margin lambda_min(I^a - J). None when a sampled pivot or margin is not positive
-    (mu is then too high, or the cut does not fit)."""
+    """Segments with stand-ins chosen on samples (floats; the proof checks them). The negative
+    part of a segment's articulated inertia (armature -mu) lies mostly along its lowest joint's
+    axis a: each outgoing stand-in is (gamma, gamma_axis, mass) with gamma_axis = k_a g_a, gamma =
+    k_p g_p (g_a, g_p: the most negative sampled a'I^a a and lambda_min of the rotational block
+    across a, floored at mu / 10) and mass half the largest that keeps half of the sampled margin
+    lambda_min(I^a - J); of the candidates k_a, k_p in {1.5, 3, 10} the one with the largest
+    min(margin, smallest pivot of the rest of the chain carrying it). None when no candidate has
+    both positive (mu too high, or the cut does not fit)."""
     fc = _FloatChain(chain, tree)
     Q = np.random.default_rng(seed).uniform(-math.pi, math.pi, (samples, chain.n))
     out: list[Segment] = []
-    carried: tuple[float, float] | None = None
+    carried: tuple[float, float, float] | None = None
     for first, last in segments:
-        cj = None if carried is None else fc.carry(first + 1, _diag_j(*carried))
+        cj = None
+        if carried is not None:
+            cj = fc.carry(first + 1, _stand_in_np(*carried, chain.axis[first + 1]))
         Ia, low = fc.run(Q, mu, first, last, cj)
         if not np.all(low > 0):
             return None
@@ -577,25 +594,57 @@ def choose_stand_ins(
             out.append(Segment(first, last, carried, None))
             return out
         Ia = 0.5 * (Ia + np.swapaxes(Ia, 1, 2))
-        g0 = max(mu, float(-np.linalg.eigvalsh(Ia[:, :3, :3])[:, 0].min()))
-        g = gamma_factor * g0
+        a = chain.axis[last]
+        rot = Ia[:, :3, :3]
+        g_a = max(0.1 * mu, float(-(rot @ a @ a).min()))
+        B = np.linalg.svd(np.eye(3) - np.outer(a, a))[0][:, :2]
+        g_p = max(0.1 * mu, float(-np.linalg.eigvalsh(B.T @ rot @ B)[:, 0].min()))
+        best = None
+        for k_a in (1.5, 3.0, 10.0):
+            for k_p in (1.5, 3.0, 10.0):
+                g, ga = k_p * g_p, k_a * g_a
 
-        def margin(m: float, Ia=Ia, g=g) -> float:
-            return float(np.linalg.eigvalsh(Ia - _diag_j(g, m))[:, 0].min())
+                def margin(m: float, g=g, ga=ga, Ia=Ia, a=a) -> float:
+                    return float(np.linalg.eigvalsh(Ia - _stand_in_np(g, ga, m, a))[:, 0].min())
 
-        m0 = margin(0.0)
-        if not m0 > 0:
+                m0 = margin(0.0)
+                if not m0 > 0:
+                    continue
+                lo_m, hi_m = 0.0, float(sum(tree.mass[last:])) + 1.0
+                for _ in range(25):
+                    mm = 0.5 * (lo_m + hi_m)
+                    if margin(mm) >= 0.5 * m0:
+                        lo_m = mm
+                    else:
+                        hi_m = mm
+                m = 0.5 * lo_m
+                J = fc.carry(last, _stand_in_np(g, ga, m, a))
+                _, rest = fc.run(Q[: samples // 3], mu, last - 1, 0, J)
+                score = min(margin(m), float(rest.min()))
+                if score > 0 and (best is None or score > best[0]):
+                    best = (score, (float(g), float(ga), float(m)))
+        if best is None:
             return None
-        lo_m, hi_m = 0.0, float(sum(tree.mass[last:])) + 1.0
-        for _ in range(30):
-            mm = 0.5 * (lo_m + hi_m)
-            if margin(mm) >= 0.5 * m0:
-                lo_m = mm
-            else:
-                hi_m = mm
-        bound = (float(g), float(mass_factor * lo_m))
-        out.append(Segment(first, last, carried, bound))
-        carried = bound
+        out.append(Segment(first, last, carried, best[1]))
+        carried = best[1]
+    return out
+
+
+def segmentations(n: int) -> list[list[tuple[int, int]]]:
+    """The cuts tried, in order: :func:`segments_for`, then the tip segment of 1, 2 or 4 joints
+    followed by pairs."""
+    out = [segments_for(n)]
+    for tip in (1, 2, 4):
+        if tip >= n:
+            continue
+        segs = [(n - 1, n - tip)]
+        top = n - tip - 1
+        while top >= 0:
+            last = max(top - 1, 0)
+            segs.append((top, last))
+            top = last - 1
+        if segs not in out:
+            out.append(segs)
     return out
 
 
@@ -623,14 +672,22 @@ class PivotBound:
             for s in self.segments
         )
         outs = "; ".join(
-            f"{g:.3g} kg m^2, {m:.3g} kg" for s in self.segments if s.bound for g, m in [s.bound]
+            f"{g:.3g}, {ga:.3g} kg m^2, {m:.3g} kg"
+            for s in self.segments
+            if s.bound
+            for g, ga, m in [s.bound]
         )
         return (
             f"LDL' pivots of M - mu I, mu = {self.mu:.6g} kg m^2 ({self.fraction:g} x the attained "
             f"value): articulated-body recursion from the tip in first-order Taylor models of Arb "
             f"balls, cut into segments ({segs}), each subtree below a constant stand-in inertia "
-            f"diag(-gamma I, m I) (gamma, m: {outs}), {self.boxes} boxes"
+            f"diag(-gamma (I - a a') - gamma_a a a', m I) (gamma, gamma_a, m: {outs}), "
+            f"{self.boxes} boxes"
         )
+
+
+def _cut_text(cut: list[tuple[int, int]]) -> str:
+    return "segments " + ", ".join(f"{a + 1}-{b + 1}" for a, b in cut)
 
 
 def serial_revolute(tree: KinematicTree) -> bool:
@@ -655,20 +712,21 @@ def lambda_min_pivots(
     tried = []
     for f in fractions:
         mu = float(np.nextafter(f * reference, -np.inf))
-        segs = choose_stand_ins(chain, tree, mu, segments_for(tree.n))
-        if segs is None:
-            tried.append(f"{f:g}: no stand-ins fit the samples")
-            continue
-        boxes, ok = 0, True
-        for seg in segs:
-            r = prove_segment(chain, mu, seg, max_boxes - boxes, deadline)
-            boxes += r.boxes
-            if not r.proven:
-                tried.append(f"{f:g}: joints {seg.first + 1}-{seg.last + 1}: {r.reason}")
-                ok = False
-                break
-        if ok:
-            return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried))
-        if deadline is not None and time.monotonic() > deadline:
-            break
+        for cut in segmentations(tree.n):
+            segs = choose_stand_ins(chain, tree, mu, cut)
+            if segs is None:
+                tried.append(f"{f:g}, {_cut_text(cut)}: no stand-ins fit the samples")
+                continue
+            boxes, ok = 0, True
+            for seg in segs:
+                r = prove_segment(chain, mu, seg, max_boxes - boxes, deadline)
+                boxes += r.boxes
+                if not r.proven:
+                    tried.append(f"{f:g}, joints {seg.first + 1}-{seg.last + 1}: {r.reason}")
+                    ok = False
+                    break
+            if ok:
+                return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried))
+            if deadline is not None and time.monotonic() > deadline:
+                return None
     return None

@@ -4,7 +4,8 @@ The recursion is checked against the symmetric elimination of Pinocchio's M(q) -
 last joint upwards; the Taylor-model enclosures against the float recursion at points inside the
 box; the scaled positive-definiteness test on matrices with known spectra; the certified bound
 against the exact infimum of the bundled 2-DOF arm (closed form) and against sampled minima of
-xArm7 (7 joints, lambda_min 1.345e-4 kg m^2, where the eigenvalue search gives 0)."""
+xArm7 and Panda (7 joints, lambda_min 1.345e-4 and 4.397e-3 kg m^2, where the eigenvalue search
+gives 0)."""
 
 from __future__ import annotations
 
@@ -116,6 +117,17 @@ def test_xarm7_lower_end_within_one_percent_and_sound(xarm7):
     assert np.all(b.mu <= _sampled_min(xarm7, 2000, seed=7))
     assert b.mu <= lam.min()
     assert "LDL' pivots of M - mu I" in b.describe()
+
+
+def test_panda_lower_end_sound():
+    """Panda (fingers held): the stand-ins along the joint axes; mu = 0.9 x the sampled minimum
+    (4.397e-3 kg m^2), below every sampled value."""
+    arm = BY_ID["panda"]
+    robot = RobotModel.from_urdf(arm.path, arm.lock, arm.tip)
+    lam = _sampled_min(robot, 2000)
+    b = pv.lambda_min_pivots(robot.tree, float(lam.min()), max_boxes=50_000)
+    assert b is not None and b.fraction >= 0.9
+    assert np.all(b.mu <= _sampled_min(robot, 2000, seed=11))
 
 
 def test_not_a_serial_chain_is_refused(cicese):
