@@ -33,11 +33,16 @@ and the proximal entries of M are 0.1-3 kg m^2):
    tip segment is the mass matrix of the rest of the chain carrying the segment's articulated
    inertia I^a(q), and that mass matrix is linear and monotone (Loewner) in the carried inertia.
    So it suffices to prove, over the segment's own angles only, that its pivots are positive and
-   I^a(q) - J > 0 (:func:`positive_definite`) for a constant stand-in J = diag(-gamma I, m I)
+   I^a(q) - J > 0 (:func:`positive_definite`) for a constant stand-in J
    (:func:`stand_in`, invariant under the rotation of the joint it hangs on), and then the same
-   for the rest of the chain carrying J. Each segment is a branch and bound over one or two
-   angles; the stand-ins are chosen on samples (:func:`choose_stand_ins`, floats) and only checked
-   by the proof. On xArm7: 19 443 boxes, about 8 s, mu = 0.99 x the sampled minimum.
+   for the rest of the chain carrying J. Each segment is a branch and bound over one to three
+   angles; the stand-ins are chosen on samples (:func:`choose_stand_ins`, floats) and only
+   checked by the proof. The negative part of I^a (the armature -mu) lies along the lowest
+   joint's axis a, hence J = diag(-gamma (I - a a') - gamma_a a a', m I).
+
+Measured (2 cores, shared): xArm7 mu = 0.99 x the sampled minimum in 12 887 boxes, about 9 s;
+Panda (fingers held) 0.9 x in 9 549 boxes, about 9 s (0.95 x and 0.99 x: no stand-ins of this
+form fit the samples).
 
 :func:`lambda_min_pivots` tries mu = f x (an attained value) for f in :data:`FRACTIONS` and returns
 the first that is proven.
@@ -650,7 +655,9 @@ def segmentations(n: int) -> list[list[tuple[int, int]]]:
 
 #: The fractions f of the reference (an attained value of lambda_min) tried as mu = f * ref,
 #: highest first: the certified lower end is the first one proven.
-FRACTIONS = (0.99, 0.95, 0.9, 0.75, 0.5)
+FRACTIONS = (0.99, 0.97, 0.95, 0.93, 0.9, 0.85, 0.75, 0.6, 0.5)
+#: Box budget of one attempt (one mu, one cut); the proven attempts measured took 173-19 443.
+ATTEMPT_BOXES = 30_000
 
 
 @dataclass(frozen=True)
@@ -701,15 +708,18 @@ def lambda_min_pivots(
     max_boxes: int = 200_000,
     deadline: float | None = None,
     fractions: tuple[float, ...] = FRACTIONS,
+    attempt_boxes: int = ATTEMPT_BOXES,
 ) -> PivotBound | None:
     """The highest mu = f * ``reference`` (f in ``fractions``) with lambda_min(M(q)) > mu
     proven for every q (module docstring), or None. ``reference``: an attained value of
-    lambda_min (kg m^2); ``max_boxes``: the budget of each attempt."""
+    lambda_min (kg m^2); ``max_boxes``: the budget of all attempts together, ``attempt_boxes``
+    of each (one mu and one cut of :func:`segmentations`)."""
     t0 = time.perf_counter()
     if not (serial_revolute(tree) and reference > 0):
         return None
     chain = TaylorPivots(tree)
     tried = []
+    spent = 0
     for f in fractions:
         mu = float(np.nextafter(f * reference, -np.inf))
         for cut in segmentations(tree.n):
@@ -717,16 +727,19 @@ def lambda_min_pivots(
             if segs is None:
                 tried.append(f"{f:g}, {_cut_text(cut)}: no stand-ins fit the samples")
                 continue
+            budget = min(attempt_boxes, max_boxes - spent)
             boxes, ok = 0, True
             for seg in segs:
-                r = prove_segment(chain, mu, seg, max_boxes - boxes, deadline)
+                r = prove_segment(chain, mu, seg, budget - boxes, deadline)
                 boxes += r.boxes
                 if not r.proven:
                     tried.append(f"{f:g}, joints {seg.first + 1}-{seg.last + 1}: {r.reason}")
                     ok = False
                     break
+            spent += boxes
             if ok:
                 return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried))
-            if deadline is not None and time.monotonic() > deadline:
+            if spent >= max_boxes or (deadline is not None and time.monotonic() > deadline):
                 return None
+    return None
     return None

@@ -97,7 +97,7 @@ MAX_TIGHT_POLY_DOF = 3
 #: PIVOT_FIRST_DOF joints the pivots run first and the search only when they prove nothing.
 PIVOT_MIN_DOF = 4
 PIVOT_FIRST_DOF = 7
-#: Box budget of each pivot attempt (one value of mu), and the samples of the attained value.
+#: Box budget of all pivot attempts together, and the samples of the attained value.
 PIVOT_MAX_BOXES = 200_000
 PIVOT_SAMPLES = 4000
 #: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and
