@@ -658,6 +658,8 @@ def segmentations(n: int) -> list[list[tuple[int, int]]]:
 FRACTIONS = (0.99, 0.97, 0.95, 0.93, 0.9, 0.85, 0.75, 0.6, 0.5)
 #: Box budget of one attempt (one mu, one cut); the proven attempts measured took 173-19 443.
 ATTEMPT_BOXES = 30_000
+#: Box budget of the first, probing pass over the attempts.
+PROBE_BOXES = 15_000
 
 
 @dataclass(frozen=True)
@@ -709,37 +711,66 @@ def lambda_min_pivots(
     deadline: float | None = None,
     fractions: tuple[float, ...] = FRACTIONS,
     attempt_boxes: int = ATTEMPT_BOXES,
+    probe_boxes: int = PROBE_BOXES,
 ) -> PivotBound | None:
     """The highest mu = f * ``reference`` (f in ``fractions``) with lambda_min(M(q)) > mu
     proven for every q (module docstring), or None. ``reference``: an attained value of
-    lambda_min (kg m^2); ``max_boxes``: the budget of all attempts together, ``attempt_boxes``
-    of each (one mu and one cut of :func:`segmentations`)."""
+    lambda_min (kg m^2); ``max_boxes``: the budget of all attempts together.
+
+    An attempt is one mu and one cut of :func:`segmentations` whose stand-ins fit the samples.
+    A cut that does not fit a segment can spend any budget without converging, while the proofs
+    that succeed are cheap (173-19 443 boxes measured): the attempts are probed with
+    ``probe_boxes`` each, highest mu first, until one is proven (stand-ins are fitted only for
+    the attempts probed); then the probed ones above it get ``attempt_boxes``, highest first."""
     t0 = time.perf_counter()
     if not (serial_revolute(tree) and reference > 0):
         return None
     chain = TaylorPivots(tree)
-    tried = []
+    tried: list[str] = []
     spent = 0
-    for f in fractions:
+    fitted: list[tuple[float, float, list[Segment]]] = []  # attempts whose stand-ins fit
+
+    def attempt(f: float, mu: float, segs: list[Segment], budget: int) -> int | None:
+        nonlocal spent
+        boxes = 0
+        for seg in segs:
+            r = prove_segment(chain, mu, seg, budget - boxes, deadline)
+            boxes += r.boxes
+            if not r.proven:
+                spent += boxes
+                tried.append(f"{f:g}, joints {seg.first + 1}-{seg.last + 1}: {r.reason}")
+                return None
+        spent += boxes
+        return boxes
+
+    def out_of_budget() -> bool:
+        return spent >= max_boxes or (deadline is not None and time.monotonic() > deadline)
+
+    best: tuple[float, float, list[Segment], int] | None = None
+    for f in fractions:  # probing pass, highest mu first, stand-ins fitted only as needed
         mu = float(np.nextafter(f * reference, -np.inf))
         for cut in segmentations(tree.n):
             segs = choose_stand_ins(chain, tree, mu, cut)
             if segs is None:
                 tried.append(f"{f:g}, {_cut_text(cut)}: no stand-ins fit the samples")
                 continue
-            budget = min(attempt_boxes, max_boxes - spent)
-            boxes, ok = 0, True
-            for seg in segs:
-                r = prove_segment(chain, mu, seg, budget - boxes, deadline)
-                boxes += r.boxes
-                if not r.proven:
-                    tried.append(f"{f:g}, joints {seg.first + 1}-{seg.last + 1}: {r.reason}")
-                    ok = False
-                    break
-            spent += boxes
-            if ok:
-                return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried))
-            if spent >= max_boxes or (deadline is not None and time.monotonic() > deadline):
-                return None
-    return None
-    return None
+            fitted.append((f, mu, segs))
+            got = attempt(f, mu, segs, min(probe_boxes, max_boxes - spent))
+            if got is not None:
+                best = (f, mu, segs, got)
+                break
+            if out_of_budget():
+                break
+        if best is not None or out_of_budget():
+            break
+    for f, mu, segs in fitted:  # the probed attempts above the best, with the whole budget
+        if (best is not None and f <= best[0]) or out_of_budget():
+            break
+        got = attempt(f, mu, segs, min(attempt_boxes, max_boxes - spent))
+        if got is not None:
+            best = (f, mu, segs, got)
+            break
+    if best is None:
+        return None
+    f, mu, segs, boxes = best
+    return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried))
