@@ -40,9 +40,13 @@ and the proximal entries of M are 0.1-3 kg m^2):
    checked by the proof. The negative part of I^a (the armature -mu) lies along the lowest
    joint's axis a, hence J = diag(-gamma (I - a a') - gamma_a a a', m I).
 
-Measured (2 cores, shared): xArm7 mu = 0.99 x the sampled minimum in 12 887 boxes, about 9 s;
-Panda (fingers held) 0.9 x in 9 549 boxes, about 9 s (0.95 x and 0.99 x: no stand-ins of this
-form fit the samples).
+Measured (2 cores shared with other work; certified lower end / sampled minimum of 20 000 q,
+boxes of the proof, seconds of the whole call with the failed attempts): xArm7 0.99 (1.3316e-4 /
+1.3450e-4 kg m^2), 12 887 boxes, 9 s; Panda (fingers held) 0.9 (3.957e-3 / 4.397e-3), 9 549, 12 s;
+Baxter's left arm 0.75 (2.555e-3 / 3.407e-3), 380, 121 s; Kinova 0.85 (7.548e-5 / 8.880e-5), 221,
+155 s; Z1 (gripper held) 0.6 (2.977e-4 / 4.962e-4), 331, 212 s. The higher fractions fail
+because no stand-in of this form fits the samples, or because the fitted ones leave a tip segment
+of three or four joints that does not converge within the attempt's budget.
 
 :func:`lambda_min_pivots` tries mu = f x (an attained value) for f in :data:`FRACTIONS` and returns
 the first that is proven.
@@ -674,6 +678,8 @@ class PivotBound:
     segments: tuple[Segment, ...]
     seconds: float
     tried: tuple[str, ...] = ()
+    #: boxes of every attempt, the failed ones included
+    total_boxes: int = 0
 
     def describe(self) -> str:
         segs = ", ".join(
@@ -691,7 +697,7 @@ class PivotBound:
             f"value): articulated-body recursion from the tip in first-order Taylor models of Arb "
             f"balls, cut into segments ({segs}), each subtree below a constant stand-in inertia "
             f"diag(-gamma (I - a a') - gamma_a a a', m I) (gamma, gamma_a, m: {outs}), "
-            f"{self.boxes} boxes"
+            f"{self.boxes} boxes ({self.total_boxes} with the attempts at higher mu or other cuts)"
         )
 
 
@@ -773,4 +779,4 @@ def lambda_min_pivots(
     if best is None:
         return None
     f, mu, segs, boxes = best
-    return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried))
+    return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried), spent)
