@@ -188,6 +188,7 @@ def verify(
             _warning_info(w)
             for w in unique(
                 structural_warnings(sc, inputs["tight"], what)
+                + budget_warnings(constants, sc)
                 + sc.warnings
                 + whatif_warnings(sc, what)
             )
@@ -355,6 +356,33 @@ def _displayed(summary: dict) -> dict:
     """The model summary with its warnings' sources displayed as in the record."""
     warnings = [dict(w, source=displayed_source(w["source"])) for w in summary["warnings"]]
     return dict(summary, warnings=warnings)
+
+
+#: Words of a constant's note when the wall clock, not the box budget, stopped one of its searches.
+CLOCK_STOPPED = ("stopped by the wall-clock budget_s", "wall-clock budget spent")
+
+
+def budget_warnings(constants: RobotConstants, sc: LoadedScenario) -> tuple[InputWarning, ...]:
+    """A warning when the wall-clock stop [analysis].budget_s, not the box budget, ended a search:
+    that enclosure is looser than max_boxes allows and depends on the machine's load."""
+    stopped = [
+        name
+        for name, variants in constants.results.items()
+        if any(any(w in r.note for w in CLOCK_STOPPED) for r in variants.values())
+    ]
+    if not stopped:
+        return ()
+    return (
+        InputWarning.of(
+            display_path(sc.path),
+            "analysis.budget_s",
+            f"the search(es) of {', '.join(stopped)} were stopped by the wall-clock budget of "
+            f"{sc.analysis.budget_s:g} s per constant and method before their box budget: those "
+            "enclosures are looser than [analysis].max_boxes allows and depend on this "
+            "machine's load (not reproducible); raise [analysis].budget_s (init writes 600 s)",
+            "analysis.budget-stopped",
+        ),
+    )
 
 
 def structural_warnings(

@@ -288,7 +288,13 @@ def scenario_toml(
     w("\n# ---- stability analysis (sfc-verify check / report) ----\n")
     w("[analysis]\n")
     w(_line("rel_tol", "0.001", "requested relative gap of every certified enclosure"))
-    w(_line("budget_s", "10.0", "time budget per constant and method (s)"))
+    w(
+        _line(
+            "budget_s",
+            "600.0",
+            "s: outer wall-clock stop per constant and method; max_boxes decides the enclosures",
+        )
+    )
     w(_line("simulate", "true", "the report includes the closed-loop simulation"))
     return "".join(out)
 

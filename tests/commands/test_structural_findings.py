@@ -166,3 +166,37 @@ def test_a_light_wrist_is_not_called_a_gripper():
     assert "looks like a gripper" not in msgs["joint 'wrist_3'"]
     assert "--lock wrist_3=0" in msgs["joint 'wrist_3'"]
     assert msgs["joint 'finger'"].startswith("looks like a gripper joint (its name contains")
+
+
+def test_a_search_stopped_by_the_clock_is_warned_about():
+    """budget_s, not max_boxes, ended a search: check warns analysis.budget-stopped naming the
+    constants (init scenarios had budget_s = 10 s, and Kinova's k_C1 stopped after 8 boxes); a
+    run whose searches all ended on their box budget or gap gets no such warning."""
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from sfc_verify.pipeline import budget_warnings
+
+    def res(note):
+        return SimpleNamespace(note=note)
+
+    sc = SimpleNamespace(path=Path("/tmp/arm.toml"), analysis=SimpleNamespace(budget_s=10.0))
+    clean = SimpleNamespace(results={"k_M": {"book": res("12 boxes"), "tight": res("done")}})
+    assert budget_warnings(clean, sc) == ()
+    stopped = SimpleNamespace(
+        results={
+            "k_M": {"book": res(""), "tight": res("x")},
+            "k_C1": {"book": res(""), "tight": res("8 boxes; stopped by the wall-clock budget_s")},
+            "lambda_min_M": {"tight": res("pivots: wall-clock budget spent")},
+        }
+    )
+    (w,) = budget_warnings(stopped, sc)
+    assert w.code == "analysis.budget-stopped" and w.element == "analysis.budget_s"
+    assert "k_C1, lambda_min_M" in w.problem and "10 s" in w.problem and "k_M" not in w.problem
+
+
+def test_init_writes_an_outer_clock_stop_not_a_binding_one(tmp_path):
+    arm = BY_ID["asr_twodofs"]
+    out = tmp_path / "a.toml"
+    assert main(["init", "--urdf", str(arm.path), "--out", str(out)]) == 0
+    assert tomllib.loads(out.read_text())["analysis"]["budget_s"] == 600.0
