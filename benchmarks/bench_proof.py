@@ -1,13 +1,15 @@
 """Cost of the interval proof of ``certify`` per 0.01 s time window (issue 23).
 
 Run: ``PYTHONPATH=.:tests python benchmarks/bench_proof.py [--budget N] [--windows 0,5]
-[--json FILE]``
+[--variants 4,6] [--json FILE]``
 
 On the target case (the paper's arm, Coulomb friction x 0.5 in [robot] and [plant], SFC+FF) the
 LMI candidate and the sampled shell of ``certify`` are computed once; then every proof variant
 runs on the same windows [t0, t0 + 0.01] s in this process: boxes evaluated, seconds, and whether
-the window closed within ``--budget`` boxes. Ratios are against the first variant (the graph as
-the simulation builds it). The machine is shared: the load average is printed with the timings.
+the window closed within ``--budget`` boxes. Ratios are against the first variant run (all: the
+graph as the simulation builds it; ``--variants 4,6``: the clipped product form against the shell
+multiplier, the default since issue 23's third round). The machine is shared: the load average
+is printed with the timings.
 """
 
 from __future__ import annotations
@@ -22,14 +24,16 @@ from sfc_verify.certificate.proof import prove_shell
 from sfc_verify.certificate.stage import CertifyOptions, certify
 
 #: (name, keyword arguments of prove_shell)
-_OLD = {"sign_cases": False, "clip": False}
+_OLD = {"sign_cases": False, "clip": False, "shell_multiplier": False}
+_CLIP = {"cancel": True, "product": True, "clip": True}
 VARIANTS: list[tuple[str, dict]] = [
     ("as built, centred", {**_OLD, "cancel": False, "product": False}),
     ("cancelled, centred", {**_OLD, "cancel": True, "product": False}),
     ("cancelled, sequential", {**_OLD, "cancel": True, "product": False, "sequential": True}),
     ("cancelled, product", {**_OLD, "cancel": True, "product": True}),
-    ("+ clipped to the ball (default)", {"cancel": True, "product": True, "clip": True}),
-    ("+ sign cases", {"cancel": True, "product": True, "clip": True, "sign_cases": True}),
+    ("+ clipped to the ball", {**_CLIP, "shell_multiplier": False}),
+    ("+ sign cases", {**_CLIP, "shell_multiplier": False, "sign_cases": True}),
+    ("+ shell multiplier (default)", {**_CLIP, "shell_multiplier": True}),
 ]
 
 
@@ -39,6 +43,11 @@ def main() -> None:
     ap.add_argument("--windows", default="0,5")
     ap.add_argument("--width", type=float, default=0.01)
     ap.add_argument("--json")
+    ap.add_argument(
+        "--variants",
+        help="comma-separated indices into VARIANTS (0-based, the first is the ratios' base); "
+        "default all",
+    )
     a = ap.parse_args()
     sc = paper_scenario(0.5)
     res = certify(sc, "sfc-ff", CertifyOptions(prove=False))
@@ -46,10 +55,11 @@ def main() -> None:
     assert res.eta_per_s is not None
     eta = CertifyOptions().eta_fraction * res.eta_per_s
     print(f"shell {res.c_in:.4g} <= V <= {res.c_out:.4g}, eta required {eta:.4g}/s")
+    chosen = VARIANTS if not a.variants else [VARIANTS[int(i)] for i in a.variants.split(",")]
     rows = []
     for t0 in (float(v) for v in a.windows.split(",")):
         base = None
-        for name, kw in VARIANTS:
+        for name, kw in chosen:
             pr = prove_shell(
                 sc,
                 "sfc-ff",

@@ -10,6 +10,16 @@ the quadratic form) and max(M_jj, 0) on the diagonal d_j^2 terms. Unlike the cen
 2 a^T b, the large skew-symmetric parts of the linear terms meet point values a_m, b_m, not
 intervals.
 Every product and sum is rounded outward (PT too: the exact product of the float P and T).
+
+The shell multiplier (``shell``): only points with rho_in <= |y|^2 <= rho_out matter, so for any
+real alpha, dV/dt <= dV/dt + alpha (|y|^2 - rho) on them (rho = rho_in for alpha >= 0, rho_out
+for alpha < 0: the added term is >= 0 there). With y = y_m + d_y it adds alpha (|y_m|^2 - rho)
++ 2 alpha y_m^T d_y + alpha |d_y|^2 (alpha d_j^2 joins the d_j^2 term of the product form, whose
+coefficient 2 M_jj is mostly negative): the y part of the linear coefficient becomes c_y + 2 alpha
+y_m, which cancels its radial part (dV/dt falls off along |y| like -|y|^2 near the equilibrium),
+and boxes that straddle the inner level V = c_in meet a constant alpha (|y_m|^2 - rho_in) near 0.
+alpha is chosen per box as the minimiser of the piecewise linear bound (at 0 or a breakpoint;
+found in floating point, then the bound is evaluated rigorously for the chosen alpha).
 """
 
 from __future__ import annotations
@@ -53,13 +63,15 @@ def product_upper(
     rad: np.ndarray,
     b_mid: tuple[np.ndarray, np.ndarray],
     jac: tuple[np.ndarray, np.ndarray],
+    shell: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(upper bound of dV/dt over each box, per-coordinate share of the spread).
 
     ``mid``, ``rad`` (B, D): the boxes in z = (t, y, sigma), y in columns 1..m; ``vdot_mid_hi``
     (B,): upper enclosure of dV/dt at the midpoints; ``pt``: enclosure of P T (m, m); ``b_mid``:
     enclosures of f at the midpoints (B, m); ``jac``: enclosure of f's Jacobian over the boxes
-    (B, m, D)."""
+    (B, m, D); ``shell``: (rho_in, rho_out), a lower and an upper bound of |y|^2 on the shell:
+    the bound then holds at the boxes' points in the shell only, with the shell multiplier."""
     B, D = mid.shape
     m = pt[0].shape[0]
     ptl, pth = pt
@@ -73,20 +85,73 @@ def product_upper(
     clo, chi = 2 * c2[0][:, :, 0], 2 * c2[1][:, :, 0]
     clo[:, 1 : 1 + m] = np.nextafter(clo[:, 1 : 1 + m] + 2 * c1[0][:, :, 0], -np.inf)
     chi[:, 1 : 1 + m] = np.nextafter(chi[:, 1 : 1 + m] + 2 * c1[1][:, :, 0], np.inf)
-    lin = np.nextafter(np.maximum(np.abs(clo), np.abs(chi)) * rad, np.inf)  # (B, D)
+    ys = slice(1, 1 + m)
+    diag = np.arange(m)
     M = imatmul(ptT[0], ptT[1], jac[0], jac[1])  # (B, m, D): (PT)^T J
+    const = np.zeros(B)  # alpha (|y_m|^2 - rho), an upper bound (may be negative)
+    alpha = np.zeros(B)
+    if shell is not None:
+        alpha = shell_alpha(
+            clo[:, ys], chi[:, ys], 2 * M[1][:, diag, diag + 1], ym, rad[:, ys], shell
+        )
+        tlo, thi = imul(2 * alpha[:, None], 2 * alpha[:, None], ym, ym)  # 2 alpha y_m
+        clo[:, ys] = np.nextafter(clo[:, ys] + tlo, -np.inf)
+        chi[:, ys] = np.nextafter(chi[:, ys] + thi, np.inf)
+        sq_lo, sq_hi = imul(ym, ym, ym, ym)
+        m2 = isum(sq_lo, sq_hi, axis=1)
+        rho = np.where(alpha >= 0, shell[0], shell[1])
+        const = imul(
+            alpha, alpha, np.nextafter(m2[0] - rho, -np.inf), np.nextafter(m2[1] - rho, np.inf)
+        )[1]
+    lin = np.nextafter(np.maximum(np.abs(clo), np.abs(chi)) * rad, np.inf)  # (B, D)
     w = np.maximum(np.abs(M[0]), np.abs(M[1]))
     # y-y block: d_j M_jl d_l + d_l M_lj d_j = d_j (M_jl + M_lj) d_l, so its skew part cancels
-    ys = slice(1, 1 + m)
     slo = np.nextafter(M[0][:, :, ys] + np.swapaxes(M[0][:, :, ys], 1, 2), -np.inf)
     shi = np.nextafter(M[1][:, :, ys] + np.swapaxes(M[1][:, :, ys], 1, 2), np.inf)
     w[:, :, ys] = 0.5 * np.maximum(np.abs(slo), np.abs(shi))  # each pair (j, l) counted twice
-    diag = np.arange(m)
-    w[:, diag, diag + 1] = np.maximum(M[1][:, diag, diag + 1], 0.0)  # 2 M_jj d_j^2 <= 2 max(.) r^2
+    # (2 M_jj + alpha) d_j^2 <= 2 max(M_jj + alpha / 2, 0) r_j^2 (alpha / 2 is exact)
+    w[:, diag, diag + 1] = np.maximum(
+        np.nextafter(M[1][:, diag, diag + 1] + 0.5 * alpha[:, None], np.inf), 0.0
+    )
     quad = np.nextafter(2 * w * rad[:, ys, None] * rad[:, None, :], np.inf)  # (B, m, D)
     share = lin.copy()
     share += np.sum(quad, axis=1)
     share[:, ys] += np.sum(quad, axis=2)
     # nonnegative terms, each with a relative rounding error far below 1e-12
     total = np.nextafter((np.sum(lin, axis=1) + np.sum(quad, axis=(1, 2))) * (1 + 1e-12), np.inf)
+    total = np.nextafter(total + const, np.inf)
     return np.nextafter(vdot_mid_hi + total, np.inf), share
+
+
+def shell_alpha(
+    clo: np.ndarray,
+    chi: np.ndarray,
+    h: np.ndarray,
+    ym: np.ndarray,
+    ry: np.ndarray,
+    shell: tuple[float, float],
+) -> np.ndarray:
+    """The shell multiplier alpha per box (floats; any value gives a valid bound): the minimiser,
+    among 0 and the breakpoints, of the convex piecewise linear (in alpha >= 0 and in alpha <= 0)
+    alpha (|y_m|^2 - rho(alpha)) + sum_i |c_i + 2 alpha y_m,i| r_i + sum_i max(h_i + alpha, 0) r_i^2
+    (``clo``, ``chi``: the enclosure of the y part c_y of the linear coefficient, (B, m); ``h``:
+    the upper ends of the d_i^2 coefficients 2 M_ii, (B, m))."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # max(|lo + x|, |hi + x|) = |(lo + hi) / 2 + x| + (hi - lo) / 2: breaks at -mid / (2 y_m)
+        cm = 0.5 * (clo + chi)
+        cands = np.concatenate([np.zeros((len(ym), 1)), -cm / (2 * ym), -h], 1)
+        cands = np.where(np.isfinite(cands), cands, 0.0)
+        m2 = np.sum(ym * ym, axis=1)
+        best, alpha = np.full(len(ym), np.inf), np.zeros(len(ym))
+        for k in range(cands.shape[1]):
+            a = cands[:, k]
+            rho = np.where(a >= 0, shell[0], shell[1])
+            g = 2 * a[:, None] * ym
+            F = (
+                a * (m2 - rho)
+                + np.sum(np.maximum(np.abs(clo + g), np.abs(chi + g)) * ry, axis=1)
+                + np.sum(np.maximum(h + a[:, None], 0.0) * ry * ry, axis=1)
+            )
+            better = F < best
+            best, alpha = np.where(better, F, best), np.where(better, a, alpha)
+    return alpha

@@ -226,6 +226,7 @@ def _upper_bounds(
     n2: int,
     eta_required: float,
     sequential: bool,
+    shell: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, IV, np.ndarray]:
     """(upper bound of dV/dt per box, enclosure at the midpoints, share of each coordinate in the
     bound's spread): the product form when ``rate_f`` is given, else the centred form and the
@@ -238,7 +239,7 @@ def _upper_bounds(
         fm = evaluate(rate_f, _inputs(mid, mid, n2), grad=False)
         fmid = (np.stack([v.lo for v in fm], 1), np.stack([v.hi for v in fm], 1))
         jac = _jacobian(evaluate(rate_f, _inputs(flo, fhi, n2)))
-        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac)
+        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac, shell)
     else:
         g = evaluate(vdot_f, _inputs(flo, fhi, n2))[0]
         share = gradient_terms(g, rad)
@@ -276,6 +277,7 @@ def prove_shell(
     product: bool = True,
     sign_cases: bool = False,
     clip: bool = True,
+    shell_multiplier: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
@@ -285,7 +287,9 @@ def prove_shell(
     measured after the product form); ``sign_cases``: where sgn(dq_i) is not known on a box,
     the box is bounded once per value of sgn(dq_i) (:mod:`.signs`) instead of with sigma_i in
     [-1, 1] (off: x1.36 fewer boxes near t = 0 but x1.2-1.6 more seconds, bench_proof); ``clip``:
-    each box cut to the bounding box of its part inside |y|^2 <= c_out / (1 - eps)."""
+    each box cut to the bounding box of its part inside |y|^2 <= c_out / (1 - eps);
+    ``shell_multiplier``: the product form bounds dV/dt + alpha (|y|^2 - rho) with the shell's
+    rho_in <= |y|^2 <= rho_out (:mod:`.product`), which is >= dV/dt on the shell."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -303,6 +307,8 @@ def prove_shell(
     n2 = T.shape[0]
     R = math.sqrt(c_out / (1 - eps))
     r2_out = float(np.nextafter(c_out / (1 - eps) * (1 + 1e-15), np.inf))  # |y|^2 on the shell
+    r2_in = float(np.nextafter(c_in / (1 + eps) * (1 - 1e-15), -np.inf))
+    shell = (r2_in, r2_out) if shell_multiplier and product else None
     edges = np.linspace(c_in, c_out, bands + 1)
     band_eta = np.full(bands, np.inf)
     eta = np.inf
@@ -350,7 +356,7 @@ def prove_shell(
             if sign_cases:
                 flo, fhi, owner = sign_copies(flo, fhi, 1 + n2, sign_values)
             ub_c, pm_c, share_c = _upper_bounds(
-                vdot_f, rate_f, pt, flo, fhi, n2, eta_required, sequential
+                vdot_f, rate_f, pt, flo, fhi, n2, eta_required, sequential, shell
             )
             ub, pm_lo, share = worst_copy(owner, len(blo), ub_c, pm_c.lo, share_c)
             mid = 0.5 * (np.concatenate([blo, slo], 1) + np.concatenate([bhi, shi], 1))

@@ -11,7 +11,7 @@ from certificate_reference import vdot
 
 from sfc_verify.certificate.forms import gradient_terms
 from sfc_verify.certificate.interval_ad import evaluate
-from sfc_verify.certificate.product import exact_product, product_upper
+from sfc_verify.certificate.product import exact_product, product_upper, shell_alpha
 from sfc_verify.certificate.proof import _jacobian, rate_function, vdot_functions
 
 
@@ -69,3 +69,82 @@ def test_the_product_form_bounds_vdot_on_random_boxes(half_friction, half_fricti
                 checked += 1
     assert checked > 200
     assert np.mean(np.concatenate(tighter)) > 0.5
+
+
+def test_the_shell_multiplier_bounds_vdot_on_the_shell(half_friction, half_friction_sampled):
+    """With the shell (rho_in, rho_out) the bound holds at every sampled point of a random box
+    with rho_in <= |y|^2 <= rho_out (CasADi's values and the independent model's), it is below
+    the bound without the shell on every box (alpha = 0 is among the candidates; rounding aside),
+    and strictly below on many."""
+    P = half_friction_sampled.P
+    T = np.linalg.inv(np.linalg.cholesky(P).T)
+    vf, dq = vdot_functions(half_friction, "sfc-ff", P, T)
+    rf = rate_function(half_friction, "sfc-ff", T)
+    pt = exact_product(P, T)
+    shell = (1.0, 4.0)
+    rng = np.random.default_rng(23)
+    B = 300
+    checked, model_checked, lower = 0, 0, []
+    for s in ((-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)):
+        lo = np.column_stack(
+            [rng.uniform(0, 9.9, B), rng.uniform(-1.8, 1.6, (B, 4)), np.tile(s, (B, 1))]
+        )
+        hi = lo + np.column_stack(
+            [rng.uniform(0, 0.01, B), rng.uniform(0, 0.3, (B, 4)), 0 * lo[:, 5:]]
+        )
+        mid = 0.5 * (lo + hi)
+        rad = np.nextafter(np.maximum(hi - mid, mid - lo), np.inf)
+
+        def ins(a, b):
+            return [(a[:, :1], b[:, :1]), (a[:, 1:5], b[:, 1:5]), (a[:, 5:], b[:, 5:])]
+
+        pm = evaluate(vf, ins(mid, mid), grad=False)[0]
+        fm = evaluate(rf, ins(mid, mid), grad=False)
+        fmid = (np.stack([v.lo for v in fm], 1), np.stack([v.hi for v in fm], 1))
+        jac = _jacobian(evaluate(rf, ins(lo, hi)))
+        ub0, _ = product_upper(pm.hi, pt, mid, rad, fmid, jac)
+        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac, shell)
+        assert share.shape == lo.shape and np.all(share >= 0)
+        assert np.all(ub <= ub0 + 1e-9 * (1 + np.abs(ub0)))
+        lower.append(ub < ub0 - 1e-6 * (1 + np.abs(ub0)))
+        for _ in range(8):
+            p = lo + (hi - lo) * rng.uniform(size=lo.shape)
+            r2 = np.sum(p[:, 1:5] ** 2, axis=1)
+            on = (shell[0] <= r2) & (r2 <= shell[1])
+            v = np.asarray(vf.map(B)(p[:, 0], p[:, 1:5].T, p[:, 5:].T)).ravel()
+            assert np.all(v[on] <= ub[on])
+            checked += int(np.sum(on))
+            same = np.all(np.sign(np.asarray(dq.map(B)(p[:, 0], p[:, 1:5].T)).T) == s, axis=1)
+            for k in np.flatnonzero(same & on)[:20]:
+                assert vdot(P, p[k, 0], T @ p[k, 1:5], 0.5) <= ub[k] + 1e-9 * (1 + abs(ub[k]))
+                model_checked += 1
+    assert checked > 2000 and model_checked > 100
+    assert np.mean(np.concatenate(lower)) > 0.2
+
+
+def test_the_shell_multiplier_is_the_minimiser_among_its_candidates():
+    """shell_alpha's alpha gives an objective no larger than any alpha of a fine grid, on random
+    data with the boxes' midpoints on the shell."""
+    rng = np.random.default_rng(3)
+    B, m = 50, 4
+    c = rng.standard_normal((B, m)) * 50
+    clo, chi = c - rng.uniform(0, 5, (B, m)), c + rng.uniform(0, 5, (B, m))
+    h = rng.standard_normal((B, m)) * 20
+    ym, ry = rng.standard_normal((B, m)), rng.uniform(0.01, 0.2, (B, m))
+    shell = (1.0, 4.0)
+    # midpoints on the shell (else the objective may be unbounded below: no point of the box
+    # is on the shell)
+    ym *= np.sqrt(rng.uniform(*shell, (B, 1)) / np.sum(ym * ym, axis=1, keepdims=True))
+
+    def F(a):
+        rho = np.where(a >= 0, shell[0], shell[1])
+        g = 2 * a[:, None] * ym
+        return (
+            a * (np.sum(ym * ym, axis=1) - rho)
+            + np.sum(np.maximum(np.abs(clo + g), np.abs(chi + g)) * ry, axis=1)
+            + np.sum(np.maximum(h + a[:, None], 0.0) * ry * ry, axis=1)
+        )
+
+    best = F(shell_alpha(clo, chi, h, ym, ry, shell))
+    for a in np.linspace(-200, 200, 4001):
+        assert np.all(best <= F(np.full(B, a)) + 1e-9 * (1 + np.abs(best)))
