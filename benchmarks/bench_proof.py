@@ -1,14 +1,15 @@
 """Cost of the interval proof of ``certify`` per 0.01 s time window (issue 23).
 
 Run: ``PYTHONPATH=.:tests python benchmarks/bench_proof.py [--budget N] [--windows 0,5]
-[--variants 4,6] [--json FILE]``
+[--variants 4,6,7] [--json FILE]``
 
 On the target case (the paper's arm, Coulomb friction x 0.5 in [robot] and [plant], SFC+FF) the
 LMI candidate and the sampled shell of ``certify`` are computed once; then every proof variant
 runs on the same windows [t0, t0 + 0.01] s in this process: boxes evaluated, seconds, and whether
 the window closed within ``--budget`` boxes. Ratios are against the first variant run (all: the
-graph as the simulation builds it; ``--variants 4,6``: the clipped product form against the shell
-multiplier, the default since issue 23's third round). The machine is shared: the load average
+graph as the simulation builds it; ``--variants 4,6,7``: the clipped product form (issue 23's
+second round) against the shell multiplier and the SFC's central-cell form, the default since
+the third). The machine is shared: the load average
 is printed with the timings.
 """
 
@@ -24,8 +25,8 @@ from sfc_verify.certificate.proof import prove_shell
 from sfc_verify.certificate.stage import CertifyOptions, certify
 
 #: (name, keyword arguments of prove_shell)
-_OLD = {"sign_cases": False, "clip": False, "shell_multiplier": False}
-_CLIP = {"cancel": True, "product": True, "clip": True}
+_OLD = {"sign_cases": False, "clip": False, "shell_multiplier": False, "local_sfc_form": False}
+_CLIP = {"cancel": True, "product": True, "clip": True, "local_sfc_form": False}
 VARIANTS: list[tuple[str, dict]] = [
     ("as built, centred", {**_OLD, "cancel": False, "product": False}),
     ("cancelled, centred", {**_OLD, "cancel": True, "product": False}),
@@ -33,7 +34,12 @@ VARIANTS: list[tuple[str, dict]] = [
     ("cancelled, product", {**_OLD, "cancel": True, "product": True}),
     ("+ clipped to the ball", {**_CLIP, "shell_multiplier": False}),
     ("+ sign cases", {**_CLIP, "shell_multiplier": False, "sign_cases": True}),
-    ("+ shell multiplier (default)", {**_CLIP, "shell_multiplier": True}),
+    ("+ shell multiplier", {**_CLIP, "shell_multiplier": True}),
+    (
+        "+ SFC central-cell form (default)",
+        {**_CLIP, "shell_multiplier": True, "local_sfc_form": True},
+    ),
+    ("central-cell form only", {**_CLIP, "shell_multiplier": False, "local_sfc_form": True}),
 ]
 
 

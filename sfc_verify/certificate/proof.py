@@ -30,10 +30,12 @@ import numpy as np
 
 from sfc_verify.certificate.forms import gradient_terms, sequential_spread
 from sfc_verify.certificate.interval_ad import IV, evaluate
-from sfc_verify.certificate.product import exact_product, product_upper
+from sfc_verify.certificate.product import exact_product, imatmul, product_upper
 from sfc_verify.certificate.rewrite import cancel_differences
+from sfc_verify.certificate.sfc_local import LocalSFC, local_sfc
 from sfc_verify.certificate.signs import coulomb_sign_values, sign_copies, worst_copy
 from sfc_verify.scenario.load import LoadedScenario
+from sfc_verify.simulation.control import PhiFn
 from sfc_verify.simulation.loop import closed_loop, plant_terms
 from sfc_verify.simulation.run import parameter_vector
 from sfc_verify.simulation.setup import Setup
@@ -94,14 +96,15 @@ def extents_upper(P: np.ndarray, c: float) -> np.ndarray:
 
 
 def _loop(
-    scenario: LoadedScenario, controller: str, T: np.ndarray
+    scenario: LoadedScenario, controller: str, T: np.ndarray, phi_fn: PhiFn | None = None
 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
     """(t, y, sigma, x, f, dq): symbols, x = T y, the state rate f = (dq~, ddq_d - ddq) of the loop
-    the simulation integrates with sgn(dq) = sigma, and dq = dq_d - dq~ (rad/s)."""
+    the simulation integrates with sgn(dq) = sigma, and dq = dq_d - dq~ (rad/s); ``phi_fn``: the
+    SFC in another form (:mod:`.sfc_local`)."""
     exp = scenario.experiment
     setup = Setup(scenario, scenario.robot, scenario.sfc, exp)
     n = setup.n
-    loop = closed_loop(setup, controller)
+    loop = closed_loop(setup, controller, phi_fn=phi_fn)
     Pv = ca.DM(parameter_vector(setup, controller=controller))
     npl = len(exp.plant.vector())
     t, y, sigma = ca.SX.sym("t"), ca.SX.sym("y", 2 * n), ca.SX.sym("sigma", n)
@@ -129,12 +132,13 @@ def vdot_functions(
     P: np.ndarray,
     T: np.ndarray,
     cancel: bool = True,
+    phi_fn: PhiFn | None = None,
 ) -> tuple[ca.Function, ca.Function]:
     """(vdot(t, y, sigma), dq(t, y)): dV/dt of the simulated loop with sgn(dq) as the input sigma,
     and the joint velocities dq = dq_d - dq~ (rad/s), at x = T y. ``cancel``: the graph with
     q_d(t) - (q_d(t) - q~) written q~ (:func:`~sfc_verify.certificate.rewrite.cancel_differences`,
     the same real function, far narrower enclosures over a t interval)."""
-    t, y, sigma, x, fx, dq = _loop(scenario, controller, T)
+    t, y, sigma, x, fx, dq = _loop(scenario, controller, T, phi_fn)
     vd = 2 * ca.mtimes(ca.mtimes(x.T, ca.DM(P)), fx)
     if cancel:
         vd = cancel_differences(vd)
@@ -144,10 +148,12 @@ def vdot_functions(
     )
 
 
-def rate_function(scenario: LoadedScenario, controller: str, T: np.ndarray) -> ca.Function:
+def rate_function(
+    scenario: LoadedScenario, controller: str, T: np.ndarray, phi_fn: PhiFn | None = None
+) -> ca.Function:
     """f(t, y, sigma) = (dq~, ddq_d - ddq) at x = T y (rad/s, rad/s^2), the graph rewritten as in
     :func:`vdot_functions`: dV/dt = 2 (P T y)^T f."""
-    t, y, sigma, _, fx, _ = _loop(scenario, controller, T)
+    t, y, sigma, _, fx, _ = _loop(scenario, controller, T, phi_fn)
     return ca.Function("rate", [t, y, sigma], [cancel_differences(fx)], ["t", "y", "sigma"], ["f"])
 
 
@@ -278,6 +284,7 @@ def prove_shell(
     sign_cases: bool = False,
     clip: bool = True,
     shell_multiplier: bool = True,
+    local_sfc_form: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
@@ -289,7 +296,10 @@ def prove_shell(
     [-1, 1] (off: x1.36 fewer boxes near t = 0 but x1.2-1.6 more seconds, bench_proof); ``clip``:
     each box cut to the bounding box of its part inside |y|^2 <= c_out / (1 - eps);
     ``shell_multiplier``: the product form bounds dV/dt + alpha (|y|^2 - rho) with the shell's
-    rho_in <= |y|^2 <= rho_out (:mod:`.product`), which is >= dV/dt on the shell."""
+    rho_in <= |y|^2 <= rho_out (:mod:`.product`), which is >= dV/dt on the shell;
+    ``local_sfc_form``: boxes whose (q~, dq~) lie in the SFC's central cell are bounded with the
+    SFC written as its exact bilinear form in relu(+-q~_i), relu(+-dq~_i) there
+    (:mod:`.sfc_local`; the same real function, without the tents' summed slope hulls)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -301,6 +311,16 @@ def prove_shell(
         return ProofResult(False, t_range[0], None, (), 0, 0.0, None, f"ill-conditioned P ({eps})")
     vdot_f, dq_f = vdot_functions(scenario, controller, P, T, cancel)
     rate_f = rate_function(scenario, controller, T) if product else None
+    # the SFC's central-cell form for boxes inside that cell (:mod:`.sfc_local`)
+    loc: LocalSFC | None = None
+    if local_sfc_form and controller != "pd-ff":
+        loc = local_sfc(scenario.sfc)
+    fns_local = (vdot_f, rate_f)
+    if loc is not None:
+        fns_local = (
+            vdot_functions(scenario, controller, P, T, cancel, loc.phi)[0],
+            rate_function(scenario, controller, T, loc.phi) if product else None,
+        )
     pt = exact_product(P, T)
     plant = scenario.experiment.plant
     sign_values = coulomb_sign_values(plant.coulomb_positive, plant.coulomb_negative)
@@ -355,10 +375,20 @@ def prove_shell(
             owner = np.arange(len(flo))
             if sign_cases:
                 flo, fhi, owner = sign_copies(flo, fhi, 1 + n2, sign_values)
-            ub_c, pm_c, share_c = _upper_bounds(
-                vdot_f, rate_f, pt, flo, fhi, n2, eta_required, sequential, shell
-            )
-            ub, pm_lo, share = worst_copy(owner, len(blo), ub_c, pm_c.lo, share_c)
+            inside = np.zeros(len(flo), dtype=bool)
+            if loc is not None:
+                xlo, xhi = imatmul(T, T, flo[:, 1 : 1 + n2, None], fhi[:, 1 : 1 + n2, None])
+                inside = loc.inside(xlo[:, :, 0], xhi[:, :, 0])
+            ub_c = np.empty(len(flo))
+            pm_c_lo = np.empty(len(flo))
+            share_c = np.empty(flo.shape)
+            for sel, fns in ((~inside, (vdot_f, rate_f)), (inside, fns_local)):
+                if np.any(sel):
+                    ub_s, pm_s, share_s = _upper_bounds(
+                        *fns, pt, flo[sel], fhi[sel], n2, eta_required, sequential, shell
+                    )
+                    ub_c[sel], pm_c_lo[sel], share_c[sel] = ub_s, pm_s.lo, share_s
+            ub, pm_lo, share = worst_copy(owner, len(blo), ub_c, pm_c_lo, share_c)
             mid = 0.5 * (np.concatenate([blo, slo], 1) + np.concatenate([bhi, shi], 1))
             ok = (ub < 0) & (ub <= -eta_required)
             if np.any(ok):

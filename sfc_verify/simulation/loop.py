@@ -132,10 +132,13 @@ def closed_loop(
     sgn: Callable = exact_sign,
     float32: bool = False,
     compact: bool = False,
+    phi_fn: control.PhiFn | None = None,
 ) -> LoopSymbols:
     """Build the controller, plant and logging Functions of ``controller`` ("pd-ff", "sfc-ff",
     "sfc-nn"); ``compact``: the arm's dynamics by the scaled RNEA (see :func:`plant_terms`) in the
-    plant, the controllers' tau_d (eq. 47) and the slow log."""
+    plant, the controllers' tau_d (eq. 47) and the slow log; ``phi_fn``: the SFC as (joint index,
+    e, de) -> phi_i instead of :func:`~sfc_verify.fuzzy.evaluate.phi_casadi` (the certificate's
+    proof passes an equal form, :mod:`sfc_verify.certificate.sfc_local`)."""
     if controller not in CONTROLLERS:
         raise InputError(
             "--controller", controller, f"unknown controller (one of {', '.join(CONTROLLERS)})"
@@ -158,7 +161,7 @@ def closed_loop(
     gains = control.Gains.split(P[npl : npl + ngain], n, nn.hidden)
     rnd = control.round_float32 if float32 else control.identity
     qd, dqd, ddqd = (ca.vertcat(*v) for v in traj.evaluate(t, ca))
-    phi = lambda i, e_, de_: phi_casadi(setup.sfc.joints[i], e_, de_)  # noqa: E731
+    phi = phi_fn or (lambda i, e_, de_: phi_casadi(setup.sfc.joints[i], e_, de_))
     layout = nn.input_layout
     # --- controller (inputs as the controller sees them)
     qm, dqm, qdm, dqdm, ddqdm = (rnd(v) for v in (q, dq, qd, dqd, ddqd))
