@@ -34,8 +34,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from sfc_verify.certificate.interval_ad import _OPS
 from sfc_verify.fuzzy.spec import Membership, SFCInput, SFCJoint, SFCSpec, casadi_ops, membership
+
+_OPS = {getattr(ca, k): k[3:] for k in dir(ca) if k.startswith("OP_")}
 
 
 def _exact(f: ca.Function, x: Fraction) -> tuple[Fraction, list[Fraction], bool]:
