@@ -1,4 +1,4 @@
-"""The SFC on its central cell as an exact bilinear form in relu(+-e), relu(+-de) (issue 23).
+"""The SFC on its central cell as an exact bilinear form in e, |e|, de, |de| (issue 23).
 
 Near the equilibrium the proof's boxes straddle the memberships' kinks at q~_i = 0 and
 dq~_i = 0. There the interval gradient of phi_i as the SFC computes it (tents built of fmin /
@@ -12,17 +12,23 @@ for de)
     mu_c(e) = mu_c(0) + (mu_c(a_R) - mu_c(0)) p + (mu_c(-a_L) - mu_c(0)) n,
 
 and for product inference with memberships summing to 1, phi = sum_rc y_rc mu_c nu_r / 1 =
-sum_(u in 1, p, n) sum_(v in 1, p', n') K_uv u v. That form has one kink per relu and is what the
-proof evaluates on boxes inside the cell (others keep the SFC's own graph).
+sum_(u in 1, p, n) sum_(v in 1, p', n') K_uv u v. The cell is symmetric (a_L = a_R = a), so
+p = (s + w) / 2, n = (w - s) / 2 with s = e / a, w = |e| / a, and phi = sum K'_uv u v over
+u in (1, s, w), v in (1, s', w'): the linear part is smooth (on the paper's arm
+phi_1 = 82.29 (s + s') + 19.96 (s w' + w s')), a kink's slope hull only meets the products. That
+form is what the proof evaluates on boxes inside the cell (others keep the SFC's own graph);
+bench_proof, with the shell multiplier: 9 164 and 31 590 boxes with p, n, 5 986 and 14 524 with
+s, w (t in [0, 0.01] and [5, 5.01] s).
 
 Rigour: the identity holds for the real function of the SFC's graph (its float constants), which
-is what is checked, in exact rational arithmetic: each membership's graph is evaluated at -a_L, 0,
-a_R; every fmin / fmax is required to keep one branch on each closed half (its two arguments,
-affine there, do not change order strictly between the ends); only affine operations of the input
-occur; sum_c mu_c = 1 at the three points (so on the whole cell); the coefficients K_uv (exact
-rationals) are written as sums of floats that add up to them exactly (one float for the terms
-without p, n: CasADi folds constants). If any check fails the
-joint, and then the proof, keeps the SFC's graph.
+is what is checked, in exact rational arithmetic: each membership's graph is evaluated at -l, 0, l
+(l = a SHRINK, just inside the cell: at a itself the graph's tents, with rounded slopes, switch
+branch a few ulps off it; the cell used is [-l, l]); every fmin / fmax is required to keep one
+branch on each closed half (its two arguments, affine there, do not change order strictly between
+the ends); only affine operations of the input occur; sum_c mu_c = 1 at the three points (so on
+the whole cell); the coefficients K_uv (exact rationals) are written as sums of floats that add up
+to them exactly (one float for the terms without s, w: CasADi folds constants). If any check
+fails, the joint, and then the proof, keeps the SFC's graph.
 """
 
 from __future__ import annotations
@@ -162,19 +168,19 @@ def float_terms(v: Fraction) -> list[float]:
 
 @dataclass(frozen=True)
 class LocalJoint:
-    """phi_i on its central cell: the scales a = (a_L, a_R), b of p = relu(e) / a_R, ..., the
-    cell (``e_cell``, ``de_cell``: e, de within them) and K (3 x 3, rows u in (1, p, n), columns
-    v in (1, p', n')) as sums of floats."""
+    """phi_i on its central cell: the scales a, b of s = e / a, w = |e| / a, s' = de / b,
+    w' = |de| / b, the cell (``e_cell``, ``de_cell``: e, de within them) and K (3 x 3, rows
+    u in (1, s, w), columns v in (1, s', w')) as sums of floats."""
 
-    a: tuple[float, float]
-    b: tuple[float, float]
+    a: float
+    b: float
     e_cell: tuple[float, float]
     de_cell: tuple[float, float]
     K: tuple[tuple[tuple[float, ...], ...], ...]
 
     def phi(self, e: Any, de: Any) -> Any:
-        u = (1.0, ca.fmax(e, 0) / self.a[1], ca.fmax(-e, 0) / self.a[0])
-        v = (1.0, ca.fmax(de, 0) / self.b[1], ca.fmax(-de, 0) / self.b[0])
+        u = (1.0, e / self.a, ca.fabs(e) / self.a)
+        v = (1.0, de / self.b, ca.fabs(de) / self.b)
         out: Any = 0.0
         for j in range(3):
             inner: Any = 0.0
@@ -200,13 +206,28 @@ def local_joint(joint: SFCJoint) -> LocalJoint | None:
             for i in range(3):
                 for j in range(3):
                     K[i][j] += yrc * ce[i] * cr[j]
+    # the cell is symmetric (breakpoints() holds every breakpoint's mirror image): with a_L = a_R
+    # = a, (1, p, n) = (1, (s + w) / 2, (w - s) / 2) in the basis (1, s, w) = (1, x/a, |x|/a)
+    if be[0][0] != be[0][1] or br[0][0] != br[0][1]:
+        return None
+    half = Fraction(1, 2)
+    z, one = Fraction(0), Fraction(1)
+    S = [[one, z, z], [z, half, half], [z, -half, half]]  # rows old, columns new
+    Me = Md = S
+    K = [
+        [
+            sum((Me[k][i] * K[k][m] * Md[m][j] for k in range(3) for m in range(3)), z)
+            for j in range(3)
+        ]
+        for i in range(3)
+    ]
     try:
         Kf = tuple(tuple(tuple(float_terms(K[i][j])) for j in range(3)) for i in range(3))
     except ValueError:
         return None
     if any(len(Kf[0][j]) > 1 for j in range(3)):
         return None  # constant terms: CasADi folds a sum of constants, rounding it
-    return LocalJoint(be[0], br[0], be[1], br[1], Kf)
+    return LocalJoint(be[0][1], br[0][1], be[1], br[1], Kf)
 
 
 @dataclass(frozen=True)

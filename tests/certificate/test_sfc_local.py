@@ -25,7 +25,7 @@ def test_the_central_cell_form_is_the_sfc_on_the_cell(half_friction):
     for i, joint in enumerate(half_friction.sfc.joints):
         lj = loc.joints[i]
         # the cell is the partitions' first cell, pulled in slightly
-        assert 0.99 * lj.a[1] < lj.e_cell[1] < lj.a[1] and -lj.a[0] < lj.e_cell[0] < 0
+        assert 0.99 * lj.a < lj.e_cell[1] < lj.a and lj.e_cell[0] == -lj.e_cell[1]
         f = ca.Function("f", [e, de], [loc.phi(i, e, de)])
         E = np.concatenate([rng.uniform(*lj.e_cell, 2000), [0.0, lj.e_cell[0], lj.e_cell[1]]])
         D = np.concatenate([rng.uniform(*lj.de_cell, 2000), [0.0, lj.de_cell[1], 0.0]])
