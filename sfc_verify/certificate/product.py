@@ -18,8 +18,14 @@ for alpha < 0: the added term is >= 0 there). With y = y_m + d_y it adds alpha (
 coefficient 2 M_jj is mostly negative): the y part of the linear coefficient becomes c_y + 2 alpha
 y_m, which cancels its radial part (dV/dt falls off along |y| like -|y|^2 near the equilibrium),
 and boxes that straddle the inner level V = c_in meet a constant alpha (|y_m|^2 - rho_in) near 0.
-alpha is chosen per box as the minimiser of the piecewise linear bound (at 0 or a breakpoint;
-found in floating point, then the bound is evaluated rigorously for the chosen alpha).
+alpha is chosen per box in floating point (:func:`shell_alpha`), then the bound is evaluated
+rigorously for the chosen alpha.
+
+Where the d_j^2 coefficient h_j (2 M_jj + alpha, upper end) is negative, the linear and the
+diagonal term of y_j are bounded together, exactly for the worst |c_j| <= g: the maximum of
+c d + h d^2 over |d| <= r, g r + h r^2 at the vertex (g >= 2 |h| r), else g^2 / (4 |h|).
+bench_proof (with the SFC's central-cell form): [0, 0.01] 5 986 -> 5 676 boxes, [5, 5.01]
+14 524 -> 10 278.
 """
 
 from __future__ import annotations
@@ -114,6 +120,24 @@ def product_upper(
         np.nextafter(M[1][:, diag, diag + 1] + 0.5 * alpha[:, None], np.inf), 0.0
     )
     quad = np.nextafter(2 * w * rad[:, ys, None] * rad[:, None, :], np.inf)  # (B, m, D)
+    # where the d_j^2 coefficient h_j is negative, c_j d_j + h_j d_j^2 is bounded jointly: its
+    # max over |d_j| <= r_j is g r + h r^2 (g = max |c_j|) if g >= 2 |h| r (the vertex), else
+    # g^2 / (4 |h|); both never above the separate bound g r (the quadratic term then being 0)
+    h = np.nextafter(2 * M[1][:, diag, diag + 1] + alpha[:, None], np.inf)
+    g = np.maximum(np.abs(clo[:, ys]), np.abs(chi[:, ys]))
+    r = rad[:, ys]
+    neg = h < 0
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ah = np.abs(h)
+        vertex = g >= np.nextafter(np.nextafter(2 * ah * r, np.inf) * (1 + 1e-12), np.inf)
+        t1 = np.nextafter(
+            np.nextafter(g * r, np.inf) + np.nextafter(np.nextafter(h * r, np.inf) * r, np.inf),
+            np.inf,
+        )
+        t2 = np.nextafter(np.nextafter(g * g, np.inf) / np.nextafter(4 * ah, -np.inf), np.inf)
+        joint = np.where(vertex, t1, t2)
+    joint = np.where(neg & np.isfinite(joint), np.minimum(joint, lin[:, ys]), lin[:, ys])
+    lin[:, ys] = joint  # the diagonal quad terms are 0 where h < 0 (w = max(h / 2, 0))
     share = lin.copy()
     share += np.sum(quad, axis=1)
     share[:, ys] += np.sum(quad, axis=2)
@@ -121,6 +145,15 @@ def product_upper(
     total = np.nextafter((np.sum(lin, axis=1) + np.sum(quad, axis=(1, 2))) * (1 + 1e-12), np.inf)
     total = np.nextafter(total + const, np.inf)
     return np.nextafter(vdot_mid_hi + total, np.inf), share
+
+
+def joint_terms(g: np.ndarray, h: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Floating-point value of the bound of max over |d| <= r of c d + h d^2 (|c| <= g) that
+    :func:`product_upper` uses: g r + max(h, 0) r^2 where h >= 0, else g r + h r^2 at the vertex
+    (g >= 2 |h| r) or g^2 / (4 |h|) (elementwise; for choosing alpha, not rigorous)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        inner = np.where(g >= 2 * np.abs(h) * r, g * r + h * r * r, g * g / (4 * np.abs(h)))
+        return np.where(h < 0, np.minimum(inner, g * r), g * r + h * r * r)
 
 
 def shell_alpha(
@@ -131,27 +164,44 @@ def shell_alpha(
     ry: np.ndarray,
     shell: tuple[float, float],
 ) -> np.ndarray:
-    """The shell multiplier alpha per box (floats; any value gives a valid bound): the minimiser,
-    among 0 and the breakpoints, of the convex piecewise linear (in alpha >= 0 and in alpha <= 0)
-    alpha (|y_m|^2 - rho(alpha)) + sum_i |c_i + 2 alpha y_m,i| r_i + sum_i max(h_i + alpha, 0) r_i^2
-    (``clo``, ``chi``: the enclosure of the y part c_y of the linear coefficient, (B, m); ``h``:
-    the upper ends of the d_i^2 coefficients 2 M_ii, (B, m))."""
+    """The shell multiplier alpha per box (floats; any value gives a valid bound): the best,
+    among 0 and the breakpoints -mid(c_i) / (2 y_m,i), -h_i, of the convex objective
+    alpha (|y_m|^2 - rho(alpha)) + sum_i J(max |c_i + 2 alpha y_m,i|, h_i + alpha, r_i) with J
+    the joint bound of :func:`joint_terms` (``clo``, ``chi``: the enclosure of the y part c_y of
+    the linear coefficient, (B, m); ``h``: the upper ends of the d_i^2 coefficients 2 M_ii)."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         # max(|lo + x|, |hi + x|) = |(lo + hi) / 2 + x| + (hi - lo) / 2: breaks at -mid / (2 y_m)
         cm = 0.5 * (clo + chi)
         cands = np.concatenate([np.zeros((len(ym), 1)), -cm / (2 * ym), -h], 1)
         cands = np.where(np.isfinite(cands), cands, 0.0)
-        m2 = np.sum(ym * ym, axis=1)
         best, alpha = np.full(len(ym), np.inf), np.zeros(len(ym))
         for k in range(cands.shape[1]):
             a = cands[:, k]
-            rho = np.where(a >= 0, shell[0], shell[1])
-            g = 2 * a[:, None] * ym
-            F = (
-                a * (m2 - rho)
-                + np.sum(np.maximum(np.abs(clo + g), np.abs(chi + g)) * ry, axis=1)
-                + np.sum(np.maximum(h + a[:, None], 0.0) * ry * ry, axis=1)
-            )
+            F = alpha_objective(a, clo, chi, h, ym, ry, shell)
+            better = F < best
+            best, alpha = np.where(better, F, best), np.where(better, a, alpha)
+        # the joint terms are not piecewise linear: a few steps around the best breakpoint
+        for f in (0.5, 0.75, 0.9, 1.1, 1.25, 1.5):
+            a = alpha * f
+            F = alpha_objective(a, clo, chi, h, ym, ry, shell)
             better = F < best
             best, alpha = np.where(better, F, best), np.where(better, a, alpha)
     return alpha
+
+
+def alpha_objective(
+    a: np.ndarray,
+    clo: np.ndarray,
+    chi: np.ndarray,
+    h: np.ndarray,
+    ym: np.ndarray,
+    ry: np.ndarray,
+    shell: tuple[float, float],
+) -> np.ndarray:
+    """The objective of :func:`shell_alpha` at alpha = ``a`` (B,), floating point."""
+    rho = np.where(a >= 0, shell[0], shell[1])
+    g = 2 * a[:, None] * ym
+    gmax = np.maximum(np.abs(clo + g), np.abs(chi + g))
+    return a * (np.sum(ym * ym, axis=1) - rho) + np.sum(
+        joint_terms(gmax, h + a[:, None], ry), axis=1
+    )
