@@ -70,6 +70,7 @@ def product_upper(
     b_mid: tuple[np.ndarray, np.ndarray],
     jac: tuple[np.ndarray, np.ndarray],
     shell: tuple[float, float] | None = None,
+    joint: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(upper bound of dV/dt over each box, per-coordinate share of the spread).
 
@@ -77,7 +78,8 @@ def product_upper(
     (B,): upper enclosure of dV/dt at the midpoints; ``pt``: enclosure of P T (m, m); ``b_mid``:
     enclosures of f at the midpoints (B, m); ``jac``: enclosure of f's Jacobian over the boxes
     (B, m, D); ``shell``: (rho_in, rho_out), a lower and an upper bound of |y|^2 on the shell:
-    the bound then holds at the boxes' points in the shell only, with the shell multiplier."""
+    the bound then holds at the boxes' points in the shell only, with the shell multiplier;
+    ``joint``: the linear and the diagonal quadratic term of each y_j bounded together."""
     B, D = mid.shape
     m = pt[0].shape[0]
     ptl, pth = pt
@@ -116,9 +118,9 @@ def product_upper(
     shi = np.nextafter(M[1][:, :, ys] + np.swapaxes(M[1][:, :, ys], 1, 2), np.inf)
     w[:, :, ys] = 0.5 * np.maximum(np.abs(slo), np.abs(shi))  # each pair (j, l) counted twice
     # (2 M_jj + alpha) d_j^2 <= 2 max(M_jj + alpha / 2, 0) r_j^2 (alpha / 2 is exact)
-    w[:, diag, diag + 1] = np.maximum(
-        np.nextafter(M[1][:, diag, diag + 1] + 0.5 * alpha[:, None], np.inf), 0.0
-    )
+    mjj = M[1][:, diag, diag + 1]
+    a2 = 0.5 * alpha[:, None]
+    w[:, diag, diag + 1] = np.maximum(np.where(a2 == 0, mjj, np.nextafter(mjj + a2, np.inf)), 0.0)
     quad = np.nextafter(2 * w * rad[:, ys, None] * rad[:, None, :], np.inf)  # (B, m, D)
     # where the d_j^2 coefficient h_j is negative, c_j d_j + h_j d_j^2 is bounded jointly: its
     # max over |d_j| <= r_j is g r + h r^2 (g = max |c_j|) if g >= 2 |h| r (the vertex), else
@@ -126,7 +128,7 @@ def product_upper(
     h = np.nextafter(2 * M[1][:, diag, diag + 1] + alpha[:, None], np.inf)
     g = np.maximum(np.abs(clo[:, ys]), np.abs(chi[:, ys]))
     r = rad[:, ys]
-    neg = h < 0
+    neg = (h < 0) & joint
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         ah = np.abs(h)
         vertex = g >= np.nextafter(np.nextafter(2 * ah * r, np.inf) * (1 + 1e-12), np.inf)

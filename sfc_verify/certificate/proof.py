@@ -233,6 +233,7 @@ def _upper_bounds(
     eta_required: float,
     sequential: bool,
     shell: tuple[float, float] | None = None,
+    joint: bool = True,
 ) -> tuple[np.ndarray, IV, np.ndarray]:
     """(upper bound of dV/dt per box, enclosure at the midpoints, share of each coordinate in the
     bound's spread): the product form when ``rate_f`` is given, else the centred form and the
@@ -245,7 +246,7 @@ def _upper_bounds(
         fm = evaluate(rate_f, _inputs(mid, mid, n2), grad=False)
         fmid = (np.stack([v.lo for v in fm], 1), np.stack([v.hi for v in fm], 1))
         jac = _jacobian(evaluate(rate_f, _inputs(flo, fhi, n2)))
-        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac, shell)
+        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac, shell, joint)
     else:
         g = evaluate(vdot_f, _inputs(flo, fhi, n2))[0]
         share = gradient_terms(g, rad)
@@ -285,6 +286,7 @@ def prove_shell(
     clip: bool = True,
     shell_multiplier: bool = True,
     local_sfc_form: bool = True,
+    joint_terms: bool = True,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
@@ -299,7 +301,9 @@ def prove_shell(
     rho_in <= |y|^2 <= rho_out (:mod:`.product`), which is >= dV/dt on the shell;
     ``local_sfc_form``: boxes whose (q~, dq~) lie in the SFC's central cell are bounded with the
     SFC written as its exact bilinear form in relu(+-q~_i), relu(+-dq~_i) there
-    (:mod:`.sfc_local`; the same real function, without the tents' summed slope hulls)."""
+    (:mod:`.sfc_local`; the same real function, without the tents' summed slope hulls);
+    ``joint_terms``: the product form bounds the linear and the diagonal quadratic term of each
+    y_j together (:func:`~.product.product_upper`)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
@@ -385,7 +389,15 @@ def prove_shell(
             for sel, fns in ((~inside, (vdot_f, rate_f)), (inside, fns_local)):
                 if np.any(sel):
                     ub_s, pm_s, share_s = _upper_bounds(
-                        *fns, pt, flo[sel], fhi[sel], n2, eta_required, sequential, shell
+                        *fns,
+                        pt,
+                        flo[sel],
+                        fhi[sel],
+                        n2,
+                        eta_required,
+                        sequential,
+                        shell,
+                        joint_terms,
                     )
                     ub_c[sel], pm_c_lo[sel], share_c[sel] = ub_s, pm_s.lo, share_s
             ub, pm_lo, share = worst_copy(owner, len(blo), ub_c, pm_c_lo, share_c)
