@@ -52,7 +52,7 @@ VARIANTS: list[tuple[str, dict]] = [
         "+ joint y_j terms (default)",
         {**_CLIP, "shell_multiplier": True, "local_sfc_form": True, "joint_terms": True},
     ),
-    ("central-cell form only", {**_CLIP, "local_sfc_form": True}),
+    ("central-cell form only", {**_CLIP, "shell_multiplier": False, "local_sfc_form": True}),
 ]
 
 
