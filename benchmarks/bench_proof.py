@@ -1,16 +1,16 @@
 """Cost of the interval proof of ``certify`` per 0.01 s time window (issue 23).
 
 Run: ``PYTHONPATH=.:tests python benchmarks/bench_proof.py [--budget N] [--windows 0,5]
-[--variants 4,6,7,8] [--reach] [--json FILE]``
+[--variants 4,6,7,8,10] [--reach] [--json FILE]``
 
 On the target case (the paper's arm, Coulomb friction x 0.5 in [robot] and [plant], SFC+FF) the
 LMI candidate and the sampled shell of ``certify`` are computed once; then every proof variant
 runs on the same windows [t0, t0 + 0.01] s in this process: boxes evaluated, seconds, and whether
 the window closed within ``--budget`` boxes. Ratios are against the first variant run (all: the
-graph as the simulation builds it; ``--variants 4,6,7,8``: the clipped product form, issue 23's
-second round's default, against the shell multiplier, the SFC's central-cell form and the joint
-y_j terms, the third's). ``--reach``: certify's own proof run per variant. The machine is
-shared: the load average is printed with the timings.
+graph as the simulation builds it; ``--variants 4,6,7,8,10``: the clipped product form, issue
+23's second round's default, against the shell multiplier, the SFC's central-cell form, the joint
+y_j terms and sign cases, the third's). ``--reach``: certify's own proof run per variant. The
+machine is shared: the load average is printed with the timings.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ _CLIP = {
     "clip": True,
     "local_sfc_form": False,
     "joint_terms": False,
+    "sign_cases": False,
 }
 VARIANTS: list[tuple[str, dict]] = [
     ("as built, centred", {**_OLD, "cancel": False, "product": False}),
@@ -45,14 +46,24 @@ VARIANTS: list[tuple[str, dict]] = [
     ("cancelled, sequential", {**_OLD, "cancel": True, "product": False, "sequential": True}),
     ("cancelled, product", {**_OLD, "cancel": True, "product": True}),
     ("+ clipped to the ball", {**_CLIP, "shell_multiplier": False}),
-    ("+ sign cases", {**_CLIP, "shell_multiplier": False, "sign_cases": True}),
+    ("+ sign cases (before)", {**_CLIP, "shell_multiplier": False, "sign_cases": True}),
     ("+ shell multiplier", {**_CLIP, "shell_multiplier": True}),
     ("+ SFC central-cell form", {**_CLIP, "shell_multiplier": True, "local_sfc_form": True}),
     (
-        "+ joint y_j terms (default)",
+        "+ joint y_j terms",
         {**_CLIP, "shell_multiplier": True, "local_sfc_form": True, "joint_terms": True},
     ),
     ("central-cell form only", {**_CLIP, "shell_multiplier": False, "local_sfc_form": True}),
+    (
+        "+ sign cases (default)",
+        {
+            **_CLIP,
+            "shell_multiplier": True,
+            "local_sfc_form": True,
+            "joint_terms": True,
+            "sign_cases": True,
+        },
+    ),
 ]
 
 

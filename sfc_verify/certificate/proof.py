@@ -95,6 +95,19 @@ def extents_upper(P: np.ndarray, c: float) -> np.ndarray:
     return np.array(out)
 
 
+def shell_coordinates(P: np.ndarray, order: tuple[int, ...] | None = None) -> np.ndarray:
+    """T with T^T P T ~ I (floats; the proof checks how close, :func:`shell_eps`): T = L^-T of
+    the Cholesky factor of P with its coordinates in ``order`` (default as given), rows back in
+    x's order. T is then triangular in that order: x_(order[-1]) depends on y's last coordinate
+    alone, so the hyperplane x_(order[-1]) = c is a face of the y boxes."""
+    perm = list(range(P.shape[0])) if order is None else list(order)
+    Pp = P[np.ix_(perm, perm)]
+    Tp = np.linalg.inv(np.linalg.cholesky(Pp).T)
+    T = np.empty_like(Tp)
+    T[perm, :] = Tp
+    return T
+
+
 def _loop(
     scenario: LoadedScenario, controller: str, T: np.ndarray, phi_fn: PhiFn | None = None
 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
@@ -282,11 +295,12 @@ def prove_shell(
     cancel: bool = True,
     sequential: bool = False,
     product: bool = True,
-    sign_cases: bool = False,
+    sign_cases: bool = True,
     clip: bool = True,
     shell_multiplier: bool = True,
     local_sfc_form: bool = True,
     joint_terms: bool = True,
+    order: tuple[int, ...] | None = None,
 ) -> ProofResult:
     """Prove dV/dt <= -eta_required (and < 0) on c_in <= x^T P x <= c_out for t in ``t_range``
     (P exactly as given), one t piece after the other (so a spent budget still says up to which
@@ -295,7 +309,9 @@ def prove_shell(
     undecided tried by the sequential centred form (:mod:`.forms`) before a split (no gain
     measured after the product form); ``sign_cases``: where sgn(dq_i) is not known on a box,
     the box is bounded once per value of sgn(dq_i) (:mod:`.signs`) instead of with sigma_i in
-    [-1, 1] (off: x1.36 fewer boxes near t = 0 but x1.2-1.6 more seconds, bench_proof); ``clip``:
+    [-1, 1] (on since the SFC's central-cell form: where the boxes straddle dq_i = 0 the sigma
+    terms were then what was left; t in [0.61, 0.62] s closes in 9 376 boxes, open after 600 000
+    without; before that form x1.36 fewer boxes near t = 0 but x1.2-1.6 more seconds); ``clip``:
     each box cut to the bounding box of its part inside |y|^2 <= c_out / (1 - eps);
     ``shell_multiplier``: the product form bounds dV/dt + alpha (|y|^2 - rho) with the shell's
     rho_in <= |y|^2 <= rho_out (:mod:`.product`), which is >= dV/dt on the shell;
@@ -308,8 +324,7 @@ def prove_shell(
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):
         return ProofResult(False, t_range[0], None, (), 0, 0.0, None, "P is not positive definite")
-    L = np.linalg.cholesky(P)
-    T = np.linalg.inv(L.T)
+    T = shell_coordinates(P, order)
     eps = shell_eps(P, T)
     if not eps < 0.5:
         return ProofResult(False, t_range[0], None, (), 0, 0.0, None, f"ill-conditioned P ({eps})")
