@@ -319,7 +319,9 @@ def prove_shell(
     SFC written as its exact bilinear form in relu(+-q~_i), relu(+-dq~_i) there
     (:mod:`.sfc_local`; the same real function, without the tents' summed slope hulls);
     ``joint_terms``: the product form bounds the linear and the diagonal quadratic term of each
-    y_j together (:func:`~.product.product_upper`)."""
+    y_j together (:func:`~.product.product_upper`); ``order``: the coordinates' order of the
+    shell coordinates' Cholesky factor (:func:`shell_coordinates`; on the target case (2, 0, 3, 1)
+    took x1.0-1.4 fewer boxes on four windows, not the default: tuned on one case)."""
     t0 = time.perf_counter()
     say = progress or (lambda _m: None)
     if not exact_positive_definite(P):

@@ -119,3 +119,19 @@ def test_clipping_to_the_ball_keeps_every_point_of_the_shell():
         inside = np.sum(p[:, 1:] ** 2, axis=1) <= 4.0
         kept = np.all((clo <= p) & (p <= chi), axis=1)
         assert np.all(kept[inside])
+
+
+def test_shell_coordinates_in_another_order():
+    """T^T P T ~ I in any order; T is triangular in that order: x_(order[-1]) depends on y's last
+    coordinate only; no order is the plain Cholesky T, bit for bit."""
+    from sfc_verify.certificate.proof import shell_coordinates, shell_eps
+
+    rng = np.random.default_rng(4)
+    A = rng.standard_normal((4, 4))
+    P = A @ A.T + 4 * np.eye(4)
+    assert np.array_equal(shell_coordinates(P), np.linalg.inv(np.linalg.cholesky(P).T))
+    for order in ((2, 0, 3, 1), (3, 2, 1, 0)):
+        T = shell_coordinates(P, order)
+        assert shell_eps(P, T) < 1e-12
+        assert np.count_nonzero(T[order[-1]]) == 1 and T[order[-1], 3] != 0
+        assert np.count_nonzero(T[order[0]]) == 4
