@@ -333,7 +333,8 @@ def certify(
         method["proof"] = {
             "method": "interval branch and bound (product form of 2 (P x)^T f with f's interval "
             "Jacobian and a shell multiplier, the SFC in its exact central-cell form where the "
-            "box lies in that cell, outward rounding) over t x shell",
+            "box lies in that cell, one bound per sign of dq_i where it may vanish, outward "
+            "rounding) over t x shell",
             "proven": pr.proven,
             "proven_for_t_s": [0.0, pr.proven_until_s],
             "eta_required_per_s": opt.eta_fraction * eta,
