@@ -58,7 +58,11 @@ class CertifyOptions:
     prove: bool = True
     proof_max_boxes: int = 200_000  #: work budget of the interval proof (boxes)
     proof_t_pieces: int = 1000  #: t pieces, proven one after the other
-    eta_fraction: float = 0.25  #: the proof requires dV/dt <= -this x the sampled eta
+    #: the proof requires dV/dt <= -this x the sampled eta (a floor: the record's eta is the proven
+    #: one). The sampled eta over-estimates the worst margin: on the paper's arm with half its
+    #: Coulomb friction it is 1.64/s, while dV/dt = -0.12/s at t = 6.159 s on V = 1; at 0.25 the
+    #: proof stuck at t = 3.24 s, at 0.05 it proved all of [0, 10] s (10.9 M boxes, 1 033 s).
+    eta_fraction: float = 0.05
     grid: int = 2001  #: fine time grid for margins and the LMI's sample choice
     #: reject a P whose V <= c_out is thinner than this many partition cells (:mod:`.scale`; 0:
     #: accept every P the solver returns)

@@ -70,8 +70,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="work budget of the interval proof in boxes (default 200000, about 100 s for 2 "
-        "joints here; the paper's arm needs about 60000 per 0.01 s of trajectory)",
+        help="work budget of the interval proof in boxes (default 200000, about 20 s for 2 "
+        "joints here; the paper's arm with half its Coulomb friction needs 10.9 million for all "
+        "of t in [0, 10] s, about 17 min)",
     )
     p.set_defaults(func=run)
 
