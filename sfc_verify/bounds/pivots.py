@@ -718,10 +718,12 @@ def lambda_min_pivots(
     fractions: tuple[float, ...] = FRACTIONS,
     attempt_boxes: int = ATTEMPT_BOXES,
     probe_boxes: int = PROBE_BOXES,
+    log: list[str] | None = None,
 ) -> PivotBound | None:
     """The highest mu = f * ``reference`` (f in ``fractions``) with lambda_min(M(q)) > mu
     proven for every q (module docstring), or None. ``reference``: an attained value of
-    lambda_min (kg m^2); ``max_boxes``: the budget of all attempts together.
+    lambda_min (kg m^2); ``max_boxes``: the budget of all attempts together; ``log``: when
+    nothing is proven, one line saying why is appended to it (for the constant's note).
 
     An attempt is one mu and one cut of :func:`segmentations` whose stand-ins fit the samples.
     A cut that does not fit a segment can spend any budget without converging, while the proofs
@@ -730,6 +732,8 @@ def lambda_min_pivots(
     the attempts probed); then the probed ones above it get ``attempt_boxes``, highest first."""
     t0 = time.perf_counter()
     if not (serial_revolute(tree) and reference > 0):
+        if log is not None:
+            log.append("not run (not a serial revolute chain, or no positive attained value)")
         return None
     chain = TaylorPivots(tree)
     tried: list[str] = []
@@ -777,6 +781,14 @@ def lambda_min_pivots(
             best = (f, mu, segs, got)
             break
     if best is None:
+        if log is not None:
+            clock = deadline is not None and time.monotonic() > deadline
+            log.append(
+                f"nothing proven in {spent} boxes (budget {max_boxes}"
+                + (", wall-clock budget spent" if clock else "")
+                + f"; mu from {fractions[0]:g} x the attained value down)"
+                + ("; first failures: " + "; ".join(tried[:3]) if tried else "")
+            )
         return None
     f, mu, segs, boxes = best
     return PivotBound(mu, f, boxes, tuple(segs), time.perf_counter() - t0, tuple(tried), spent)

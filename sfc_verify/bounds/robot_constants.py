@@ -866,6 +866,7 @@ def _robot_constant(
     elif polys.raw is not None:
         notes.append(polys.rounding.describe())
     out = None
+    why_not: list[str] = []  # why the pivots proved nothing, for the note
     pivot_ok = (
         name == "lambda_min_M"
         and "interval" in methods
@@ -875,7 +876,7 @@ def _robot_constant(
     if pivot_ok and polys.n >= PIVOT_FIRST_DOF:
         # 7 joints: the pivots first (seconds), the eigenvalue search (0 there, and tens of
         # minutes) only when they prove nothing
-        out = _pivot_lambda_min(robot, use, None, make_work())
+        out = _pivot_lambda_min(robot, use, None, make_work(), why_not)
     if out is None:
         out = _robot_constant_on(name, robot, use, methods, rel_tol, budget_s, make_work)
         tight = out["tight"]
@@ -886,9 +887,11 @@ def _robot_constant(
             and tight.upper is not None
             and tight.lower < (1.0 - rel_tol) * tight.upper
         ):
-            better = _pivot_lambda_min(robot, use, tight, make_work())
+            better = _pivot_lambda_min(robot, use, tight, make_work(), why_not)
             if better is not None:
                 out = better
+    if why_not and not out["tight"].note.startswith("LDL'"):
+        notes.append("also tried: LDL' pivots of M - mu I (bounds/pivots.py): " + why_not[-1])
     fallback = ckernel.evaluator_note()
     if polys.n >= 3 and "interval" in methods and fallback:
         notes.append(fallback + ": the same enclosures, slower")
@@ -919,21 +922,33 @@ def _attained_lambda_min(robot, polys: RobotPolys, samples: int = PIVOT_SAMPLES)
 
 
 def _pivot_lambda_min(
-    robot, polys: RobotPolys, searched: BoundResult | None, work: Work
+    robot,
+    polys: RobotPolys,
+    searched: BoundResult | None,
+    work: Work,
+    why_not: list[str] | None = None,
 ) -> dict[str, BoundResult] | None:
     """lambda_min{M} from the LDL' pivots of M - mu I (:mod:`sfc_verify.bounds.pivots`), with
     the attained upper end of ``searched`` (or one attained here when None): both variants, or
-    None when the pivots prove nothing above ``searched``'s lower end."""
+    None when the pivots prove nothing above ``searched``'s lower end (the reason appended to
+    ``why_not``)."""
     t0 = time.perf_counter()
+    why_not = [] if why_not is None else why_not
     upper = searched.upper if searched is not None else _attained_lambda_min(robot, polys)
     if upper is None or not upper > 0:
+        why_not.append("not run (no positive attained value)")
         return None
     bound = lambda_min_pivots(
-        robot.tree, upper, max_boxes=min(work.max_boxes, PIVOT_MAX_BOXES), deadline=work.deadline
+        robot.tree,
+        upper,
+        max_boxes=min(work.max_boxes, PIVOT_MAX_BOXES),
+        deadline=work.deadline,
+        log=why_not,
     )
     if bound is None:
         return None
     if searched is not None and searched.lower is not None and bound.mu <= searched.lower:
+        why_not.append(f"proved mu = {bound.mu:.6g}, not above the search's lower end")
         return None
     note = bound.describe() + "; upper = "
     if searched is not None:

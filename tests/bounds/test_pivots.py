@@ -157,3 +157,13 @@ def test_robot_constant_route_on_xarm7(xarm7):
     assert tight.value == tight.lower and tight.lower >= 0.99 * tight.upper * (1 - 1e-15)
     assert "LDL' pivots of M - mu I" in tight.note
     assert out["book"].value == tight.value
+
+
+def test_a_failed_pivot_proof_says_why():
+    """With too small a budget nothing is proven: None, and the log line the constant's note
+    carries names the boxes spent and the budget (no silent fallback to the eigenvalue search)."""
+    arm = BY_ID["xarm7"]
+    robot = RobotModel.from_urdf(str(arm.path))
+    log: list[str] = []
+    assert pv.lambda_min_pivots(robot.tree, 1.345e-4, max_boxes=50, log=log) is None
+    assert len(log) == 1 and log[0].startswith("nothing proven in") and "budget 50" in log[0]
