@@ -877,6 +877,7 @@ def _robot_constant(
         # 7 joints: the pivots first (seconds), the eigenvalue search (0 there, and tens of
         # minutes) only when they prove nothing
         out = _pivot_lambda_min(robot, use, None, make_work(), why_not)
+    by_pivots = out is not None
     if out is None:
         out = _robot_constant_on(name, robot, use, methods, rel_tol, budget_s, make_work)
         tight = out["tight"]
@@ -889,8 +890,8 @@ def _robot_constant(
         ):
             better = _pivot_lambda_min(robot, use, tight, make_work(), why_not)
             if better is not None:
-                out = better
-    if why_not and not out["tight"].note.startswith("LDL'"):
+                out, by_pivots = better, True
+    if why_not and not by_pivots:
         notes.append("also tried: LDL' pivots of M - mu I (bounds/pivots.py): " + why_not[-1])
     fallback = ckernel.evaluator_note()
     if polys.n >= 3 and "interval" in methods and fallback:

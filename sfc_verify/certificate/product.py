@@ -177,17 +177,18 @@ def shell_alpha(
         cands = np.concatenate([np.zeros((len(ym), 1)), -cm / (2 * ym), -h], 1)
         cands = np.where(np.isfinite(cands), cands, 0.0)
         best, alpha = np.full(len(ym), np.inf), np.zeros(len(ym))
-        for k in range(cands.shape[1]):
-            a = cands[:, k]
+
+        def keep_better(a: np.ndarray) -> None:
+            nonlocal best, alpha
             F = alpha_objective(a, clo, chi, h, ym, ry, shell)
             better = F < best
             best, alpha = np.where(better, F, best), np.where(better, a, alpha)
+
+        for k in range(cands.shape[1]):
+            keep_better(cands[:, k])
         # the joint terms are not piecewise linear: a few steps around the best breakpoint
         for f in (0.5, 0.75, 0.9, 1.1, 1.25, 1.5):
-            a = alpha * f
-            F = alpha_objective(a, clo, chi, h, ym, ry, shell)
-            better = F < best
-            best, alpha = np.where(better, F, best), np.where(better, a, alpha)
+            keep_better(alpha * f)
     return alpha
 
 

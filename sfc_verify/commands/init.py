@@ -203,20 +203,20 @@ def _constants(record, label: str, robot: RobotModel):
     usable = [(est, v) for (est, cert), v in options if cert]
     if not usable:
         raise InputError("--constants", str(path), "its constants are not all certified")
-    usable = [(est, v) for est, v in usable if est.lambda_min_M > 0.0] or _no_lambda_min(
-        usable, str(path)
-    )
+    if not any(est.lambda_min_M > 0.0 for est, _ in usable):
+        raise _no_lambda_min(usable, str(path))
+    usable = [(est, v) for est, v in usable if est.lambda_min_M > 0.0]
     fv_max = float(np.max(robot.viscous)) if robot.n else 0.0
     est, variant = min(usable, key=lambda o: required_kp(o[0], fv_max)[0])
     return est, f"the certified {variant} constants of {label}"
 
 
-def _no_lambda_min(usable: list, path: str) -> list:
-    """InputError: every certified variant has lambda_min{M} <= 0 (the lower end of its
-    enclosure, e.g. of a 7-joint arm), so (P63) holds for no gamma > 0 and no gains can be
+def _no_lambda_min(usable: list, path: str) -> InputError:
+    """The error when every certified variant has lambda_min{M} <= 0 (the lower end of its
+    enclosure, e.g. of a 7-joint arm): (P63) holds for no gamma > 0, so no gains can be
     designed on these constants."""
     values = ", ".join(f"{v} {est.lambda_min_M:.3g}" for est, v in usable)
-    raise InputError(
+    return InputError(
         "--constants",
         path,
         f"its certified lambda_min{{M}} is not positive ({values} kg m^2, the lower ends of the "

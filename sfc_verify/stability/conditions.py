@@ -465,17 +465,19 @@ def _bound_too_loose(
     fails = [c for c in tight if c.status != "holds"]
     if not fails or any(c.id not in att or att[c.id].status != "holds" for c in fails):
         return None
-    parts = []
-    for c in fails:
-        cands = [loose[u] for u in c.uses if u in loose]
-        if cands:
-            w = max(cands, key=lambda x: x.gap)
-            parts.append(
-                f"({c.id}) fails with the computed bounds but holds on their attained ends; "
-                f"{w.name} has a relative gap of {100 * w.gap:.3g} % ({w.setting})"
-            )
-        else:
-            parts.append(
-                f"({c.id}) fails with the computed bounds but holds on their attained ends"
-            )
+    parts = [
+        f"({c.id}) fails with the computed bounds but holds on their attained ends"
+        + widest_loose(c.uses, loose)
+        for c in fails
+    ]
     return "bound too loose: " + "; ".join(parts)
+
+
+def widest_loose(uses, loose: dict[str, LooseBound]) -> str:
+    """'; NAME has a relative gap of G % (setting)' for the widest enclosure in ``loose`` among
+    the constants ``uses`` names (the first in ``uses``' order on a tie), or '' when none is."""
+    cands = [loose[u] for u in uses if u in loose]
+    if not cands:
+        return ""
+    w = max(cands, key=lambda x: x.gap)
+    return f"; {w.name} has a relative gap of {100 * w.gap:.3g} % ({w.setting})"

@@ -77,6 +77,7 @@ from sfc_verify.stability.conditions import (
     gamma_interval,
     make_condition,
     variant_status,
+    widest_loose,
 )
 from sfc_verify.stability.inputs import attained_robot, robot_quantities
 from sfc_verify.stability.lyapunov import quadratic_form
@@ -485,12 +486,7 @@ def _bound_too_loose(
     fails = [c for c in tight.conditions if c.status != "holds"]
     used = {u for c in fails for u in c.uses}
     words = f"({', '.join(c.id for c in fails)}) fail with the computed bounds"
-    cands = [loose[u] for u in sorted(used) if u in loose]
-    if cands:
-        w = max(cands, key=lambda x: x.gap)
-        widest = f"; {w.name} has a relative gap of {100 * w.gap:.3g} % ({w.setting})"
-    else:
-        widest = ""
+    widest = widest_loose(sorted(used), loose)
     return (
         f"bound too loose: PD+FF conditions {words} but all hold on their attained ends for "
         f"gamma in ({lo:.4g}, {hi:.4g}) 1/s{widest}"

@@ -20,6 +20,38 @@ from sfc_verify.certificate.product import (
 from sfc_verify.certificate.proof import _jacobian, rate_function, vdot_functions
 
 
+def _ins(a, b):
+    """The (t, y, sigma) inputs of the CasADi functions for boxes [a, b] (rows)."""
+    return [(a[:, :1], b[:, :1]), (a[:, 1:5], b[:, 1:5]), (a[:, 5:], b[:, 5:])]
+
+
+def _loop(scenario, P):
+    """T, the dV/dt and dq functions, the rate function and the exact P T of the 2-joint loop."""
+    T = np.linalg.inv(np.linalg.cholesky(P).T)
+    vf, dq = vdot_functions(scenario, "sfc-ff", P, T)
+    return T, vf, dq, rate_function(scenario, "sfc-ff", T), exact_product(P, T)
+
+
+def _boxes(rng, B, s, y_range, y_width):
+    """B random boxes of (t, y) with sgn(dq) = s: lo, hi, midpoint, outward radius."""
+    lo = np.column_stack(
+        [rng.uniform(0, 9.9, B), rng.uniform(*y_range, (B, 4)), np.tile(s, (B, 1))]
+    )
+    hi = lo + np.column_stack(
+        [rng.uniform(0, 0.01, B), rng.uniform(0, y_width, (B, 4)), 0 * lo[:, 5:]]
+    )
+    mid = 0.5 * (lo + hi)
+    return lo, hi, mid, np.nextafter(np.maximum(hi - mid, mid - lo), np.inf)
+
+
+def _at_mid(vf, rf, lo, hi, mid):
+    """dV/dt at the midpoints, f at the midpoints (lo, hi), f's interval Jacobian over the box."""
+    pm = evaluate(vf, _ins(mid, mid), grad=False)[0]
+    fm = evaluate(rf, _ins(mid, mid), grad=False)
+    fmid = (np.stack([v.lo for v in fm], 1), np.stack([v.hi for v in fm], 1))
+    return pm, fmid, _jacobian(evaluate(rf, _ins(lo, hi)))
+
+
 def test_the_exact_product_of_float_matrices_is_enclosed():
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -37,32 +69,16 @@ def test_the_product_form_bounds_vdot_on_random_boxes(half_friction, half_fricti
     """sgn(dq) fixed to s per run: CasADi's dV/dt at random points of random boxes of (t, y) stays
     below the bound, and so does the independent model's where sgn(dq) = s there."""
     P = half_friction_sampled.P
-    T = np.linalg.inv(np.linalg.cholesky(P).T)
-    vf, dq = vdot_functions(half_friction, "sfc-ff", P, T)
-    rf = rate_function(half_friction, "sfc-ff", T)
-    pt = exact_product(P, T)
+    T, vf, dq, rf, pt = _loop(half_friction, P)
     rng = np.random.default_rng(12)
     B = 200
     checked, tighter = 0, []
     for s in ((-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)):
-        lo = np.column_stack(
-            [rng.uniform(0, 9.9, B), rng.uniform(-1.5, 1.5, (B, 4)), np.tile(s, (B, 1))]
-        )
-        hi = lo + np.column_stack(
-            [rng.uniform(0, 0.01, B), rng.uniform(0, 0.2, (B, 4)), 0 * lo[:, 5:]]
-        )
-        mid = 0.5 * (lo + hi)
-        rad = np.nextafter(np.maximum(hi - mid, mid - lo), np.inf)
-
-        def ins(a, b):
-            return [(a[:, :1], b[:, :1]), (a[:, 1:5], b[:, 1:5]), (a[:, 5:], b[:, 5:])]
-
-        pm = evaluate(vf, ins(mid, mid), grad=False)[0]
-        fm = evaluate(rf, ins(mid, mid), grad=False)
-        fmid = (np.stack([v.lo for v in fm], 1), np.stack([v.hi for v in fm], 1))
-        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, _jacobian(evaluate(rf, ins(lo, hi))))
+        lo, hi, mid, rad = _boxes(rng, B, s, (-1.5, 1.5), 0.2)
+        pm, fmid, jac = _at_mid(vf, rf, lo, hi, mid)
+        ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac)
         assert share.shape == lo.shape and np.all(share >= 0)
-        g = evaluate(vf, ins(lo, hi))[0]
+        g = evaluate(vf, _ins(lo, hi))[0]
         tighter.append(ub < pm.hi + gradient_terms(g, rad).sum(axis=1))
         for _ in range(5):
             p = lo + (hi - lo) * rng.uniform(size=lo.shape)
@@ -82,31 +98,14 @@ def test_the_shell_multiplier_bounds_vdot_on_the_shell(half_friction, half_frict
     the bound without the shell on every box (alpha = 0 is among the candidates; rounding aside),
     and strictly below on many."""
     P = half_friction_sampled.P
-    T = np.linalg.inv(np.linalg.cholesky(P).T)
-    vf, dq = vdot_functions(half_friction, "sfc-ff", P, T)
-    rf = rate_function(half_friction, "sfc-ff", T)
-    pt = exact_product(P, T)
+    T, vf, dq, rf, pt = _loop(half_friction, P)
     shell = (1.0, 4.0)
     rng = np.random.default_rng(23)
     B = 300
     checked, model_checked, lower = 0, 0, []
     for s in ((-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)):
-        lo = np.column_stack(
-            [rng.uniform(0, 9.9, B), rng.uniform(-1.8, 1.6, (B, 4)), np.tile(s, (B, 1))]
-        )
-        hi = lo + np.column_stack(
-            [rng.uniform(0, 0.01, B), rng.uniform(0, 0.3, (B, 4)), 0 * lo[:, 5:]]
-        )
-        mid = 0.5 * (lo + hi)
-        rad = np.nextafter(np.maximum(hi - mid, mid - lo), np.inf)
-
-        def ins(a, b):
-            return [(a[:, :1], b[:, :1]), (a[:, 1:5], b[:, 1:5]), (a[:, 5:], b[:, 5:])]
-
-        pm = evaluate(vf, ins(mid, mid), grad=False)[0]
-        fm = evaluate(rf, ins(mid, mid), grad=False)
-        fmid = (np.stack([v.lo for v in fm], 1), np.stack([v.hi for v in fm], 1))
-        jac = _jacobian(evaluate(rf, ins(lo, hi)))
+        lo, hi, mid, rad = _boxes(rng, B, s, (-1.8, 1.6), 0.3)
+        pm, fmid, jac = _at_mid(vf, rf, lo, hi, mid)
         ub0, _ = product_upper(pm.hi, pt, mid, rad, fmid, jac)
         ub, share = product_upper(pm.hi, pt, mid, rad, fmid, jac, shell)
         assert share.shape == lo.shape and np.all(share >= 0)
