@@ -36,6 +36,7 @@ from sfc_verify.certificate.scale import (
     fit_to_cells,
     smallest_extent,
 )
+from sfc_verify.certificate.start_box import largest_start_box_deg, start_level
 from sfc_verify.certificate.witness import explain
 from sfc_verify.errors import InputError
 from sfc_verify.scenario.load import LoadedScenario
@@ -67,6 +68,10 @@ class CertifyOptions:
     #: reject a P whose V <= c_out is thinner than this many partition cells (:mod:`.scale`; 0:
     #: accept every P the solver returns)
     min_extent: float = MIN_EXTENT
+    #: starts at rest |q~_i| <= these (deg; one value, or one per joint) that V <= c_out must
+    #: contain (:mod:`.start_box`): the scan is extended to their level and the shell's c_out is
+    #: put there when the sampled dV/dt allows it. None: the widest sampled shell.
+    start_box_deg: tuple[float, ...] | None = None
 
 
 def _quiet(_: str) -> None:
@@ -229,6 +234,43 @@ def _best_run(levels: np.ndarray, vmax: np.ndarray) -> tuple[int, int] | None:
     return best
 
 
+def _run_through(vmax: np.ndarray, k: int) -> tuple[int, int] | None:
+    """(first, k): the contiguous run of levels with max dV/dt < 0 that ends at level ``k``
+    (None when level k itself is not negative)."""
+    if not vmax[k] < 0:
+        return None
+    first = k
+    while first > 0 and vmax[first - 1] < 0:
+        first -= 1
+    return first, k
+
+
+def start_box_rad(start_box_deg: tuple[float, ...], n: int) -> np.ndarray:
+    """The start box's half-widths in rad: one value for every joint, or one per joint."""
+    b = np.asarray(start_box_deg, float)
+    if b.ndim != 1 or len(b) not in (1, n):
+        raise InputError(
+            "--start-box", ",".join(map(str, start_box_deg)), f"give 1 or {n} values (deg)"
+        )
+    if not np.all(np.isfinite(b)) or np.any(b <= 0):
+        raise InputError(
+            "--start-box", ",".join(map(str, start_box_deg)), "each value must be finite and > 0"
+        )
+    return np.radians(np.broadcast_to(b, (n,)).astype(float))
+
+
+def _levels_to(levels: np.ndarray, need: float) -> np.ndarray:
+    """``levels`` with ``need`` added, and geometric steps of the levels' own ratio up to it when
+    it lies above them."""
+    ratio = float(levels[1] / levels[0]) if len(levels) > 1 else 2.0
+    extra = [need]
+    c = float(levels.max()) * ratio
+    while c < need * (1 - 1e-9):
+        extra.append(c)
+        c *= ratio
+    return np.unique(np.concatenate([levels, extra]))
+
+
 def certify(
     scenario: LoadedScenario,
     controller: str = "sfc-ff",
@@ -250,6 +292,7 @@ def certify(
     T = float(scenario.simulation.horizon_s)
     say(f"error dynamics of {controller} (t in [0, {T:g}] s)")
     dyn = build_error_dynamics(scenario, controller)
+    box_rad = None if opt.start_box_deg is None else start_box_rad(opt.start_box_deg, dyn.n)
     names = tuple(j.name for j in scenario.robot.joints)
     fine = linear_samples(dyn, np.linspace(0.0, T, opt.grid))
     samples = choose_samples(fine, opt.lmi_uniform, opt.lmi_worst)
@@ -288,12 +331,29 @@ def certify(
             else f"no Coulomb friction: V <= {c_ref:g} already lies in the first partition cell"
         )
     levels = c_ref * np.asarray(opt.level_factors)
+    need = None
+    if box_rad is not None:
+        need = start_level(P, box_rad)
+        levels = _levels_to(levels, need)
+        method["start_box"] = {"q_error_deg": np.degrees(box_rad).tolist(), "level": need}
     times = np.unique(np.concatenate([np.linspace(0, T, opt.scan_times), [s.t_s for s in samples]]))
     say(f"sampling dV/dt on {len(levels)} levels x {len(times)} times x {opt.scan_points} points")
     scan = scan_levels(dyn, P, levels.tolist(), times, opt.scan_points, opt.seed)
     method["P"] = P.tolist()
     method["sampled_levels"] = {"c": scan.levels.tolist(), "max_vdot": scan.max_vdot.tolist()}
     run = _best_run(scan.levels, scan.max_vdot)
+    if need is not None:
+        k_need = int(np.argmin(np.abs(scan.levels - need)))
+        through = _run_through(scan.max_vdot, k_need)
+        if through is not None and through[0] < k_need:
+            run = through
+            method["start_box"]["shell"] = "c_out is the start box's level"
+        else:
+            method["start_box"]["shell"] = (
+                f"not reached: sampled max dV/dt = {scan.max_vdot[k_need]:+.4g} at V = {need:.4g}"
+                if through is None
+                else f"not reached: no level below V = {need:.4g} has sampled dV/dt < 0 next to it"
+            ) + "; the widest sampled shell instead"
     if run is None or run[0] == run[1]:
         # the witness: on the largest level in [1, c_ref] where dV/dt > 0 was sampled (there the
         # sublevel set is not invariant); V <= 1 is the LMI's attracting set, where a
@@ -323,6 +383,9 @@ def certify(
     eta = float(-np.max(scan.max_vdot[first : run[1] + 1]))
     method["description"] = "LMI candidate, sampled level sets only (not a proof)"
     method["shell"] = {"c_in": c_in, "c_out": c_out}
+    method["largest_start_box_deg"] = largest_start_box_deg(P, c_out, dyn.n)
+    if need is not None:
+        method["start_box"]["inside"] = bool(need <= c_out)
     if opt.prove:
         from sfc_verify.certificate.proof import extents_upper, prove_shell
 

@@ -74,6 +74,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "joints here; the paper's arm with half its Coulomb friction needs 10.9 million for all "
         "of t in [0, 10] s, about 17 min)",
     )
+    p.add_argument(
+        "--start-box",
+        default=None,
+        metavar="DEG[,DEG...]",
+        help="the invariant set must contain every start at rest (dq~ = 0) with |q~_i| <= DEG "
+        "(one value for all joints, or one per joint): the level scan is extended to the box's "
+        "level and the shell's c_out put there when the sampled dV/dt is negative up to it "
+        "(a larger shell: the proof may need more boxes). Without it the widest sampled shell; "
+        "the record gives the largest such box either way (method.largest_start_box_deg)",
+    )
     p.set_defaults(func=run)
 
 
@@ -87,6 +97,14 @@ def _fmt(values: list[float] | None, unit: str) -> str:
     return ", ".join(f"{v:.4g}" for v in values) + f" {unit}"
 
 
+def _degrees(text: str) -> tuple[float, ...]:
+    """--start-box's comma-separated degrees (checked for count and sign by the stage)."""
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise InputError("--start-box", text, "expected DEG or DEG,DEG,... (numbers)") from None
+
+
 def run(args: argparse.Namespace) -> int:
     from sfc_verify.certificate.stage import CertifyOptions, certify
 
@@ -95,7 +113,9 @@ def run(args: argparse.Namespace) -> int:
     lock, tip = arm_selection(args)
     sc = load_scenario(args.scenario, lock, tip)
     warn.emit(sc.warnings)
-    budget = {} if args.proof_boxes is None else {"proof_max_boxes": args.proof_boxes}
+    budget: dict = {} if args.proof_boxes is None else {"proof_max_boxes": args.proof_boxes}
+    if args.start_box is not None:
+        budget["start_box_deg"] = _degrees(args.start_box)
     res = certify(
         sc,
         args.controller,
@@ -116,9 +136,19 @@ def run(args: argparse.Namespace) -> int:
         print(f"  invariant set |q~|: {_fmt(inv['q_error_deg'], 'deg')}")
         print(f"                |dq~|: {_fmt(inv['rate_error_deg_s'], 'deg/s')}")
         print(f"  ultimate bound |q~|: {_fmt(d['ultimate_bound_deg'], 'deg')}")
+        big = d["method"].get("largest_start_box_deg")
+        if big is not None:
+            print(f"  every start at rest with |q~_i| <= {big:.4g} deg lies in V <= c_out")
         entry = res.entry_time_s
         print(
             f"  entry time <= {entry:.4g} s" if entry is not None and math.isfinite(entry) else ""
+        )
+    box = d["method"].get("start_box")
+    if box is not None:
+        where = "inside" if box.get("inside") else "NOT inside"
+        print(
+            f"  start box |q~| <= {_fmt(box['q_error_deg'], 'deg')} at rest (level V = "
+            f"{box['level']:.4g}): {where} V <= c_out; {box.get('shell', '')}"
         )
     proof = d["method"].get("proof")
     if proof is not None:
