@@ -7,7 +7,7 @@ xarm7,...] [--boxes N] [--rel-tol X] [--workers] [--json FILE]``
    per box vs the vectorised NumPy intervals (issue 4), and the second-order eigenvalue bound per
    box (issue 10) for each arm's lambda_max{M}, on the polynomials the product uses (near-exact
    frames rounded, issue 22), with the NumPy and the compiled interval evaluator in the same run
-   (issue 22: :mod:`sfc_verify.bounds.ckernel`).
+   (issue 22: :mod:`sfc_verify.bounds.poly.ckernel`).
 2. Per arm: time, gap and method of every constant (work budget ``--boxes`` per search), and the
    growth of the total time with n relative to the 2-DOF arm measured here.
 3. ``--workers``: the same arm (the last one given) with 1 and with 2 Dask workers (one task per
@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sfc_verify.bounds import ckernel, robot_constants
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.forms import tight_problem
-from sfc_verify.bounds.interval import PolyObjective, batch_upper
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.polyfam import COMPILED_MIN_NODES
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.engine.interval import PolyObjective, batch_upper
+from sfc_verify.bounds.poly import ckernel, robot_constants
+from sfc_verify.bounds.poly.forms import tight_problem
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.polyfam import COMPILED_MIN_NODES
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.trajectory import paper_trajectory

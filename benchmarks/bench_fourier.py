@@ -22,13 +22,13 @@ import time
 
 import numpy as np
 
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.eigen_method import flattening_gram
-from sfc_verify.bounds.forms import joint_domain
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.polyfam import PolyFamily, fourier_terms
-from sfc_verify.bounds.search import Work, prove_max, sample_lower
-from sfc_verify.bounds.trigpoly import TrigPoly, pruning
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.engine.search import Work, prove_max, sample_lower
+from sfc_verify.bounds.methods.eigen_method import flattening_gram
+from sfc_verify.bounds.poly.forms import joint_domain
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.polyfam import PolyFamily, fourier_terms
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, pruning
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 

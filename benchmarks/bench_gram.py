@@ -16,12 +16,12 @@ import argparse
 import os
 import time
 
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.eigen_method import flattening_factor, flattening_gram
-from sfc_verify.bounds.forms import joint_domain
-from sfc_verify.bounds.gram_eig import GramEigenMaxObjective
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.engine.gram_eig import GramEigenMaxObjective
+from sfc_verify.bounds.engine.search import Work, prove_max, sample_lower
+from sfc_verify.bounds.methods.eigen_method import flattening_factor, flattening_gram
+from sfc_verify.bounds.poly.forms import joint_domain
 from sfc_verify.bounds.robot_constants import _polys
-from sfc_verify.bounds.search import Work, prove_max, sample_lower
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 

@@ -1,6 +1,6 @@
 """The native toolchain and on-disk cache primitives shared by the compiled simulation kernels
 (:mod:`sfc_verify.simulation.cache`) and the compiled interval evaluator of the certified bounds
-(:mod:`sfc_verify.bounds.ckernel`): the cache folder, canonical keys, the compiler's and CPU's
+(:mod:`sfc_verify.bounds.poly.ckernel`): the cache folder, canonical keys, the compiler's and CPU's
 identity, atomic writes, file locks, and running the C compiler (stoppable by Ctrl-C).
 See :mod:`sfc_verify.simulation.cache` for the layout and the safety rules."""
 

@@ -10,7 +10,8 @@ Definitions (paper notes section 5; Kelly, Santibanez & Loria, ch. 4):
   the ``book`` and ``tight`` entries are the same computation.
 - k_M, k_C1, k_C2, k_g: ``book`` = the element-wise formulas (n^2 max|dM_ij/dq_k|, n^2 max|c_ijk|,
   n^3 max|dc_ijk/dq_l|, n max|dg_i/dq_j|), each max certified; ``tight`` = the supremum in the
-  defining inequality (:mod:`sfc_verify.bounds.forms`). The book values are valid constants too, so
+  defining inequality (:mod:`sfc_verify.bounds.poly.forms`). The book values are valid constants
+  too, so
   a tight upper bound is never reported above the book one.
 - k_h1: residual dynamics (7) split as h = h0(t, q~) + C(q, dq~) dq_d (C is linear in its second
   argument), so ||C(q, dq~) dq_d|| <= k_C1 ||dq_d||_M ||dq~||: k_h1 = k_C1 ||dq_d||_M, with the book
@@ -44,37 +45,41 @@ import numpy as np
 from flint import arb
 from threadpoolctl import threadpool_limits
 
-from sfc_verify.bounds import ckernel
-from sfc_verify.bounds import closed_form as _closed_form  # noqa: F401  (registers the method)
-from sfc_verify.bounds import interval_method as _interval  # noqa: F401
-from sfc_verify.bounds import sampled as _sampled
-from sfc_verify.bounds import sos as _sos  # noqa: F401
-from sfc_verify.bounds.eigen_method import (
+from sfc_verify.bounds.certificates import sos as _sos  # noqa: F401
+from sfc_verify.bounds.certificates.pivots import lambda_min_pivots, serial_revolute
+from sfc_verify.bounds.certificates.sos_book import MAX_SOLVES as SOS_BOOK_SOLVES
+from sfc_verify.bounds.certificates.sos_matrix import MAX_BLOCK as SOS_CLARABEL_BLOCK
+from sfc_verify.bounds.certificates.sos_matrix import MAX_BLOCK_FIRST_ORDER as SOS_MAX_BLOCK
+from sfc_verify.bounds.certificates.sos_matrix import MAX_GRAM as SOS_MAX_GRAM
+from sfc_verify.bounds.certificates.sos_matrix import (
+    SosCertificate,
+    gram_size,
+    lambda_min_certificate,
+)
+from sfc_verify.bounds.engine.entrywise import EntrywiseBound, entrywise_frobenius
+from sfc_verify.bounds.engine.search import Work
+from sfc_verify.bounds.methods import closed_form as _closed_form  # noqa: F401  (registers the method)
+from sfc_verify.bounds.methods import interval_method as _interval  # noqa: F401
+from sfc_verify.bounds.methods import sampled as _sampled
+from sfc_verify.bounds.methods.eigen_method import (
     SOS_ATTAIN_BOXES,
     flattening_upper,
     problems,
 )
-from sfc_verify.bounds.entrywise import EntrywiseBound, entrywise_frobenius
-from sfc_verify.bounds.forms import (
+from sfc_verify.bounds.methods.trajectory_adapter import enclose_q_dq, sample_window_s
+from sfc_verify.bounds.methods.trajectory_adapter import sup_norm as trajectory_sup_norm
+from sfc_verify.bounds.poly import ckernel
+from sfc_verify.bounds.poly.forms import (
     BOOK,
     book_entries,
     joint_domain,
     tensor_entries,
     tight_problem,
 )
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.pivots import lambda_min_pivots, serial_revolute
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.trigpoly import cs_point, down, pruning, up
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
-from sfc_verify.bounds.search import Work
-from sfc_verify.bounds.sos_book import MAX_SOLVES as SOS_BOOK_SOLVES
-from sfc_verify.bounds.sos_matrix import MAX_BLOCK as SOS_CLARABEL_BLOCK
-from sfc_verify.bounds.sos_matrix import MAX_BLOCK_FIRST_ORDER as SOS_MAX_BLOCK
-from sfc_verify.bounds.sos_matrix import MAX_GRAM as SOS_MAX_GRAM
-from sfc_verify.bounds.sos_matrix import SosCertificate, gram_size, lambda_min_certificate
 from sfc_verify.bounds.spec import NAMES, UNITS, VARIANTS, ConstantSpec
-from sfc_verify.bounds.trajectory_adapter import enclose_q_dq, sample_window_s
-from sfc_verify.bounds.trajectory_adapter import sup_norm as trajectory_sup_norm
-from sfc_verify.bounds.trigpoly import cs_point, down, pruning, up
 from sfc_verify.parallel import TopicProgress, forwarded_progress
 from sfc_verify.trajectory import PaperTrajectory
 
@@ -99,7 +104,8 @@ MAX_DIAMETER_SEARCH_DOF = 3
 #: Largest arm for which the tight tensor-norm problems (spheres in R^n) are built as polynomials.
 MAX_TIGHT_POLY_DOF = 3
 #: lambda_min{M} of serial arms with at least this many joints also tries the LDL' pivots of
-#: M - mu I (:mod:`sfc_verify.bounds.pivots`) when the eigenvalue search misses its gap; from
+#: M - mu I (:mod:`sfc_verify.bounds.certificates.pivots`) when the eigenvalue search misses its
+#: gap; from
 #: PIVOT_FIRST_DOF joints the pivots run first and the search only when they prove nothing.
 PIVOT_MIN_DOF = 4
 PIVOT_FIRST_DOF = 7
@@ -360,8 +366,8 @@ def _tight_B_parts(
     """Enclosures of D_M = sup_{x,y} ||M(x) - M(y)||_2 and k_C_diag = sup_{q,|v|=1} ||C(q, v) v||
     for the tight bound B (each capped by its valid, looser counterpart: lambda_max - lambda_min and
     k_C1; ``sos``: D_M's upper end from a matrix SOS certificate when its Gram fits)."""
-    from sfc_verify.bounds.eig_interval import mass_matrix_diameter
-    from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
+    from sfc_verify.bounds.engine.eig_interval import mass_matrix_diameter
+    from sfc_verify.bounds.engine.interval import PolyObjective, maximize_batch, sample_witness
     from sfc_verify.bounds.spec import gap_ok_for
 
     lmax, lmin, kc1 = (
@@ -385,7 +391,7 @@ def _tight_B_parts(
     if polys.n >= 3:
         # D_M by the second-order eigenvalue search over two copies of the torus (small arms) or
         # its valid cap; k_Cd is the tight k_C1 exactly (Banach: c_ijk is symmetric in i, j)
-        from sfc_verify.bounds.eigen_method import diameter
+        from sfc_verify.bounds.methods.eigen_method import diameter
 
         if polys.n <= MAX_DIAMETER_SEARCH_DOF:
             d_lo, d_hi, how = diameter(polys, rel_tol, work or Work(), cap_dm, sos=sos)
@@ -486,7 +492,7 @@ def _frobenius_upper(
     ``sos``, a verified scalar SOS of sum_e T_e^2 when its Gram blocks fit (UR5: 625 rows in blocks
     of at most 188; the Frobenius norm of dM is within 0.3 % of the tight k_M there); otherwise
     sqrt(sum_e (sum |coef_e|)^2)."""
-    from sfc_verify.bounds.interval import PolyObjective, maximize_batch, sample_witness
+    from sfc_verify.bounds.engine.interval import PolyObjective, maximize_batch, sample_witness
     from sfc_verify.bounds.spec import gap_ok_for
 
     entries = tensor_entries(polys, name)
@@ -616,7 +622,7 @@ def _g_max_componentwise(
             time.perf_counter() - t0,
             "sampled estimate",
         )
-    from sfc_verify.bounds.interval import maximize_abs_family
+    from sfc_verify.bounds.engine.interval import maximize_abs_family
 
     total = arb(0)
     for gi in polys.g:
@@ -660,7 +666,8 @@ def _relaxed_tensor_norm(
 ) -> BoundResult:
     """Tight k_M, k_C1, k_C2 when the sphere search is not run: a certified upper bound from the
     flattening (n > MAX_SPHERE_SEARCH_DOF, with a ``work`` budget: the Fourier-basis eigenvalue
-    search of :func:`~sfc_verify.bounds.eigen_method.flattening_upper`), the Frobenius norm or
+    search of :func:`~sfc_verify.bounds.methods.eigen_method.flattening_upper`), the Frobenius norm
+    or
     the book value, whichever is lowest; a sampled attained lower end."""
     n = polys.n
     est = _sampled.numeric_tensor_sample(robot, name, count=4000 if n <= 3 else 1500)
@@ -733,7 +740,7 @@ def _budget_words(converged: bool, boxes: int, timed_out: bool, work: Work) -> s
 
 def _entrywise(polys: RobotPolys, name: str, rel_tol: float, work: Work) -> EntrywiseBound:
     """sup_q ||T(q)||_F of the tensor behind ``name`` from certified sups of its entries
-    (:func:`~sfc_verify.bounds.entrywise.entrywise_frobenius`, the budget of ``work``)."""
+    (:func:`~sfc_verify.bounds.engine.entrywise.entrywise_frobenius`, the budget of ``work``)."""
     return entrywise_frobenius(
         tensor_entries(polys, name), joint_domain(polys.n), rel_tol, work, label=name
     )
@@ -798,8 +805,10 @@ def _sos_eigen(
 ) -> BoundResult:
     """inf_q lambda_min(M(q)) (``name`` lambda_min_M) or a supremum sup lambda_max(A) (the other
     :data:`_EIGEN_SOS` constants: A = M, or the eigenvalue form of k_M, k_C1, k_C2 over q and unit
-    vectors, :func:`~sfc_verify.bounds.eigen_method.problems`) with the outer end from a verified
-    matrix sum of squares (:mod:`sfc_verify.bounds.sos_matrix`; for a supremum a certificate for
+    vectors, :func:`~sfc_verify.bounds.methods.eigen_method.problems`) with the outer end from a
+    verified
+    matrix sum of squares (:mod:`sfc_verify.bounds.certificates.sos_matrix`; for a supremum a
+    certificate for
     -A: lambda_max(A) <= -t) when it is tighter than the searched one; the inner end stays the
     attained value of the search (``boxes``: the search's reduced budget, for the note; None: its
     whole budget; ``n``: the arm's joints, for the note). ``searched`` unchanged (with a note) when
@@ -854,7 +863,8 @@ def _robot_constant(
     """Both variants of one robot constant (lambda{M}, k_M, k_C1, k_C2, k_g, g_max), on the
     polynomials of the rounded frames when ``polys`` has them (their tails carry the difference
     bound), except lambda_min{M}: on the URDF arm's own polynomials (``polys.raw``), since the
-    difference bound may exceed it (see :mod:`sfc_verify.bounds.frames`). The note says which."""
+    difference bound may exceed it (see :mod:`sfc_verify.bounds.poly.frames`). The note says
+    which."""
     notes = []
     use = polys
     if polys.raw is not None and name == "lambda_min_M":
@@ -892,7 +902,9 @@ def _robot_constant(
             if better is not None:
                 out, by_pivots = better, True
     if why_not and not by_pivots:
-        notes.append("also tried: LDL' pivots of M - mu I (bounds/pivots.py): " + why_not[-1])
+        notes.append(
+            "also tried: LDL' pivots of M - mu I (bounds/certificates/pivots.py): " + why_not[-1]
+        )
     fallback = ckernel.evaluator_note()
     if polys.n >= 3 and "interval" in methods and fallback:
         notes.append(fallback + ": the same enclosures, slower")
@@ -929,7 +941,8 @@ def _pivot_lambda_min(
     work: Work,
     why_not: list[str] | None = None,
 ) -> dict[str, BoundResult] | None:
-    """lambda_min{M} from the LDL' pivots of M - mu I (:mod:`sfc_verify.bounds.pivots`), with
+    """lambda_min{M} from the LDL' pivots of M - mu I
+    (:mod:`sfc_verify.bounds.certificates.pivots`), with
     the attained upper end of ``searched`` (or one attained here when None): both variants, or
     None when the pivots prove nothing above ``searched``'s lower end (the reason appended to
     ``why_not``)."""

@@ -8,9 +8,9 @@ from typing import Any
 
 from flint import arb
 
-from sfc_verify.bounds.forms import Problem
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.trigpoly import TrigPoly, down, up
+from sfc_verify.bounds.poly.forms import Problem
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, down, up
 
 #: Units of every constant (SI).
 UNITS = {
@@ -35,7 +35,7 @@ VARIANTS = ("book", "tight")
 class ConstantSpec:
     """One robot constant to bound.
 
-    ``problem``: tight constants, a single maximisation (see :mod:`sfc_verify.bounds.forms`);
+    ``problem``: tight constants, a single maximisation (see :mod:`sfc_verify.bounds.poly.forms`);
     ``entries``/``multiplier``: book constants, ``multiplier * max_e sup_q |entry_e(q)|``.
     """
 
@@ -46,10 +46,12 @@ class ConstantSpec:
     entries: list[TrigPoly] | None = None
     multiplier: int = 1
     domain: dict[int, tuple[float, float]] = field(default_factory=dict)
-    #: work budget (:class:`sfc_verify.bounds.search.Work`): boxes, outer deadline, client, progress
+    #: work budget (:class:`sfc_verify.bounds.engine.search.Work`): boxes, outer deadline, client,
+    #: progress
     work: Any = None
     #: book entries of n >= 3 arms: at most this many scalar SOS certificates for the entries the
-    #: branch and bound leaves above the target (:mod:`sfc_verify.bounds.sos_book`; 0: none)
+    #: branch and bound leaves above the target (:mod:`sfc_verify.bounds.certificates.sos_book`; 0:
+    #: none)
     sos_entries: int = 0
 
     @property

@@ -2,7 +2,8 @@
 
 The Function's instruction list (:meth:`casadi.Function.instruction_id`) is replayed on NumPy
 arrays of boxes with outward rounding: every sum, product and quotient is rounded one ulp outward
-(``nextafter``), exp two ulps, and sin / cos take :func:`sfc_verify.bounds.npinterval.icos_sin`.
+(``nextafter``), exp two ulps, and sin / cos take
+:func:`sfc_verify.bounds.poly.npinterval.icos_sin`.
 The gradient is forward-mode with interval coefficients; at a kink of fmin / fmax whose two
 arguments overlap it is the hull of both branches, which encloses Clarke's generalized gradient, so
 the centred form f(box) ⊂ f(m) + ∇f(box) (box - m) holds for the locally Lipschitz functions met
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from sfc_verify.bounds.npinterval import icos_sin, imul
+from sfc_verify.bounds.poly.npinterval import icos_sin, imul
 
 _OPS = {getattr(ca, k): k[3:] for k in dir(ca) if k.startswith("OP_")}
 

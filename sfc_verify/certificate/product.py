@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.npinterval import imul
+from sfc_verify.bounds.poly.npinterval import imul
 
 _U = 2.0**-52
 

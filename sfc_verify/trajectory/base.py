@@ -18,7 +18,8 @@ A trajectory kind is a frozen dataclass with:
 - ``to_dict()`` -> the resolved parameters (SI, rad) for the report record.
 
 The paper's family (:mod:`sfc_verify.trajectory.paper`) has its certified norms in
-``sfc_verify.bounds.trajectory_norms``; :mod:`sfc_verify.bounds.trajectory_adapter` gives the
+``sfc_verify.bounds.methods.trajectory_norms``; :mod:`sfc_verify.bounds.methods.trajectory_adapter`
+gives the
 bounds one call for every kind.
 """
 

@@ -91,7 +91,8 @@ class PaperTrajectory:
         lies in a_i + [min(0, b_i - |c_i|), max(0, b_i + |c_i|)] (c_i drops out when w_i = 0),
         approached as t -> inf; the attained ends are the best grid values, in ball arithmetic.
         Speed: branch and bound of |dq_i/ds| over the transient [0, S], and beyond S the bound
-        |c_i| w_i + the decaying remainder at S (as in sfc_verify.bounds.trajectory_norms), / kappa.
+        |c_i| w_i + the decaying remainder at S (as in sfc_verify.bounds.methods.trajectory_norms),
+        / kappa.
         """
         k = arb(float(self.slow_down))
         S = self.transient_s()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.trigpoly import pruning
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.trigpoly import pruning
 
 
 @pytest.fixture(scope="session")

@@ -57,10 +57,10 @@ def _under_load(fn):
 @pytest.mark.parametrize("name", ["lambda_min_M", "k_M", "k_C1"])
 def test_a_search_gives_the_same_enclosure_under_load(ur5_3, name):
     """The work budget binds (the requested gap is out of reach), the clock does not."""
-    from sfc_verify.bounds.eigen_method import eigen_constant
-    from sfc_verify.bounds.lift import RobotPolys
-    from sfc_verify.bounds.search import Work
-    from sfc_verify.bounds.trigpoly import pruning
+    from sfc_verify.bounds.engine.search import Work
+    from sfc_verify.bounds.methods.eigen_method import eigen_constant
+    from sfc_verify.bounds.poly.lift import RobotPolys
+    from sfc_verify.bounds.poly.trigpoly import pruning
 
     with pruning(1e-14):
         P = RobotPolys.from_tree(ur5_3.tree)

@@ -1,4 +1,4 @@
-"""The compiled interval kernel (sfc_verify.bounds.ckernel) against the NumPy evaluator of
+"""The compiled interval kernel (sfc_verify.bounds.poly.ckernel) against the NumPy evaluator of
 PolyFamily, box by box, on several arms and both bases; its cache and its fallback.
 
 The compiled enclosure must contain the NumPy one and lie within 1e-12 (relative to the
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from robot_corpus import BY_ID
 
-from sfc_verify.bounds import ckernel
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.polyfam import COMPILED_MIN_NODES, PolyFamily
-from sfc_verify.bounds.trigpoly import TrigPoly, cs_point, down, up
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.poly import ckernel
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.polyfam import COMPILED_MIN_NODES, PolyFamily
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, cs_point, down, up
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from sfc_verify.bounds import robot_constants
-from sfc_verify.bounds.forms import BOOK, book_entries, joint_domain, tight_problem
-from sfc_verify.bounds.interval import PolyObjective, local_ascent
-from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.engine.interval import PolyObjective, local_ascent
+from sfc_verify.bounds.poly.forms import BOOK, book_entries, joint_domain, tight_problem
+from sfc_verify.bounds.poly.lift import RobotPolys
 from sfc_verify.bounds.spec import NAMES, VARIANTS
 from sfc_verify.robot.model import RobotModel
 from sfc_verify.scenario import load_scenario
@@ -170,7 +170,7 @@ def test_sampled_only_is_never_certified():
 def test_mass_matrix_diameter_closed_form():
     """CICESE: M(x) - M(y) = t2 (cos x2 - cos y2) [[2, 1], [1, 0]], so sup ||.|| = 2 t2 (1 + sqrt
     2)."""
-    from sfc_verify.bounds.eig_interval import mass_matrix_diameter
+    from sfc_verify.bounds.engine.eig_interval import mass_matrix_diameter
 
     robot = RobotModel.from_urdf(load_scenario().urdf)
     M0, Mpi = robot.M(np.array([0.0, 0.0])), robot.M(np.array([0.0, np.pi]))

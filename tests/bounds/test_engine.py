@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from flint import arb
 
-from sfc_verify.bounds.eig2 import EigenMaxObjective, metzler_lambda_max
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.polyfam import PolyFamily, factor_range
-from sfc_verify.bounds.trigpoly import TrigPoly, cs_point
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective, metzler_lambda_max
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.polyfam import PolyFamily, factor_range
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, cs_point
 
 
 def test_pruned_lift_matches_pinocchio_and_tails_cover_the_difference(ur5):

@@ -1,4 +1,5 @@
-"""The entrywise Frobenius bound (sfc_verify.bounds.entrywise): each entry's certified sup, its
+"""The entrywise Frobenius bound (sfc_verify.bounds.engine.entrywise): each entry's certified sup,
+its
 multiplicity, and its use for the tensor norms whose flattening is not searched."""
 
 from __future__ import annotations
@@ -9,10 +10,10 @@ import numpy as np
 import pytest
 from flint import arb
 
-from sfc_verify.bounds.entrywise import coefficient_bound, entrywise_frobenius
-from sfc_verify.bounds.forms import distinct_entries, joint_domain, tensor_entries
-from sfc_verify.bounds.search import Work
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.engine.entrywise import coefficient_bound, entrywise_frobenius
+from sfc_verify.bounds.engine.search import Work
+from sfc_verify.bounds.poly.forms import distinct_entries, joint_domain, tensor_entries
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
 
 def test_known_sups_are_reached_from_above():

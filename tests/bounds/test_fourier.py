@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from flint import arb
 
-from sfc_verify.bounds.eigen_method import flattening_gram, flattening_upper
-from sfc_verify.bounds.polyfam import PolyFamily, _univariate_fourier, fourier_terms
-from sfc_verify.bounds.search import Work
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.engine.search import Work
+from sfc_verify.bounds.methods.eigen_method import flattening_gram, flattening_upper
+from sfc_verify.bounds.poly.polyfam import PolyFamily, _univariate_fourier, fourier_terms
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
 
 @pytest.mark.parametrize("a", range(7))
@@ -102,7 +102,7 @@ def test_unknown_basis_is_refused():
 
 
 def _sampled_tensor_norm(robot, name: str, count: int = 1500, seed: int = 5) -> float:
-    from sfc_verify.bounds.sampled import numeric_tensor_sample
+    from sfc_verify.bounds.methods.sampled import numeric_tensor_sample
 
     return numeric_tensor_sample(robot, name, count=count, seed=seed)
 

@@ -1,4 +1,5 @@
-"""Near-exact frames rounded (sfc_verify.bounds.frames): which rotations are rounded, and that the
+"""Near-exact frames rounded (sfc_verify.bounds.poly.frames): which rotations are rounded, and that
+the
 rounded polynomials with their carried difference bound still enclose the URDF arm itself.
 
 The reference is Pinocchio on the unrounded URDF (M, g, dM/dq, the Christoffel symbols), sampled:
@@ -16,9 +17,9 @@ import numpy as np
 import pytest
 from robot_corpus import BY_ID
 
-from sfc_verify.bounds.frames import ROUND_MAX, nearest_signed_permutation, round_frames
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.trigpoly import pruning
+from sfc_verify.bounds.poly.frames import ROUND_MAX, nearest_signed_permutation, round_frames
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.trigpoly import pruning
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 
@@ -153,7 +154,7 @@ def test_constants_of_the_rounded_synthetic_arm_enclose_the_urdf_arm(tmp_path):
     lambda_min{M} on its own polynomials) against Pinocchio on the URDF: no sampled value above a
     certified upper end of a supremum, none below the lower end of lambda_min; the notes say
     which polynomials were used."""
-    from sfc_verify.bounds.sampled import numeric_tensor_sample
+    from sfc_verify.bounds.methods.sampled import numeric_tensor_sample
 
     robot = synthetic(tmp_path)
     rc = rc_mod.robot_constants(robot, None, rel_tol=0.01, max_boxes=3000, budget_s=300.0)

@@ -1,4 +1,5 @@
-"""The Gram eigenvalue search on the factor (sfc_verify.bounds.gram_eig): sound ball products,
+"""The Gram eigenvalue search on the factor (sfc_verify.bounds.engine.gram_eig): sound ball
+products,
 enclosures of T T' and its derivatives that contain the expanded Gram's values, the flattenings
 of eigen_method.flattening_factor checked against Pinocchio, and the route taken beyond the size
 limit of the expanded Gram."""
@@ -10,8 +11,10 @@ import math
 import numpy as np
 import pytest
 
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.eigen_method import (
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.engine.gram_eig import GramEigenMaxObjective, ball_matmul
+from sfc_verify.bounds.engine.search import Work
+from sfc_verify.bounds.methods.eigen_method import (
     factor_family_size,
     flattening_factor,
     flattening_gram,
@@ -19,9 +22,7 @@ from sfc_verify.bounds.eigen_method import (
     gram_products,
     search_sup,
 )
-from sfc_verify.bounds.forms import joint_domain
-from sfc_verify.bounds.gram_eig import GramEigenMaxObjective, ball_matmul
-from sfc_verify.bounds.search import Work
+from sfc_verify.bounds.poly.forms import joint_domain
 
 
 def test_ball_product_contains_every_product():
@@ -106,7 +107,7 @@ def test_factored_search_matches_the_expanded_one(ur5):
     dom = joint_domain(P.n)
     work = Work(max_boxes=20_000)
     fact = GramEigenMaxObjective(flattening_factor(P, "k_C1"), dom)
-    from sfc_verify.bounds.search import prove_max, sample_lower
+    from sfc_verify.bounds.engine.search import prove_max, sample_lower
 
     lo, wit = sample_lower(fact, count=512)
     rf = prove_max(fact, 0.01, work, lower=lo, witness=wit)
@@ -127,7 +128,7 @@ def test_beyond_the_size_limit_the_factor_is_searched(ur5):
     """With a size limit below the expanded Gram's terms, flattening_upper takes the factored
     route, says so, and stays a valid upper end of the sampled tensor norm."""
     robot, P = ur5
-    from sfc_verify.bounds.sampled import numeric_tensor_sample
+    from sfc_verify.bounds.methods.sampled import numeric_tensor_sample
 
     for name in ("k_M", "k_C1"):
         upper, res, how = flattening_upper(P, name, 0.05, Work(max_boxes=4_000), max_terms=100)
@@ -162,7 +163,7 @@ def test_a_gram_above_its_product_limit_is_not_expanded(ur5, monkeypatch):
     """The expanded Gram's cost is known before it is built (gram_products): above the product
     limit flattening_gram is never called, the factor is searched, and the note says why; at the
     limit itself the Gram is expanded as before."""
-    import sfc_verify.bounds.eigen_method as em
+    import sfc_verify.bounds.methods.eigen_method as em
 
     _, P = ur5
     need = gram_products(P, "k_M")
@@ -187,7 +188,7 @@ def test_a_gram_above_its_product_limit_is_not_expanded(ur5, monkeypatch):
 def test_gram_products_counts_the_pairs_the_gram_multiplies(ur5, name, monkeypatch):
     """gram_products is the number of monomial products flattening_gram performs (counted by
     wrapping the product of its pairs)."""
-    import sfc_verify.bounds.eigen_method as em
+    import sfc_verify.bounds.methods.eigen_method as em
 
     _, P = ur5
     count = [0]

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from sfc_verify.bounds import robot_constants
-from sfc_verify.bounds.forms import book_entries, joint_domain, tight_problem
-from sfc_verify.bounds.interval import PolyObjective, local_ascent
-from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.engine.interval import PolyObjective, local_ascent
+from sfc_verify.bounds.poly.forms import book_entries, joint_domain, tight_problem
+from sfc_verify.bounds.poly.lift import RobotPolys
 from sfc_verify.bounds.spec import NAMES, VARIANTS
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel

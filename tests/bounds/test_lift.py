@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from flint import arb
 
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.npinterval import CompiledFamily, icos_sin
-from sfc_verify.bounds.trigpoly import TrigPoly, cs_balls, down, ipow, up
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.npinterval import CompiledFamily, icos_sin
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, cs_balls, down, ipow, up
 from sfc_verify.resources import resolve_urdf
 from sfc_verify.robot.model import RobotModel
 

@@ -1,4 +1,4 @@
-"""lambda_min{M} from the LDL' pivots of M - mu I (sfc_verify.bounds.pivots).
+"""lambda_min{M} from the LDL' pivots of M - mu I (sfc_verify.bounds.certificates.pivots).
 
 The recursion is checked against the symmetric elimination of Pinocchio's M(q) - mu I from the
 last joint upwards; the Taylor-model enclosures against the float recursion at points inside the
@@ -16,7 +16,7 @@ import pytest
 from flint import arb, arb_mat
 from robot_corpus import BY_ID
 
-from sfc_verify.bounds import pivots as pv
+from sfc_verify.bounds.certificates import pivots as pv
 from sfc_verify.robot.model import RobotModel
 
 
@@ -143,7 +143,7 @@ def test_robot_constant_route_on_xarm7(xarm7):
     arm's own polynomials (a rigorous Rayleigh quotient), both variants the same result."""
     import importlib
 
-    from sfc_verify.bounds.search import Work
+    from sfc_verify.bounds.engine.search import Work
 
     rc = importlib.import_module("sfc_verify.bounds.robot_constants")
     polys = rc._polys(xarm7)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.sos import _psd_exact, sos_lambda_max_bound
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.certificates.sos import _psd_exact, sos_lambda_max_bound
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
 
 def test_exact_psd_check():

@@ -1,4 +1,5 @@
-"""Scalar SOS refinement of the book formulas' entry maxima (bounds/sos_book.py): odd sign
+"""Scalar SOS refinement of the book formulas' entry maxima (bounds/certificates/sos_book.py): odd
+sign
 symmetries are found exactly (and not invented), a refined bound is never below a sampled value
 of its entry, the solve cap is respected, and the interval method uses the refinement when its
 branch and bound stops above the target."""
@@ -7,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.forms import book_entries, joint_domain
-from sfc_verify.bounds.interval_method import interval
-from sfc_verify.bounds.search import Work
-from sfc_verify.bounds.sos_book import odd_symmetry, refine_book_maximum
+from sfc_verify.bounds.certificates.sos_book import odd_symmetry, refine_book_maximum
+from sfc_verify.bounds.engine.search import Work
+from sfc_verify.bounds.methods.interval_method import interval
+from sfc_verify.bounds.poly.forms import book_entries, joint_domain
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 from sfc_verify.bounds.spec import ConstantSpec
-from sfc_verify.bounds.trigpoly import TrigPoly
 
 
 def test_odd_symmetry_is_found_exactly():

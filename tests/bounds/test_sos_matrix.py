@@ -1,4 +1,5 @@
-"""Matrix SOS lower bounds of inf lambda_min(M(q)) (bounds/sos_matrix.py): the detected sign
+"""Matrix SOS lower bounds of inf lambda_min(M(q)) (bounds/certificates/sos_matrix.py): the
+detected sign
 symmetries hold on Pinocchio's M at random q, the verified lower end lies below every sampled
 eigenvalue and close to the minimum, the rigorous PD test rejects what is not PD, and
 robot_constants uses the certificate for n >= 3."""
@@ -8,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import minimize
 
-from sfc_verify.bounds.sos_matrix import (
+from sfc_verify.bounds.certificates.sos_matrix import (
     gram_layout,
     lambda_min_certificate,
     psd_exact,
@@ -38,7 +39,7 @@ def test_detected_symmetries_hold_on_the_mass_matrix(ur5_3_polys):
 def test_a_false_symmetry_is_not_detected():
     """Negative control: S = [[2 + c0, s0 / 10], [s0 / 10, 1]] has q1 -> -q1 with D = diag(1, -1);
     a c0 / 5 added off the diagonal breaks it (and every other sign action)."""
-    from sfc_verify.bounds.trigpoly import TrigPoly
+    from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
     c0, s0 = TrigPoly.cos(0), TrigPoly.sin(0)
     S = [[2.0 + c0, 0.1 * s0], [0.1 * s0, TrigPoly.const(1.0)]]
@@ -149,8 +150,8 @@ def test_the_diameter_of_M_gets_its_upper_end_from_a_certificate(ur5_3_polys):
     """D_M = sup ||M(x) - M(y)|| (the tight B of k_h2): above every sampled pair and within 1e-3
     of the attained end with the certificate, looser (by > 1 %) on the same search budget
     without."""
-    from sfc_verify.bounds.eigen_method import diameter
-    from sfc_verify.bounds.search import Work
+    from sfc_verify.bounds.engine.search import Work
+    from sfc_verify.bounds.methods.eigen_method import diameter
 
     robot, polys = ur5_3_polys
     lo, hi, how = diameter(polys, 1e-3, Work(max_boxes=20_000), 1e9, sos=True)

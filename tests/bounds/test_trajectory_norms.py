@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from sfc_verify.bounds.trajectory_norms import common_period, trajectory_sup_norm
+from sfc_verify.bounds.methods.trajectory_norms import common_period, trajectory_sup_norm
 from sfc_verify.trajectory import PaperTrajectory
 
 

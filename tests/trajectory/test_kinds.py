@@ -221,8 +221,8 @@ def test_bad_csv_is_an_input_error_naming_the_line(tmp_path, text, fragment):
 
 
 def test_adapter_gives_the_paper_kind_its_own_norms_and_the_others_theirs():
-    from sfc_verify.bounds import trajectory_adapter as ad
-    from sfc_verify.bounds.trajectory_norms import trajectory_sup_norm
+    from sfc_verify.bounds.methods import trajectory_adapter as ad
+    from sfc_verify.bounds.methods.trajectory_norms import trajectory_sup_norm
 
     p = paper_trajectory(2)
     assert ad.sup_norm(p, 1) == trajectory_sup_norm(p, 1)

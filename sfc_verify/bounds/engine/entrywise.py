@@ -9,7 +9,7 @@ coefficient-sum bound U_e = sum |coef_e| (xArm7, 4 096 samples: coefficient sums
 
 The budget goes where it pays: every entry starts at its coefficient sum (monomial or Fourier
 basis, :func:`coefficient_bound`) and its sampled sup; each pass searches (sup p and sup -p, the
-second-order search of :mod:`sfc_verify.bounds.eig2` on a 1 x 1 matrix, in the Fourier basis:
+second-order search of :mod:`sfc_verify.bounds.engine.eig2` on a 1 x 1 matrix, in the Fourier basis:
 xArm7 k_C1 14.0 -> 9.4, k_C2 39.9 -> 22.0 against the monomial basis, 10^5 boxes) the entries
 that carry the largest part of the gap sum_e m_e (U_e^2 - L_e^2), from scratch with twice the
 share of the last pass, until the bound is within ``rel_tol`` of the sampled
@@ -24,11 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 from flint import arb
 
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.forms import distinct_entries
-from sfc_verify.bounds.polyfam import PolyFamily, fourier_terms
-from sfc_verify.bounds.search import Work, prove_max, target_for
-from sfc_verify.bounds.trigpoly import TrigPoly, up
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.engine.search import Work, prove_max, target_for
+from sfc_verify.bounds.poly.forms import distinct_entries
+from sfc_verify.bounds.poly.polyfam import PolyFamily, fourier_terms
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, up
 
 SAMPLES = 4096  #: shared sample points of the entries' attained values (seeded)
 #: a pass searches the entries carrying this share of the remaining gap (largest first)

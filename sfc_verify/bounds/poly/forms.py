@@ -27,8 +27,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.trigpoly import TrigPoly, max_degrees
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, max_degrees
 
 PI = math.pi
 

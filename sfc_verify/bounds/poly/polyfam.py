@@ -6,7 +6,7 @@ each) and one table of *monomials* (products of factors of distinct angles). Ove
 - each factor's range is computed exactly (endpoint values and every critical angle of
   cos^a sin^b that may lie in the interval: multiples of pi/2 and, for b = 1, the angles with
   tan^2 = 1/a), widened by (a + b) * 1e-15 for the platform's cos/sin (accurate to an ulp on
-  |x| <= 8, as in :mod:`sfc_verify.bounds.npinterval`);
+  |x| <= 8, as in :mod:`sfc_verify.bounds.poly.npinterval`);
 - a monomial's range is the interval product of its factors' ranges (exact up to rounding, since
   the factors depend on different angles). Monomials share prefixes (a monomial is its longest
   proper prefix times one factor), so each costs one interval product. Every factor lies in
@@ -15,7 +15,7 @@ each) and one table of *monomials* (products of factors of distinct angles). Ove
 - a polynomial's range is C mid(m) +- (|C| rad(m) + e), two sparse products, where e covers the
   coefficient balls, the monomial widening and the a-priori error (T + 4) u sum |c| of any
   floating-point summation order of T terms; plus the polynomial's ``tail`` (the rigorous bound of
-  the terms pruned from it, see :class:`~sfc_verify.bounds.trigpoly.TrigPoly`).
+  the terms pruned from it, see :class:`~sfc_verify.bounds.poly.trigpoly.TrigPoly`).
 
 Point values (:meth:`PolyFamily.eval_points`) skip the interval products: monomials are products of
 float cos/sin values, and the error bound is a constant per polynomial (every |monomial| <= 1).
@@ -39,8 +39,8 @@ import numpy as np
 import scipy.sparse as sps
 from flint import arb
 
-from sfc_verify.bounds import ckernel
-from sfc_verify.bounds.trigpoly import Mono, TrigPoly, down, up
+from sfc_verify.bounds.poly import ckernel
+from sfc_verify.bounds.poly.trigpoly import Mono, TrigPoly, down, up
 
 _EPS = float(np.finfo(float).eps)
 _U = 0.5 * _EPS
@@ -259,7 +259,7 @@ class PolyFamily:
             self.const_err + self.abs_sum * (depth * (max_fac_err + 2 * _U)) * (1 + 2 * gamma)
         )
         self.nterms = int(len(mids))
-        #: the arrays of the compiled kernel (:mod:`sfc_verify.bounds.ckernel`), CSR order of C
+        #: the arrays of the compiled kernel (:mod:`sfc_verify.bounds.poly.ckernel`), CSR order of C
         self.tables = ckernel.Tables(
             par,
             fac,
@@ -322,7 +322,7 @@ class PolyFamily:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Rigorous enclosures (npolys, N) of every polynomial over the boxes [lo, hi].
         ``compiled``: force the C kernel (True) or NumPy (False); None: :attr:`compiled`. Both
-        give the same numbers (:mod:`sfc_verify.bounds.ckernel`)."""
+        give the same numbers (:mod:`sfc_verify.bounds.poly.ckernel`)."""
         lib = ckernel.library() if (self.compiled if compiled is None else compiled) else None
         if lib is not None:
             Flo, Fhi = self._factors(lo, hi)

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import time
 
-from sfc_verify.bounds.eig_interval import EigObjective
-from sfc_verify.bounds.eigen_method import EIGEN_CONSTANTS, book_maximum, eigen_constant
-from sfc_verify.bounds.interval import (
+from sfc_verify.bounds.certificates.sos_book import refine_book_maximum
+from sfc_verify.bounds.engine.eig_interval import EigObjective
+from sfc_verify.bounds.engine.interval import (
     PolyObjective,
     maximize_abs_family,
     maximize_batch,
     sample_witness,
 )
+from sfc_verify.bounds.engine.search import Work, target_for
+from sfc_verify.bounds.methods.eigen_method import EIGEN_CONSTANTS, book_maximum, eigen_constant
 from sfc_verify.bounds.result import BoundResult, make_result, register
-from sfc_verify.bounds.search import Work, target_for
-from sfc_verify.bounds.sos_book import refine_book_maximum
 from sfc_verify.bounds.spec import ConstantSpec, gap_ok_for, scale_enclosure, transform_enclosure
 
 

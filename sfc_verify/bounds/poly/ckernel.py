@@ -1,4 +1,4 @@
-"""The compiled inner loops of :class:`~sfc_verify.bounds.polyfam.PolyFamily`: the prefix-tree
+"""The compiled inner loops of :class:`~sfc_verify.bounds.poly.polyfam.PolyFamily`: the prefix-tree
 monomial products and the coefficient sums, in C (gcc -O3), called through ctypes.
 
 What is compiled. For a batch of boxes, given the factor ranges [Flo, Fhi] (one row per factor
@@ -19,7 +19,8 @@ SciPy's sparse product does), compiled with ``-ffp-contract=off`` (no fused mult
 without ``-ffast-math`` (no reassociation; vectorisation only runs across boxes). Its outputs are
 therefore the NumPy evaluator's, bit for bit, and the a-priori error terms PolyFamily adds to them
 (one unit roundoff per product level, the (T + 4) u sum |c| bound of any summation order, the
-coefficient radii and tails; see :mod:`sfc_verify.bounds.polyfam`) cover the rounding in the same
+coefficient radii and tails; see :mod:`sfc_verify.bounds.poly.polyfam`) cover the rounding in the
+same
 way. No rounding-mode switching is involved. ``tests/bounds/test_ckernel.py`` compares both
 evaluators box by box on several arms.
 
@@ -70,7 +71,7 @@ FLAGS = ["-O3", "-march=native", "-ffp-contract=off", "-fno-math-errno", "-std=c
 ENV = "SFC_VERIFY_INTERVAL_EVALUATOR"
 
 SOURCE = r"""
-/* sfc-verify: interval kernel of PolyFamily (see sfc_verify/bounds/ckernel.py) */
+/* sfc-verify: interval kernel of PolyFamily (see sfc_verify/bounds/poly/ckernel.py) */
 #include <stddef.h>
 #include <math.h>
 #define B %(block)d

@@ -10,7 +10,8 @@ derivative grows alike.
 signed permutation matrix by that matrix. It changes the robot, so the polynomials of the rounded
 arm are not used as they are: :func:`carry_difference` adds to each rounded polynomial's ``tail``
 (the rigorous bound of sup |exact - stored| over the torus, see
-:class:`~sfc_verify.bounds.trigpoly.TrigPoly`) the coefficient sum of the exact difference between
+:class:`~sfc_verify.bounds.poly.trigpoly.TrigPoly`) the coefficient sum of the exact difference
+between
 the URDF arm's and the rounded arm's polynomial, and the difference's degrees to ``tdeg``. The
 result is a rigorous, if wider, description of the URDF arm itself: every enclosure that adds the
 tail (interval evaluation, eigenvalue bounds, SOS residuals) stays valid for the URDF's numbers,
@@ -21,7 +22,7 @@ of the monomial and the Fourier-basis sums, :func:`coefficient_bound`), so it is
 ||M_raw - M_rounded||_F <= 6.35e-5 rigorous, 1.53e-4 with monomial sums alone, 9.3e-6 sampled).
 That is harmless for lambda_max{M}, g_max and the tensor norms, but about half of xArm7's
 lambda_min{M} (1.34e-4): lambda_min{M} keeps the polynomials of the URDF arm
-(:attr:`~sfc_verify.bounds.lift.RobotPolys.raw`).
+(:attr:`~sfc_verify.bounds.poly.lift.RobotPolys.raw`).
 
 Rotations already exact to :data:`ROUND_MIN` (Panda's pi/2, the bundled UR5's 1.5707963267949)
 are left alone: the lift's pruning handles their 1e-16 entries, and the arm's polynomials stay
@@ -35,8 +36,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from flint import arb
 
-from sfc_verify.bounds.polyfam import fourier_terms
-from sfc_verify.bounds.trigpoly import TrigPoly, max_degrees, pruning, up
+from sfc_verify.bounds.poly.polyfam import fourier_terms
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, max_degrees, pruning, up
 from sfc_verify.robot.tree import KinematicTree
 
 #: Largest entry-wise change of a rotation that counts as "near-exact" (dimensionless): about the
@@ -106,7 +107,7 @@ def coefficient_bound(p: TrigPoly) -> float:
     """An upper bound of sup |p| over the torus (p's stored terms, tail excluded): the smaller of
     its coefficient sums in the monomial basis c^a s^b and in the Fourier basis cos(j q), sin(j q)
     (every basis function is at most 1 in absolute value; the Fourier coefficients are exact
-    dyadic combinations, :func:`~sfc_verify.bounds.polyfam.fourier_terms`). The Fourier sum is
+    dyadic combinations, :func:`~sfc_verify.bounds.poly.polyfam.fourier_terms`). The Fourier sum is
     the smaller one on rounding differences (xArm7's M: ||.||_F bound 1.53e-4 in monomials,
     6.35e-5 in the Fourier basis), since the reduction s^2 = 1 - c^2 leaves large cancelling
     monomial coefficients."""

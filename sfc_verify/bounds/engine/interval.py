@@ -1,7 +1,8 @@
 """Rigorous branch-and-bound maximisation of a polynomial on the cos/sin lift (python-flint Arb
 balls).
 
-The objective is a :class:`~sfc_verify.bounds.trigpoly.TrigPoly` f in a set of angle variables, each
+The objective is a :class:`~sfc_verify.bounds.poly.trigpoly.TrigPoly` f in a set of angle
+variables, each
 ranging over an interval (joint angles over [-pi, pi], sphere angles over their hyperspherical
 ranges). On a box X with midpoint m and half-widths r, the upper bound is the smaller of the natural
 ball extension f(X) and the centred (mean-value) form
@@ -28,8 +29,8 @@ from typing import Protocol
 import numpy as np
 from flint import arb
 
-from sfc_verify.bounds.search import bisect_boxes
-from sfc_verify.bounds.trigpoly import TrigPoly, cs_balls, cs_point, down, up
+from sfc_verify.bounds.engine.search import bisect_boxes
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, cs_balls, cs_point, down, up
 
 
 @dataclass
@@ -220,7 +221,7 @@ def maximize(
 def _compiled(obj: PolyObjective):
     fam = getattr(obj, "_fam", None)
     if fam is None:
-        from sfc_verify.bounds.npinterval import CompiledFamily
+        from sfc_verify.bounds.poly.npinterval import CompiledFamily
 
         fam = (
             CompiledFamily([obj.fv] + [obj.grads[v] for v in obj.variables], obj.variables),
@@ -277,7 +278,7 @@ def maximize_batch(
 ) -> BnBResult:
     """Branch and bound like :func:`maximize`, but splitting the ``batch`` most promising boxes at a
     time and bounding all children in one vectorised interval evaluation
-    (:mod:`sfc_verify.bounds.npinterval`)."""
+    (:mod:`sfc_verify.bounds.poly.npinterval`)."""
     t0 = time.perf_counter()
     var = obj.variables
     lo = np.array([[obj.domain[v][0] for v in var]])

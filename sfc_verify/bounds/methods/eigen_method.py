@@ -1,6 +1,6 @@
 """Tight constants of larger arms (n >= 3) as suprema of a top eigenvalue, certified by the
-second-order branch and bound of :mod:`sfc_verify.bounds.eig2` under a work budget
-(:mod:`sfc_verify.bounds.search`).
+second-order branch and bound of :mod:`sfc_verify.bounds.engine.eig2` under a work budget
+(:mod:`sfc_verify.bounds.engine.search`).
 
 Each tight constant is sup lambda_max(A) over angles (joint angles, and hyperspherical angles of
 unit vectors entering A linearly):
@@ -35,15 +35,15 @@ from dataclasses import replace
 import numpy as np
 from flint import arb
 
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.forms import PI, joint_domain, sphere
-from sfc_verify.bounds.gram_eig import GramEigenMaxObjective
-from sfc_verify.bounds.lift import RobotPolys
-from sfc_verify.bounds.polyfam import PolyFamily
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.engine.gram_eig import GramEigenMaxObjective
+from sfc_verify.bounds.engine.search import SearchResult, Work, prove_max, sample_lower, target_for
+from sfc_verify.bounds.poly.forms import PI, joint_domain, sphere
+from sfc_verify.bounds.poly.lift import RobotPolys
+from sfc_verify.bounds.poly.polyfam import PolyFamily
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, down, up
 from sfc_verify.bounds.result import BoundResult, make_result
-from sfc_verify.bounds.search import SearchResult, Work, prove_max, sample_lower, target_for
 from sfc_verify.bounds.spec import UNITS
-from sfc_verify.bounds.trigpoly import TrigPoly, down, up
 
 Mat = list[list[TrigPoly]]
 #: Constants this module bounds.
@@ -149,7 +149,7 @@ def problems(P: RobotPolys, name: str) -> list[tuple[Mat, dict[int, tuple[float,
 #: example-robot-data's UR5 15 000-19 000, 215-286 s (not converged: gap 14-26 %). Larger Grams
 #: (the whole of F: SO-100 57 000-74 000 terms, Kinova 109 000-160 000, the 7-joint arms far more)
 #: are searched on the factor T instead (:func:`flattening_factor`,
-#: :class:`~sfc_verify.bounds.gram_eig.GramEigenMaxObjective`), whose family has only the
+#: :class:`~sfc_verify.bounds.engine.gram_eig.GramEigenMaxObjective`), whose family has only the
 #: tensor's own polynomials.
 FLATTENING_MAX_TERMS = 25_000
 
@@ -420,7 +420,11 @@ def diameter(
     (lambda_max - lambda_min, valid). ``sos``: first a verified matrix SOS certificate of
     -(M(x) - M(y)) on two copies of the torus (when its Gram fits); with one the search runs on
     :data:`SOS_ATTAIN_BOXES` boxes only, to attain a value."""
-    from sfc_verify.bounds.sos_matrix import MAX_GRAM, gram_size, lambda_min_certificate
+    from sfc_verify.bounds.certificates.sos_matrix import (
+        MAX_GRAM,
+        gram_size,
+        lambda_min_certificate,
+    )
 
     ((A, dom),) = problems(P, "D_M")
     cert = None

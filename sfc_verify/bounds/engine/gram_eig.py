@@ -1,9 +1,11 @@
 """sup lambda_max(T(p) T(p)') over boxes, without expanding the products: the second-order
-eigenvalue bound of :class:`~sfc_verify.bounds.eig2.EigenMaxObjective` fed with enclosures of the
+eigenvalue bound of :class:`~sfc_verify.bounds.engine.eig2.EigenMaxObjective` fed with enclosures
+of the
 Gram matrix computed from enclosures of its factor.
 
 T is a K x m matrix of TrigPolys (a flattening of a tensor, see
-:mod:`~sfc_verify.bounds.eigen_method`); F = T T' is K x K. Expanding F's entries multiplies the
+:mod:`~sfc_verify.bounds.methods.eigen_method`); F = T T' is K x K. Expanding F's entries
+multiplies the
 polynomials: 12 000-160 000 terms on 6-joint arms, far more on 7-joint arms, and each term costs
 time in every box. Here only T, its gradients and its Hessians are polynomial families (m K (1 +
 d + d (d + 1) / 2) polynomials of the size of T's own entries); F and its derivatives follow by
@@ -22,8 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.eig2 import EigenMaxObjective
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
 _EPS = float(np.finfo(float).eps)
 #: an absolute floor on every product radius (covers underflow of the float products)

@@ -14,9 +14,9 @@ import time
 
 from flint import arb
 
+from sfc_verify.bounds.poly.trigpoly import down, up
 from sfc_verify.bounds.result import BoundResult, make_result, register
 from sfc_verify.bounds.spec import ConstantSpec
-from sfc_verify.bounds.trigpoly import down, up
 
 
 def _affine_single_cos(M) -> int | None:

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from sfc_verify.bounds.trigpoly import TrigPoly, down, up
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, down, up
 
 _EPS = np.finfo(float).eps
 _TWO_PI = 2.0 * math.pi

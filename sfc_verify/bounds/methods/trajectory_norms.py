@@ -33,7 +33,7 @@ from fractions import Fraction
 
 from flint import arb
 
-from sfc_verify.bounds.trigpoly import down, up
+from sfc_verify.bounds.poly.trigpoly import down, up
 from sfc_verify.trajectory import PaperTrajectory
 
 _EPS_TAIL = 1e-12

@@ -1,6 +1,7 @@
 """The arm's dynamics as polynomials on the cos/sin lift of the joint torus.
 
-Every quantity the robot constants need, as :class:`~sfc_verify.bounds.trigpoly.TrigPoly` in the
+Every quantity the robot constants need, as :class:`~sfc_verify.bounds.poly.trigpoly.TrigPoly` in
+the
 joint angles (variable i = joint i, rad), built by running the generic-scalar recursive Newton-Euler
 algorithm (:mod:`sfc_verify.robot.rnea`) with Arb-ball constants, so every coefficient is a rigorous
 enclosure:
@@ -21,8 +22,8 @@ from functools import cached_property
 
 from flint import arb
 
-from sfc_verify.bounds.frames import FrameRounding, carry_difference, round_frames
-from sfc_verify.bounds.trigpoly import TrigPoly, pruning
+from sfc_verify.bounds.poly.frames import FrameRounding, carry_difference, round_frames
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, pruning
 from sfc_verify.robot.rnea import rnea
 from sfc_verify.robot.tree import KinematicTree
 
@@ -49,7 +50,8 @@ class RobotPolys:
     @classmethod
     def from_tree_rounded(cls, tree: KinematicTree, prune_rel: float = 0.0) -> RobotPolys:
         """The polynomials of ``tree`` with its near-exact frames rounded
-        (:func:`~sfc_verify.bounds.frames.round_frames`), each carrying the rigorous bound of its
+        (:func:`~sfc_verify.bounds.poly.frames.round_frames`), each carrying the rigorous bound of
+        its
         difference to the URDF arm's polynomial in its tail, so that they describe the URDF arm;
         ``raw`` keeps the URDF arm's own polynomials (for lambda_min{M}). Without a near-exact
         frame, simply the URDF arm's polynomials. Both lifts are pruned at ``prune_rel``."""

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.npinterval import CompiledFamily
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.poly.npinterval import CompiledFamily
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
 _EPS = np.finfo(float).eps
 
@@ -122,7 +122,7 @@ class EigObjective:
 def mass_matrix_diameter(M: list[list[TrigPoly]], rel_tol: float, budget_s: float):
     """sup_{x, y} ||M(x) - M(y)||_2 (kg m^2): lambda_max of M(x) - M(y) over two copies of the joint
     torus (the spectral norm, as swapping x and y negates the matrix). Returns the BnBResult."""
-    from sfc_verify.bounds.interval import maximize_batch
+    from sfc_verify.bounds.engine.interval import maximize_batch
 
     n = len(M)
     shift = {v: v + n for v in range(n)}

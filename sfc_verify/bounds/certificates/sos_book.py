@@ -2,10 +2,12 @@
 
 The book constants (k_M = n^2 max |dM_ij/dq_k|, k_C1, k_C2) are a multiplier times the largest
 sup |p| over many trig-polynomial entries p. The scalar branch and bound
-(:func:`sfc_verify.bounds.eigen_method.book_maximum`) settles most entries in a few boxes but
+(:func:`sfc_verify.bounds.methods.eigen_method.book_maximum`) settles most entries in a few boxes
+but
 converges slowly on the largest ones of arms with 5 or more varying angles (Kinova k_M: 37 % after
 10^5 boxes). For those, sup(sign p) <= -lower end of a verified matrix SOS certificate of the 1 x 1
-matrix [[-sign p]] (:func:`sfc_verify.bounds.sos_matrix.lambda_min_certificate`: Gram blocks from
+matrix [[-sign p]] (:func:`sfc_verify.bounds.certificates.sos_matrix.lambda_min_certificate`: Gram
+blocks from
 the entry's sign symmetries, Q checked positive definite rigorously, residual in ball arithmetic).
 
 When p has an odd sign symmetry (p(gq) = -p(q) for a sign action g on the angles, found exactly on
@@ -19,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sfc_verify.bounds.search import target_for
-from sfc_verify.bounds.sos_matrix import gf2_nullspace, lambda_min_certificate
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.certificates.sos_matrix import gf2_nullspace, lambda_min_certificate
+from sfc_verify.bounds.engine.search import target_for
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
 #: At most this many SOS certificates per book constant (the largest entries first); entries left
 #: above the target keep their branch-and-bound upper bound, and the note says how many.

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from sfc_verify.bounds.interval import PolyObjective, local_ascent
+from sfc_verify.bounds.engine.interval import PolyObjective, local_ascent
 from sfc_verify.bounds.result import BoundResult, make_result, register
 from sfc_verify.bounds.spec import ConstantSpec, scale_enclosure, transform_enclosure
 

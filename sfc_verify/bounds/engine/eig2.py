@@ -7,7 +7,7 @@ delta = p - m:
 1. Taylor model. A(p) = A(m) + sum_k delta_k G_k + R(p) with G_k = dA/dp_k(m) and, by the mean
    value theorem applied to each entry, |R(p)| <= sum_k r_k |dA/dp_k(X) - G_k| entrywise (the
    gradient enclosures over X minus their midpoint values: a second-order quantity). All of it in
-   rigorous interval arithmetic (:mod:`sfc_verify.bounds.polyfam`).
+   rigorous interval arithmetic (:mod:`sfc_verify.bounds.poly.polyfam`).
 2. Eigenvector tracking. With V the float eigenvectors of A(m) (columns sorted by eigenvalue, t =
    the top one) and D_k = V'G_k V, the congruence T(p) = V(I + Y(delta)) with Y skew, Y_lt =
    sum_k delta_k D_k,lt / (lambda_t - lambda_l) = -Y_tl (zero elsewhere) removes the first-order
@@ -34,8 +34,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sfc_verify.bounds.polyfam import PolyFamily
-from sfc_verify.bounds.trigpoly import TrigPoly
+from sfc_verify.bounds.poly.polyfam import PolyFamily
+from sfc_verify.bounds.poly.trigpoly import TrigPoly
 
 _EPS = float(np.finfo(float).eps)
 
@@ -78,7 +78,8 @@ class EigenMaxObjective:
     """Maximise lambda_max(A(p)) over ``domain`` = {variable: (lo, hi)} (rad).
 
     ``A``: a symmetric matrix (list of lists) of TrigPolys. The branch and bound
-    (:func:`sfc_verify.bounds.interval.maximize_batch`) calls :meth:`batch`. Angles that only the
+    (:func:`sfc_verify.bounds.engine.interval.maximize_batch`) calls :meth:`batch`. Angles that
+    only the
     pruned tails depend on are not searched (the tails bound them, see :class:`TrigPoly`).
     """
 

@@ -12,7 +12,7 @@ from typing import Any
 
 from flint import arb
 
-from sfc_verify.bounds.trajectory_norms import NormBound, joint_q_dq, trajectory_sup_norm
+from sfc_verify.bounds.methods.trajectory_norms import NormBound, joint_q_dq, trajectory_sup_norm
 from sfc_verify.trajectory import PaperTrajectory
 
 

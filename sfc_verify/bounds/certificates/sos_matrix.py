@@ -3,7 +3,7 @@ sign symmetries found automatically.
 
 For a symmetric matrix S(q) of trig polynomials (the mass matrix M(q)) a lower bound t of
 lambda_min over the whole torus follows from an identity of reduced polynomials on the cos/sin
-lift (s_v^2 = 1 - c_v^2 exactly, see :mod:`sfc_verify.bounds.trigpoly`)
+lift (s_v^2 = 1 - c_v^2 exactly, see :mod:`sfc_verify.bounds.poly.trigpoly`)
 
     S(q) - t I = Z(q)' Q Z(q) + R(q),    Q >= 0,
 
@@ -39,7 +39,7 @@ from fractions import Fraction
 import numpy as np
 from flint import arb
 
-from sfc_verify.bounds.trigpoly import Mono, TrigPoly, down, up
+from sfc_verify.bounds.poly.trigpoly import Mono, TrigPoly, down, up
 
 Mat = list[list[TrigPoly]]
 _EPS = float(np.finfo(float).eps)

@@ -1,7 +1,8 @@
 """Deterministic, work-budgeted branch and bound, serial or on a Dask cluster.
 
 A search proves ``sup f <= U`` over a box domain for an objective with the ``batch(lo, hi)``
-interface (:class:`~sfc_verify.bounds.eig2.EigenMaxObjective`): it stops when every box's upper
+interface (:class:`~sfc_verify.bounds.engine.eig2.EigenMaxObjective`): it stops when every box's
+upper
 bound is at most the *target* U = the value that makes the relative gap (U - L) / |U| equal to the
 requested one, L being the best attained value. How the work is cut, and when it stops, depends
 only on the input and on the work budget (boxes), never on the clock or on the number of workers:

@@ -29,10 +29,10 @@ from fractions import Fraction
 import numpy as np
 from flint import arb
 
-from sfc_verify.bounds.interval import PolyObjective, sample_witness
+from sfc_verify.bounds.engine.interval import PolyObjective, sample_witness
+from sfc_verify.bounds.poly.trigpoly import TrigPoly, up
 from sfc_verify.bounds.result import BoundResult, make_result, register
 from sfc_verify.bounds.spec import ConstantSpec, transform_enclosure
-from sfc_verify.bounds.trigpoly import TrigPoly, up
 
 #: Largest Gram matrix attempted (rows); beyond, the method does not apply.
 MAX_GRAM = 120
