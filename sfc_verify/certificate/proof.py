@@ -279,6 +279,10 @@ def _upper_bounds(
     return ub, pm, share
 
 
+#: seconds between progress lines while one t piece stays open
+PROGRESS_S = 10.0
+
+
 def prove_shell(
     scenario: LoadedScenario,
     controller: str,
@@ -355,6 +359,7 @@ def prove_shell(
     eta = np.inf
     done = 0
     cuts = np.linspace(t_range[0], t_range[1], t_pieces + 1)
+    heard = time.perf_counter()  # progress within a piece every PROGRESS_S seconds
     for piece in range(t_pieces):
         lo, hi = _initial_boxes(float(cuts[piece]), float(cuts[piece + 1]), R, n2)
         while len(lo):
@@ -375,6 +380,12 @@ def prove_shell(
             blo, bhi = lo[-take:], hi[-take:]
             lo, hi = lo[:-take], hi[:-take]
             done += take
+            if time.perf_counter() - heard > PROGRESS_S:
+                heard = time.perf_counter()
+                say(
+                    f"proof: t in [{cuts[piece]:.4g}, {cuts[piece + 1]:.4g}] s open, {done} of "
+                    f"{max_boxes} boxes spent, {len(lo) + take} open"
+                )
             # shell membership: V in |y|^2 [1 - eps, 1 + eps]
             ylo, yhi = blo[:, 1:], bhi[:, 1:]
             amin = np.where((ylo <= 0) & (yhi >= 0), 0.0, np.minimum(np.abs(ylo), np.abs(yhi)))

@@ -135,3 +135,18 @@ def test_shell_coordinates_in_another_order():
         assert shell_eps(P, T) < 1e-12
         assert np.count_nonzero(T[order[-1]]) == 1 and T[order[-1], 3] != 0
         assert np.count_nonzero(T[order[0]]) == 4
+
+
+def test_an_open_piece_reports_progress(half_friction, half_friction_sampled, monkeypatch):
+    """While one t piece stays open the proof says how many boxes it has spent (every
+    PROGRESS_S seconds; 0 here), not only when a piece closes."""
+    import sfc_verify.certificate.proof as proof
+
+    monkeypatch.setattr(proof, "PROGRESS_S", 0.0)
+    heard: list[str] = []
+    P = half_friction_sampled.P
+    res = proof.prove_shell(
+        half_friction, "sfc-ff", P, 1.0, 4.0, (3.0, 3.5), 12_000, t_pieces=1, progress=heard.append
+    )
+    assert not res.proven
+    assert any(" open, " in m and "of 12000 boxes spent" in m for m in heard)
