@@ -30,9 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
+from sfc_verify.bounds import robot_constants
 from sfc_verify.bounds.engine.eig2 import EigenMaxObjective
 from sfc_verify.bounds.engine.interval import PolyObjective, batch_upper
-from sfc_verify.bounds.poly import ckernel, robot_constants
+from sfc_verify.bounds.poly import ckernel
 from sfc_verify.bounds.poly.forms import tight_problem
 from sfc_verify.bounds.poly.lift import RobotPolys
 from sfc_verify.bounds.poly.polyfam import COMPILED_MIN_NODES
