@@ -185,10 +185,17 @@ class ProofResult:
     eps: float = 0.0
 
 
+#: at most this many boxes in one t piece's initial grid (4 slabs per y coordinate up to 3 joints;
+#: 4^12 = 16.8 M boxes at 6 joints, 4^14 = 268 M at 7, would not fit in memory)
+MAX_INITIAL_BOXES = 16_384
+
+
 def _initial_boxes(t_lo: float, t_hi: float, R: float, n2: int) -> tuple[np.ndarray, np.ndarray]:
-    """One t piece x 4 slabs per y coordinate over [-R, R]."""
-    ys = np.linspace(-R, R, 5)
-    grids = np.meshgrid(*([np.arange(4)] * n2), indexing="ij")
+    """One t piece x s slabs per y coordinate over [-R, R]: s = 4, 3, 2 or 1, the largest with
+    s^n2 <= :data:`MAX_INITIAL_BOXES` (4 for up to 3 joints)."""
+    s = next(k for k in (4, 3, 2, 1) if k**n2 <= MAX_INITIAL_BOXES)
+    ys = np.linspace(-R, R, s + 1)
+    grids = np.meshgrid(*([np.arange(s)] * n2), indexing="ij")
     idx = np.stack([g.ravel() for g in grids], axis=1)
     lo = np.concatenate([np.full((len(idx), 1), t_lo), ys[idx]], axis=1)
     hi = np.concatenate([np.full((len(idx), 1), t_hi), ys[idx + 1]], axis=1)

@@ -150,3 +150,18 @@ def test_an_open_piece_reports_progress(half_friction, half_friction_sampled, mo
     )
     assert not res.proven
     assert any(" open, " in m and "of 12000 boxes spent" in m for m in heard)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 6, 7])
+def test_initial_grid_covers_the_ball_and_fits(n):
+    """A t piece's first boxes tile [-R, R]^(2n) exactly, at most MAX_INITIAL_BOXES of them (a
+    4-slab grid is 268 M boxes at 7 joints)."""
+    from sfc_verify.certificate.proof import MAX_INITIAL_BOXES, _initial_boxes
+
+    lo, hi = _initial_boxes(0.0, 0.01, 2.0, 2 * n)
+    assert len(lo) <= MAX_INITIAL_BOXES
+    assert np.all(lo[:, 0] == 0.0) and np.all(hi[:, 0] == 0.01)
+    assert np.allclose(np.prod(hi[:, 1:] - lo[:, 1:], axis=1).sum(), 4.0 ** (2 * n))
+    assert np.all(lo[:, 1:] >= -2.0) and np.all(hi[:, 1:] <= 2.0)
+    if n <= 3:
+        assert len(lo) == 4 ** (2 * n)  # the 2- and 3-joint proofs keep their grid
