@@ -10,7 +10,8 @@ m_k,i = limit_i - |tau_ff,i(t_k)|. With W = P^-1, S_k = T_k^-1 diagonal > 0, Y_k
      [*, -2 S_k, 0], [*, 0, -alpha R]]  <= 0                                            (L1)
     [[m_k,i^2 / c_out, K_i W - Y_k,i], [*, W]] >= 0  for every joint i                 (L2)
 (L1) gives dV/dt <= -alpha (V - w^T R w) wherever the sector condition holds, (L2) that it holds on
-V <= c_out. So, for the linearised loop, V <= c_out is invariant and V <= 1 attracts. The objective
+V <= c_out. So, for the linearised loop, V <= c_out is invariant and V <= 1 attracts. With a start
+box |q~_i| <= b_i (certify --start-box), (L3) puts its vertices (s * b, 0) inside V <= c_out. The objective
 is the largest position extent of V <= 1: min rho with W_ii <= rho (rad^2), i < n; without
 Coulomb friction (no disturbance) the largest W >= lambda I (scaled coordinates) instead.
 Nothing here is a proof: P is a candidate that the sampled search and the interval proof judge.
@@ -71,6 +72,7 @@ class LmiProblem:
         samples: Sequence[LinearSample],
         active: tuple[int, ...],
         scale: np.ndarray | None = None,
+        box: np.ndarray | None = None,
     ) -> None:
         import cvxpy as cp
 
@@ -98,12 +100,34 @@ class LmiProblem:
         cons += [self.W[i, i] * pos_scale2[i] <= self.rho for i in range(n)]
         for s, sat, q in zip(scaled, self.sat, self.bound, strict=True):
             cons += self._sample_constraints(s, Di, sat, q)
+        self.c_out = cp.Parameter()
+        if box is not None:  # (L3): the starts at rest |q~_i| <= box_i inside V <= c_out
+            cons += self._box_constraints(np.asarray(box, float), Di)
         if active:
             self.problem = cp.Problem(cp.Minimize(self.rho), cons)
         else:  # no disturbance: (L1) is homogeneous; the largest ellipsoid (L2) allows instead
             lam = cp.Variable()
             cons.append(self.W >> lam * np.eye(2 * n))
             self.problem = cp.Problem(cp.Maximize(lam), cons)
+
+    def _box_constraints(self, box: np.ndarray, Di: np.ndarray) -> list:
+        """(L3) v^T P v <= c_out at every vertex v = (s * box, 0) of the start box (s_1 = 1: v and
+        -v agree), by Schur: [[c_out, v~^T], [v~, W]] >= 0 with v~ = D^-1 v (scaled)."""
+        import itertools
+
+        import cvxpy as cp
+
+        n, N = self.n, 2 * self.n
+        if box.shape != (n,):
+            raise ValueError(f"box: {n} half-widths (rad) expected, got shape {box.shape}")
+        cons = []
+        for signs in itertools.product((1.0, -1.0), repeat=n - 1):
+            v = np.zeros(N)
+            v[:n] = np.concatenate([[1.0], signs]) * box
+            vt = (Di @ v).reshape(N, 1)
+            c = cp.reshape(self.c_out, (1, 1), order="F")
+            cons.append(cp.bmat([[c, vt.T], [vt, self.W]]) >> 0)
+        return cons
 
     def _sample_constraints(
         self, s: LinearSample, Di: np.ndarray, sat: list[int], q: cp.Parameter | None
@@ -153,6 +177,7 @@ class LmiProblem:
         if any(np.any(m <= 0) for m in self.margins):
             return LmiSolution(False, alpha, c_out, None, np.inf, "no torque margin")
         self.alpha.value = alpha
+        self.c_out.value = c_out
         for q, m in zip(self.bound, self.margins, strict=True):
             if q is not None:
                 q.value = m * m / c_out
@@ -190,15 +215,22 @@ class LmiSolver:
     """:class:`LmiProblem` s of one sample set and scale, one per Coulomb-active joint set, each
     built on first use and re-solved after."""
 
-    def __init__(self, samples: Sequence[LinearSample], scale: np.ndarray | None = None) -> None:
-        self.samples, self.scale = list(samples), scale
+    def __init__(
+        self,
+        samples: Sequence[LinearSample],
+        scale: np.ndarray | None = None,
+        box: np.ndarray | None = None,
+    ) -> None:
+        """``box``: the start box's half-widths (rad) that V <= c_out must contain ((L3)), or
+        None."""
+        self.samples, self.scale, self.box = list(samples), scale, box
         self._problems: dict[tuple[int, ...], LmiProblem] = {}
 
     def solve(self, coulomb_N_m: np.ndarray, alpha: float, c_out: float) -> LmiSolution:
         """As :func:`solve_lmi` on this solver's samples and scale."""
         active = coulomb_active(coulomb_N_m)
         if active not in self._problems:
-            self._problems[active] = LmiProblem(self.samples, active, self.scale)
+            self._problems[active] = LmiProblem(self.samples, active, self.scale, self.box)
         return self._problems[active].solve(coulomb_N_m, alpha, c_out)
 
 

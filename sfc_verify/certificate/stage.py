@@ -296,9 +296,21 @@ def certify(
     names = tuple(j.name for j in scenario.robot.joints)
     fine = linear_samples(dyn, np.linspace(0.0, T, opt.grid))
     samples = choose_samples(fine, opt.lmi_uniform, opt.lmi_worst)
-    solver = LmiSolver(samples, _scale(dyn.n))
+    solver = LmiSolver(samples, _scale(dyn.n), box_rad)
     cells = arm_scale(scenario)
     sol, tried = find_lmi(solver, dyn, opt, say, cells)
+    box_lmi = None
+    if box_rad is not None:
+        box_lmi = "(L3): the start box's vertices inside V <= c_out"
+        if not sol.feasible:  # the box asks too much of a quadratic V: P without it
+            say("LMI with the start box infeasible: solving without it")
+            box_lmi = (
+                "(L3) infeasible at every (c_out, alpha) tried: no quadratic V of this LMI has "
+                "the start box inside V <= c_out; P solved without it"
+            )
+            solver = LmiSolver(samples, _scale(dyn.n))
+            sol, more = find_lmi(solver, dyn, opt, say, cells)
+            tried = tried + more
     method: dict = {
         "lyapunov": "V = x^T P x, x = (q~ rad, dq~ rad/s)",
         "time_domain_s": [0.0, T],
@@ -335,7 +347,11 @@ def certify(
     if box_rad is not None:
         need = start_level(P, box_rad)
         levels = _levels_to(levels, need)
-        method["start_box"] = {"q_error_deg": np.degrees(box_rad).tolist(), "level": need}
+        method["start_box"] = {
+            "q_error_deg": np.degrees(box_rad).tolist(),
+            "level": need,
+            "lmi": box_lmi,
+        }
     times = np.unique(np.concatenate([np.linspace(0, T, opt.scan_times), [s.t_s for s in samples]]))
     say(f"sampling dV/dt on {len(levels)} levels x {len(times)} times x {opt.scan_points} points")
     scan = scan_levels(dyn, P, levels.tolist(), times, opt.scan_points, opt.seed)

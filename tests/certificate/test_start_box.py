@@ -46,12 +46,15 @@ def test_largest_start_box_is_inside_and_tight():
 
 
 def test_certify_puts_c_out_at_the_start_box_level(half_friction):
-    """x 0.5 friction, sampled only: the shell's c_out is the level of |q~_i| <= 1.2 deg at rest
-    (above the default shell's 4), the box lies inside, and V <= c_out at its vertices."""
+    """x 0.5 friction, sampled only: the LMI's (L3) puts |q~_i| <= 1.2 deg at rest inside
+    V <= c_out (the default P has it only at V = 4.92, above its shell's 4), the shell's c_out is
+    the box's level, and V <= c_out at its vertices."""
     res = certify(half_friction, "sfc-ff", CertifyOptions(prove=False, start_box_deg=(1.2,)))
     box = res.method["start_box"]
     assert res.status == "undecided"  # sampling is never a proof
-    assert box["inside"] and res.c_out == box["level"] > 4.0
+    assert box["lmi"].startswith("(L3): the start box's vertices inside")
+    lmi_c_out = [a["c_out"] for a in res.method["lmi"]["attempts"] if a["status"].startswith("opt")]
+    assert box["inside"] and res.c_out == box["level"] <= lmi_c_out[0] * (1 + 1e-6)
     assert box["q_error_deg"] == [1.2, 1.2]
     P = res.P
     assert P is not None
@@ -67,6 +70,7 @@ def test_a_start_box_beyond_the_negative_levels_is_not_inside(half_friction):
     res = certify(half_friction, "sfc-ff", CertifyOptions(prove=False, start_box_deg=(5.0,)))
     box = res.method["start_box"]
     assert not box["inside"]
+    assert box["lmi"].startswith("(L3) infeasible at every (c_out, alpha) tried")
     assert box["shell"].startswith("not reached")
     assert res.c_out is not None and res.c_out < box["level"]
     assert res.method["largest_start_box_deg"] < 5.0
