@@ -11,9 +11,9 @@ m_k,i = limit_i - |tau_ff,i(t_k)|. With W = P^-1, S_k = T_k^-1 diagonal > 0, Y_k
     [[m_k,i^2 / c_out, K_i W - Y_k,i], [*, W]] >= 0  for every joint i                 (L2)
 (L1) gives dV/dt <= -alpha (V - w^T R w) wherever the sector condition holds, (L2) that it holds on
 V <= c_out. So, for the linearised loop, V <= c_out is invariant and V <= 1 attracts. With a start
-box |q~_i| <= b_i (certify --start-box), (L3) puts its vertices (s * b, 0) inside V <= c_out. The objective
-is the largest position extent of V <= 1: min rho with W_ii <= rho (rad^2), i < n; without
-Coulomb friction (no disturbance) the largest W >= lambda I (scaled coordinates) instead.
+box |q~_i| <= b_i (certify --start-box), (L3) puts its vertices (s * b, 0) inside V <= c_out.
+The objective is the largest position extent of V <= 1: min rho with W_ii <= rho (rad^2), i < n;
+without Coulomb friction (no disturbance) the largest W >= lambda I (scaled coordinates) instead.
 Nothing here is a proof: P is a candidate that the sampled search and the interval proof judge.
 """
 
