@@ -64,6 +64,7 @@ from sfc_verify.bounds.forms import (
 )
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.pivots import lambda_min_pivots, serial_revolute
+from sfc_verify.bounds.quartic_lift import lift_applies, lift_upper
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.search import Work
 from sfc_verify.bounds.sos_book import MAX_SOLVES as SOS_BOOK_SOLVES
@@ -710,6 +711,24 @@ def _relaxed_tensor_norm(
             )
         else:
             why += f"; also searched: the flattening bound {got[0]:.6g} (not lower)"
+        if got[0] is not None and got[0] > 0 and name == "k_C1" and lift_applies(polys):
+            lift = lift_upper(polys, rel_tol, work)
+            if lift.upper < hi:
+                flat_words = f"; the flattening's bound: {got[0]:.6g}"
+                hi, method = lift.upper, "interval"
+                src = (
+                    lift.how()
+                    + _budget_words(
+                        lift.search.converged, lift.search.boxes, lift.search.timed_out, work
+                    )
+                    + flat_words
+                )
+                why = (
+                    "||C(q, v) v||^2 = z'(T'T + L)z - z'Lz with z = sym(v (x) v), |z| = |v|^2, "
+                    "so k_C1^2 <= sup lambda_max(T'T + L) + sup_{|v| = 1} |z'Lz|"
+                )
+            else:
+                why += f"; also searched: the null-quartic lift {lift.upper:.6g} (not lower)"
     return make_result(
         "max",
         est,
