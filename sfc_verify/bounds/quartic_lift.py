@@ -37,6 +37,7 @@ from sfc_verify.bounds.eigen_method import FACTOR_MAX_TERMS, factor_family_size
 from sfc_verify.bounds.forms import joint_domain
 from sfc_verify.bounds.gram_eig import GramEigenMaxObjective
 from sfc_verify.bounds.lift import RobotPolys
+from sfc_verify.bounds.polyfam import PolyFamily
 from sfc_verify.bounds.search import SearchResult, Work, prove_max, sample_lower
 from sfc_verify.bounds.trigpoly import TrigPoly, up
 
@@ -160,9 +161,23 @@ class LiftedGramObjective(GramEigenMaxObjective):
         return a, b
 
 
-def _eval_factor(Tt: Mat, Q: np.ndarray) -> np.ndarray:
-    """T(q)' at the rows of Q (N, n), floats (midpoint polynomials): (N, m, n)."""
-    return np.stack([np.stack([p.eval_np(Q) for p in row], axis=-1) for row in Tt], axis=1)
+class _FactorValues:
+    """T(q)' at many q, floats (midpoints of the family's point enclosures, Fourier basis): a
+    vectorised evaluation for the SDP (TrigPoly.eval_np loops over the terms in Python)."""
+
+    def __init__(self, Tt: Mat, n: int) -> None:
+        flat = [p.absorb_residues() for row in Tt for p in row]
+        used: set[int] = set()
+        for p in flat:
+            used |= p.variables()
+        self.variables = sorted(used)
+        self.shape = (len(Tt), len(Tt[0]) if Tt else 0)
+        self.fam = PolyFamily(flat, self.variables, "fourier")
+
+    def __call__(self, Q: np.ndarray) -> np.ndarray:
+        """(N, m, n) at the joint angles Q (N, n)."""
+        lo, hi = self.fam.eval_points(np.ascontiguousarray(Q[:, self.variables]))
+        return np.moveaxis(0.5 * (lo + hi), -1, 0).reshape(len(Q), *self.shape)
 
 
 def choose_null_form(
@@ -186,8 +201,10 @@ def choose_null_form(
     basis = null_basis(n)
     m = basis.shape[1]
 
+    values = _FactorValues(Tt, n)
+
     def grams(Q: np.ndarray) -> np.ndarray:
-        X = _eval_factor(Tt, Q)  # (N, m, n) = T'
+        X = values(Q)  # (N, m, n) = T'
         return X @ np.swapaxes(X, -1, -2)
 
     G = list(grams(rng.uniform(-np.pi, np.pi, (samples, n))))
