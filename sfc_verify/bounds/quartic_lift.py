@@ -28,6 +28,7 @@ kg^2 m^4.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,10 +50,18 @@ SDP_SAMPLES = 150
 SDP_ROUNDS = 3
 SDP_PROBES = 3000
 SDP_CUTS = 40
+#: Smallest relative gap (on k_C1) the lift is searched to in robot_constants: the searches share
+#: the budget equally among the parts that have not reached the target, so a target out of reach
+#: spreads it thin. ur5_6dof at 100 000 boxes: at 0.01 still 2.899 kg m^2 (unconverged, above the
+#: flattening's 2.787); at 0.1 converged in 81 000-87 000 boxes to 2.615.
+LIFT_REL_TOL = 0.1
 #: The SDP's solver: SCS (first order; 150 LMIs of size 21 in about 2 s here). Clarabel (interior
 #: point) took 16 s at 30 and 127 s at 60 sampled LMIs on the same machine (the coupling of every
 #: LMI through L fills its KKT factorization).
 SDP_SOLVER = "SCS"
+#: Iteration cap of each SCS solve (an inaccurate L is still valid, only less tight): Kinova's
+#: four solves took 308 s uncapped, one 150-sample solve 3 050 iterations (11 s).
+SDP_MAX_ITERS = 2000
 
 
 def sym_pairs(n: int) -> list[tuple[int, int]]:
@@ -215,7 +224,9 @@ def choose_null_form(
     top = math.inf
     for _ in range(rounds + 1):
         cons = [t * np.eye(m) - Gs - Lexpr >> 0 for Gs in G]
-        cp.Problem(cp.Minimize(t), cons).solve(solver=SDP_SOLVER)
+        with warnings.catch_warnings():  # "may be inaccurate" at the cap: L is only a choice
+            warnings.simplefilter("ignore", UserWarning)
+            cp.Problem(cp.Minimize(t), cons).solve(solver=SDP_SOLVER, max_iters=SDP_MAX_ITERS)
         if y.value is None:
             break
         L = np.einsum("b,bij->ij", y.value, basis)

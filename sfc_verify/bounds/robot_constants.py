@@ -64,7 +64,7 @@ from sfc_verify.bounds.forms import (
 )
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.pivots import lambda_min_pivots, serial_revolute
-from sfc_verify.bounds.quartic_lift import lift_applies, lift_upper
+from sfc_verify.bounds.quartic_lift import LIFT_REL_TOL, lift_applies, lift_upper
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.search import Work
 from sfc_verify.bounds.sos_book import MAX_SOLVES as SOS_BOOK_SOLVES
@@ -712,9 +712,12 @@ def _relaxed_tensor_norm(
         else:
             why += f"; also searched: the flattening bound {got[0]:.6g} (not lower)"
         if got[0] is not None and got[0] > 0 and name == "k_C1" and lift_applies(polys):
-            lift = lift_upper(polys, rel_tol, work)
+            lift_tol = max(rel_tol, LIFT_REL_TOL)  # (a target out of reach spreads the budget)
+            lift = lift_upper(polys, lift_tol, work)
             if lift.upper < hi:
-                flat_words = f"; the flattening's bound: {got[0]:.6g}"
+                flat_words = (
+                    f", searched to a gap of {lift_tol:g}; the flattening's bound: {got[0]:.6g}"
+                )
                 hi, method = lift.upper, "interval"
                 src = (
                     lift.how()

@@ -12,6 +12,7 @@ import pytest
 
 from sfc_verify.bounds.forms import joint_domain
 from sfc_verify.bounds.quartic_lift import (
+    LIFT_REL_TOL,
     LiftedGramObjective,
     certified_upper,
     choose_null_form,
@@ -161,7 +162,7 @@ def test_the_tight_k_c1_takes_the_lift_when_it_is_lower(ur5, quick_L, monkeypatc
     seen = []
 
     def quick(polys, rel_tol, work):
-        seen.append(work.max_boxes)
+        seen.append((rel_tol, work.max_boxes))
         return real(polys, rel_tol, work, L=quick_L, refine_rounds=1)
 
     monkeypatch.setattr(rc, "lift_upper", quick)
@@ -180,4 +181,4 @@ def test_the_tight_k_c1_takes_the_lift_when_it_is_lower(ur5, quick_L, monkeypatc
             assert _sampled_cvv(robot, 1000, 9) <= r.upper
         else:
             assert r.upper == 2.5 and "null-quartic lift" in r.note and "not lower" in r.note
-    assert seen == [1500, 1500]
+    assert seen == [(LIFT_REL_TOL, 1500)] * 2  # (the requested 0.01 is out of its reach)
