@@ -200,10 +200,10 @@ def choose_null_form(
 ) -> tuple[np.ndarray, int, float]:
     """L in the span of :func:`null_basis` minimising the sampled sup_q lambda_max(G(q) + L):
     minimise t subject to t I - G(q_s) - L >= 0 on ``samples`` uniform q_s (cvxpy,
-    :data:`SDP_SOLVER`),
-    then ``rounds`` times add the ``cuts`` of ``probes`` fresh samples where lambda_max(G + L)
-    peaks and solve again. Floats only (a choice, not a bound). Returns (L, the number of q in
-    the last SDP, the sampled sqrt(sup lambda_max(G + L)) over the last probes)."""
+    :data:`SDP_SOLVER`), then ``rounds`` times add the ``cuts`` of ``probes`` fresh samples where
+    lambda_max(G + L) peaks and solve again. Floats only (a choice, not a bound). Returns (L,
+    the number of q in the last SDP, the sampled sqrt(sup lambda_max(G + L)) over the last
+    probes)."""
     import cvxpy as cp
 
     rng = np.random.default_rng(seed)
@@ -285,6 +285,8 @@ def lift_upper(
     sampled, points = math.nan, 0
     if L is None:
         L, points, sampled = choose_null_form(Tt, n, seed=seed)
+    if not np.array_equal(L, L.T):  # the search uses L's upper triangle, the residual all of it
+        raise ValueError("L must be exactly symmetric")
     residual = residual_bound(L, n)
     obj = LiftedGramObjective(Tt, joint_domain(n), L)
     lower, wit = sample_lower(obj, count=512, refine_rounds=refine_rounds)

@@ -130,6 +130,10 @@ def test_a_non_null_form_is_only_valid_with_its_residual(ur5):
     assert got.search.upper < worst**2  # without the residual: not a bound
     assert got.upper == certified_upper(got.search.upper, got.residual)
     assert got.upper >= math.sqrt(got.residual) > worst
+    skew = np.zeros((m, m))
+    skew[0, 1] = 1.0  # z'(skew)z != 0, but the search would only see the symmetric upper part
+    with pytest.raises(ValueError):
+        lift_upper(P, 0.3, Work(max_boxes=10), L=skew)
 
 
 @pytest.mark.slow
