@@ -53,8 +53,9 @@ SDP_CUTS = 40
 #: Smallest relative gap (on k_C1) the lift is searched to in robot_constants: the searches share
 #: the budget equally among the parts that have not reached the target, so a target out of reach
 #: spreads it thin. ur5_6dof at 100 000 boxes: at 0.01 still 2.899 kg m^2 (unconverged, above the
-#: flattening's 2.787); at 0.1 converged in 81 000-87 000 boxes to 2.615.
-LIFT_REL_TOL = 0.1
+#: flattening's 2.787); at 0.1 converged to 2.615 in 81 000-87 000 boxes, at 0.09 to 2.587 in
+#: 93 000 (9.1 % above the best attained 2.352).
+LIFT_REL_TOL = 0.09
 #: The SDP's solver: SCS (first order; 150 LMIs of size 21 in about 2 s here). Clarabel (interior
 #: point) took 16 s at 30 and 127 s at 60 sampled LMIs on the same machine (the coupling of every
 #: LMI through L fills its KKT factorization).

@@ -138,15 +138,16 @@ def test_a_non_null_form_is_only_valid_with_its_residual(ur5):
 
 @pytest.mark.slow
 def test_lift_reaches_ten_percent_on_ur5(ur5):
-    """The default lift on the 6-DOF UR5 (SDP L, search to a 10 % gap on k_C1): converged, above
-    every sampled ||C(q, v) v||, and below the flattening's certified 2.787 kg m^2 (the lift's
-    point: measured 2.615 after about 81 000 boxes)."""
+    """The lift as robot_constants runs it on the 6-DOF UR5 (SDP L, a gap of LIFT_REL_TOL, the
+    default 100 000 boxes): converged, above every sampled ||C(q, v) v||, and within 10 % of the
+    best attained k_C1 known, 2.352 kg m^2 (measured 2.587 after 93 000 boxes; the flattening's
+    certified bound is 2.787, 17.3 % above)."""
     robot, P = ur5
-    got = lift_upper(P, 0.1, Work(max_boxes=200_000))
+    got = lift_upper(P, LIFT_REL_TOL, Work(max_boxes=100_000))
     worst = _sampled_cvv(robot, 3000, 8)
     assert got.search.converged
     assert worst <= got.upper
-    assert got.upper < 2.7
+    assert (got.upper - 2.352) / got.upper <= 0.10
 
 
 def test_the_tight_k_c1_takes_the_lift_when_it_is_lower(ur5, quick_L, monkeypatch):
