@@ -66,6 +66,7 @@ from sfc_verify.bounds.methods.eigen_method import (
     flattening_upper,
     problems,
 )
+from sfc_verify.bounds.methods.quartic_lift import LIFT_REL_TOL, lift_applies, lift_upper
 from sfc_verify.bounds.methods.trajectory_adapter import enclose_q_dq, sample_window_s
 from sfc_verify.bounds.methods.trajectory_adapter import sup_norm as trajectory_sup_norm
 from sfc_verify.bounds.poly import ckernel
@@ -717,6 +718,27 @@ def _relaxed_tensor_norm(
             )
         else:
             why += f"; also searched: the flattening bound {got[0]:.6g} (not lower)"
+        if got[0] is not None and got[0] > 0 and name == "k_C1" and lift_applies(polys):
+            lift_tol = max(rel_tol, LIFT_REL_TOL)  # (a target out of reach spreads the budget)
+            lift = lift_upper(polys, lift_tol, work)
+            if lift.upper < hi:
+                flat_words = (
+                    f", searched to a gap of {lift_tol:g}; the flattening's bound: {got[0]:.6g}"
+                )
+                hi, method = lift.upper, "interval"
+                src = (
+                    lift.how()
+                    + _budget_words(
+                        lift.search.converged, lift.search.boxes, lift.search.timed_out, work
+                    )
+                    + flat_words
+                )
+                why = (
+                    "||C(q, v) v||^2 = z'(T'T + L)z - z'Lz with z = sym(v (x) v), |z| = |v|^2, "
+                    "so k_C1^2 <= sup lambda_max(T'T + L) + sup_{|v| = 1} |z'Lz|"
+                )
+            else:
+                why += f"; also searched: the null-quartic lift {lift.upper:.6g} (not lower)"
     return make_result(
         "max",
         est,
