@@ -81,7 +81,7 @@ def _blockdiag(a: np.ndarray) -> np.ndarray:
     return out
 
 
-def _spatial_inertia(m: float, c: np.ndarray, Ic: np.ndarray) -> arb_mat:
+def spatial_inertia(m: float, c: np.ndarray, Ic: np.ndarray) -> arb_mat:
     """[[I_c + m(|c|^2 I - c c'), m [c]x], [-m [c]x, m I]] (about the joint frame's origin,
     motion vectors (omega, v)), in exact ball arithmetic from the floats."""
     M, C = arb(m), [arb(float(x)) for x in c]
@@ -116,7 +116,7 @@ class ChainPivots:
         n = tree.n
         self.n = n
         self.axis = tuple(np.asarray(a, dtype=float) for a in tree.axis)
-        self.body = [_spatial_inertia(tree.mass[i], tree.com[i], tree.inertia[i]) for i in range(n)]
+        self.body = [spatial_inertia(tree.mass[i], tree.com[i], tree.inertia[i]) for i in range(n)]
         self.s = [_mat(np.concatenate([tree.axis[i], np.zeros(3)])[:, None]) for i in range(n)]
         self.sT = [x.transpose() for x in self.s]
         self.P: list[tuple[arb_mat, ...]] = []
@@ -253,7 +253,9 @@ def _perron_upper(G: np.ndarray) -> float:
     return float(np.nextafter(y / x, np.inf).max() * (1 + 2 * _EPS))
 
 
-def _branch(check, lo0: np.ndarray, hi0: np.ndarray, max_boxes: int, deadline: float | None):
+def branch_and_bound(
+    check, lo0: np.ndarray, hi0: np.ndarray, max_boxes: int, deadline: float | None
+):
     """Depth-first branch and bound: ``check(lo, hi)`` returns None when the box is proven,
     else the indices of the variables the failing test depends on (the widest of them is
     halved; ties to the last). Returns (proven, boxes, reason)."""
@@ -506,7 +508,7 @@ def prove_segment(
     hi0 = np.zeros(n)
     lo0[var] = -math.pi
     hi0[var] = math.pi
-    ok, boxes, why = _branch(check, lo0, hi0, max_boxes, deadline)
+    ok, boxes, why = branch_and_bound(check, lo0, hi0, max_boxes, deadline)
     return SegmentResult(ok, boxes, why)
 
 
@@ -524,7 +526,7 @@ def segments_for(n: int) -> list[tuple[int, int]]:
     return out
 
 
-class _FloatChain:
+class FloatChain:
     """The recursion in floats at sample points (to choose the stand-ins; nothing is proven)."""
 
     def __init__(self, chain: ChainPivots, tree: KinematicTree) -> None:
@@ -588,7 +590,7 @@ def choose_stand_ins(
     lambda_min(I^a - J); of the candidates k_a, k_p in {1.5, 3, 10} the one with the largest
     min(margin, smallest pivot of the rest of the chain carrying it). None when no candidate has
     both positive (mu too high, or the cut does not fit)."""
-    fc = _FloatChain(chain, tree)
+    fc = FloatChain(chain, tree)
     Q = np.random.default_rng(seed).uniform(-math.pi, math.pi, (samples, chain.n))
     out: list[Segment] = []
     carried: tuple[float, float, float] | None = None

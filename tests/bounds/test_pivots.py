@@ -57,7 +57,7 @@ def test_taylor_models_enclose_the_recursion(xarm7):
     """The articulated inertia of the wrist segment over a box contains its float values at
     points of the box (to the float recursion's round-off)."""
     ch = pv.TaylorPivots(xarm7.tree)
-    fc = pv._FloatChain(ch, xarm7.tree)
+    fc = pv.FloatChain(ch, xarm7.tree)
     mu = 1.2e-4
     rng = np.random.default_rng(1)
     for r in (1e-3, 0.02, 0.05):
