@@ -64,6 +64,8 @@ from sfc_verify.bounds.forms import (
 )
 from sfc_verify.bounds.lift import RobotPolys
 from sfc_verify.bounds.pivots import lambda_min_pivots, serial_revolute
+from sfc_verify.bounds.pivots_max import MARGINS as PIVOT_MAX_MARGINS
+from sfc_verify.bounds.pivots_max import lambda_max_pivots
 from sfc_verify.bounds.result import METHODS, BoundResult, make_result, method, registered
 from sfc_verify.bounds.search import Work
 from sfc_verify.bounds.sos_book import MAX_SOLVES as SOS_BOOK_SOLVES
@@ -106,6 +108,12 @@ PIVOT_FIRST_DOF = 7
 #: Box budget of all pivot attempts together, and the samples of the attained value.
 PIVOT_MAX_BOXES = 200_000
 PIVOT_SAMPLES = 4000
+#: lambda_max{M} of serial arms with at least PIVOT_FIRST_DOF joints: the LDL' pivots of mu I - M
+#: (:mod:`sfc_verify.bounds.pivots_max`) first, with the work's box budget (up to this many), the
+#: eigenvalue search only when they prove nothing; the attained value from PIVOT_SAMPLES samples
+#: and a Nelder-Mead ascent from the best PIVOT_ASCENTS of them.
+PIVOT_MAX_MAX_BOXES = 400_000
+PIVOT_ASCENTS = 3
 #: Largest arm for which the tight tensor norms are searched over (torus x spheres) by branch and
 #: bound; beyond, a certified Frobenius-norm relaxation (or the book value) bounds them.
 MAX_SPHERE_DOF = 2
@@ -867,6 +875,21 @@ def _robot_constant(
         notes.append(polys.rounding.describe())
     out = None
     why_not: list[str] = []  # why the pivots proved nothing, for the note
+    if (
+        name == "lambda_max_M"
+        and "interval" in methods
+        and polys.n >= PIVOT_FIRST_DOF
+        and serial_revolute(robot.tree)
+    ):
+        # 7 joints: the pivots of mu I - M first, the eigenvalue search only when they prove
+        # nothing (xArm7 at 100 000 boxes: [2.23, 9.55] kg m^2)
+        raw = polys.raw if polys.raw is not None else polys
+        why_max: list[str] = []
+        pivots_max = _pivot_lambda_max(robot, raw, make_work(), why_max)
+        if pivots_max is not None:
+            note = "the URDF arm's own frames (the pivots) and polynomials (the attained value)"
+            return {v: _copy(r, note) for v, r in pivots_max.items()}
+        notes.append("also tried: LDL' pivots of mu I - M (bounds/pivots_max.py): " + why_max[-1])
     pivot_ok = (
         name == "lambda_min_M"
         and "interval" in methods
@@ -959,6 +982,78 @@ def _pivot_lambda_min(
     seconds = time.perf_counter() - t0 + (searched.seconds if searched is not None else 0.0)
     tight = make_result(
         "min", bound.mu, upper, UNITS["lambda_min_M"], "interval", True, seconds, note
+    )
+    return {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
+
+
+def _attained_lambda_max(
+    robot, polys: RobotPolys, samples: int = PIVOT_SAMPLES, ascents: int = PIVOT_ASCENTS
+) -> tuple[float, float]:
+    """(a rigorous lower bound of sup_q lambda_max(M(q)), the float value it came from): the
+    largest of ``samples`` sampled lambda_max (fixed seed) raised by a Nelder-Mead ascent from
+    the best ``ascents`` of them (floats), then the Rayleigh quotient, in ball arithmetic on
+    ``polys`` (the URDF arm's polynomials), of the float eigenvector at the best point."""
+    from scipy.optimize import minimize
+
+    n = robot.n
+    Q = np.random.default_rng(0).uniform(-math.pi, math.pi, (samples, n))
+    lam = np.array([float(np.linalg.eigvalsh(robot.M(q))[-1]) for q in Q])
+    best, qb = float(lam.max()), Q[int(np.argmax(lam))]
+    for q0 in Q[np.argsort(lam)[::-1][:ascents]]:
+        r = minimize(
+            lambda q: -float(np.linalg.eigvalsh(robot.M(q))[-1]),
+            q0,
+            method="Nelder-Mead",
+            options={"maxiter": 3000, "xatol": 1e-9, "fatol": 1e-13},
+        )
+        if -float(r.fun) > best:
+            best, qb = -float(r.fun), np.asarray(r.x, dtype=float)
+    _, V = np.linalg.eigh(robot.M(qb))
+    v = [arb(float(x)) for x in V[:, -1]]
+    cs = cs_point(list(qb))
+    num = arb(0)
+    for i in range(n):
+        for j in range(n):
+            num += v[i] * v[j] * polys.M[i][j].eval_arb(cs)
+    return down(num / sum((x * x for x in v), arb(0))), best
+
+
+def _pivot_lambda_max(
+    robot,
+    polys: RobotPolys,
+    work: Work,
+    why_not: list[str],
+    margins: tuple[float, ...] = PIVOT_MAX_MARGINS,
+) -> dict[str, BoundResult] | None:
+    """lambda_max{M} from the LDL' pivots of mu I - M (:mod:`sfc_verify.bounds.pivots_max`),
+    the lower end attained (:func:`_attained_lambda_max` on ``polys``, the URDF arm's
+    polynomials): both variants, or None when the pivots prove nothing (the reason appended to
+    ``why_not``; ``margins``: of :func:`~sfc_verify.bounds.pivots_max.lambda_max_pivots`)."""
+    t0 = time.perf_counter()
+    lower, reference = _attained_lambda_max(robot, polys)
+    bound = lambda_max_pivots(
+        robot.tree,
+        reference,
+        max_boxes=min(work.max_boxes, PIVOT_MAX_MAX_BOXES),
+        deadline=work.deadline,
+        margins=margins,
+        log=why_not,
+    )
+    if bound is None:
+        return None
+    note = (
+        bound.describe()
+        + "; lower = attained (Rayleigh quotient at the largest of sampled eigenvalues, ascended)"
+    )
+    tight = make_result(
+        "max",
+        lower,
+        bound.mu,
+        UNITS["lambda_max_M"],
+        "interval",
+        True,
+        time.perf_counter() - t0,
+        note,
     )
     return {"book": _copy(tight, "book = tight (one definition)"), "tight": tight}
 

@@ -137,3 +137,53 @@ def test_not_a_serial_chain_is_refused(cicese):
     log: list[str] = []
     assert pm.lambda_max_pivots(tree, 1.0, log=log) is None
     assert log[0].startswith("not run")
+
+
+def test_robot_constant_route_on_xarm7(xarm7):
+    """The route of robot_constants for lambda_max{M} of 7 joints: the pivots, the lower end
+    attained on the URDF arm's own polynomials (a rigorous Rayleigh quotient at the ascended
+    point), both variants the same result."""
+    import importlib
+
+    from sfc_verify.bounds.search import Work
+
+    rc = importlib.import_module("sfc_verify.bounds.robot_constants")
+    polys = rc._polys(xarm7)
+    use = polys.raw if polys.raw is not None else polys
+    lower, ref = rc._attained_lambda_max(xarm7, use, samples=500)
+    assert lower <= ref * (1 + 1e-12)
+    lam, _ = _sampled_max(xarm7, 500)
+    assert lower >= lam * (1 - 1e-12)  # the ascent only raises it
+    why: list[str] = []
+    out = rc._pivot_lambda_max(xarm7, use, Work(max_boxes=50_000), why, margins=(0.5,))
+    assert out is not None and why == []
+    tight = out["tight"]
+    assert tight.certified and tight.sense == "max" and tight.method == "interval"
+    assert tight.value == tight.upper and tight.upper <= 1.5 * tight.lower * (1 + 1e-6)
+    assert tight.lower < tight.upper
+    assert "LDL' pivots of mu I - M" in tight.note
+    assert out["book"].value == tight.value
+    # too small a budget: nothing proven, and the reason is given
+    assert rc._pivot_lambda_max(xarm7, use, Work(max_boxes=50), why, margins=(0.5,)) is None
+    assert why[-1].startswith("nothing proven in") and "budget 50" in why[-1]
+
+
+def test_robot_constant_says_when_the_pivots_prove_nothing(xarm7):
+    """lambda_max{M} of a 7-joint arm with too small a budget for the pivots: the eigenvalue
+    search gives it, and its note says what the pivots did."""
+    import importlib
+
+    from sfc_verify.bounds.search import Work
+
+    rc = importlib.import_module("sfc_verify.bounds.robot_constants")
+    polys = rc._polys(xarm7)
+
+    def make_work(boxes: int | None = None) -> Work:
+        return Work(max_boxes=200 if boxes is None else min(boxes, 200))
+
+    out = rc._robot_constant("lambda_max_M", xarm7, polys, ["interval"], 0.01, 60.0, make_work)
+    tight = out["tight"]
+    assert tight.certified and "LDL' pivots of mu I - M" not in tight.note.split(";")[0]
+    assert "also tried: LDL' pivots of mu I - M (bounds/pivots_max.py): nothing proven in" in (
+        tight.note
+    )
