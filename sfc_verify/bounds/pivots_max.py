@@ -21,8 +21,10 @@ only checked by the proof (A(q) - J > 0 over boxes,
 
 Measured on xArm7 (2 cores shared, under load; reference the ascended maximum 2.22953 kg m^2, the
 tip segment joints 7-5, the rest joints 4-1 over q2, q3, q4): mu = (1 + f) x reference proven
-with 6 000 boxes at f = 0.5, 15 000 at 0.2, 63 000 (66 s) at 0.05, 121 000 (184 s) at 0.02; the
-rest's base pivot takes nearly all of them (first-order models: boxes ~ f^(-1.1)).
+with 6 000 boxes at f = 0.5, 15 000 at 0.2, 63 000 (66 s) at 0.05, 121 000 (184 s) at 0.02,
+151 000 at 0.01 (gap 0.99 %; the whole call from f = 0.2 down 369 s, 400 000 boxes with the
+attempt at 0.005 stopped by the cap with 8 420 boxes left); the rest's base pivot takes nearly
+all of them (first-order models).
 """
 
 from __future__ import annotations
