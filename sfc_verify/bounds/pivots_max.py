@@ -99,13 +99,16 @@ def fit_stand_in(
     last: int,
     samples: int = 1500,
     seed: int = 0,
+    rest_samples: int = 500,
 ) -> MaxCut | None:
     """The stand-in of the tip segment ``first``..``last`` at mu (floats, on samples; the proof
     checks it): mass m_s = (1 + eps) x the largest sampled mass block of -A, centre z the mean
     sampled a'c, rotational k x the largest sampled deficits along and across a; of the
     candidates eps in {0.002, ..., 0.1}, k in {1.05, 1.2, 1.5}, the one with the largest
-    min(relative margin lambda_min(A + S) / m_s, smallest pivot of the rest carrying -S on a
-    third of the samples). None when none has both positive."""
+    min(relative margin lambda_min(A + S) / m_s, smallest pivot of the rest carrying -S on the
+    first ``rest_samples`` samples) among those whose rest stays positive after descents from
+    its :data:`DESCENTS` worst samples (:func:`_descended_min`). None when none has both
+    positive."""
     n = tree.n
     Q = np.random.default_rng(seed).uniform(-math.pi, math.pi, (samples, n))
     A, low = fc.run(Q, -mu, first, last, None)
@@ -136,13 +139,44 @@ def fit_stand_in(
             margin = float(np.linalg.eigvalsh(A + S)[:, 0].min()) / m_s
             if not margin > 0:
                 continue
-            _, rest = fc.run(Q[: samples // 3], -mu, last - 1, 0, fc.carry(last, -S))
+            carry = fc.carry(last, -S)
+            _, rest = fc.run(Q[:rest_samples], -mu, last - 1, 0, carry)
             score = min(margin, float(rest.min()))
             if score > 0 and (best is None or score > best[0]):
-                best = (score, (m_s, z, k * g_p0, k * g_a0))
+                # (a filter only: the rest's smallest pivot descended from its worst samples)
+                worst = Q[np.argsort(rest)[:DESCENTS]]
+                if all(_descended_min(fc, mu, last, carry, q) > 0 for q in worst):
+                    best = (score, (m_s, z, k * g_p0, k * g_a0))
     if best is None:
         return None
     return MaxCut(first, last, best[1])
+
+
+#: Descents of the rest's smallest pivot that a fitted stand-in must survive (from the worst
+#: samples): on Baxter's left arm and TIAGo's the samples alone accepted stand-ins whose rest
+#: reaches 0 (9e-8 kg m^2 at q4 = 0 on Baxter at f = 0.05) and the proof then failed.
+DESCENTS = 3
+
+
+def _descended_min(
+    fc: FloatChain, mu: float, last: int, carry: np.ndarray, q0: np.ndarray
+) -> float:
+    """The smallest pivot of the rest (joints last - 1..0 carrying ``carry``) after a
+    Nelder-Mead descent over its angles q_2..q_last from ``q0`` (floats; a stand-in that the
+    samples accept can still fail near a maximum of lambda_max they miss)."""
+    from scipy.optimize import minimize
+
+    var = list(range(1, last))
+    if not var:
+        return float(fc.run(q0[None, :], -mu, last - 1, 0, carry)[1][0])
+
+    def low(x: np.ndarray) -> float:
+        q = q0.copy()
+        q[var] = x
+        return float(fc.run(q[None, :], -mu, last - 1, 0, carry)[1][0])
+
+    r = minimize(low, q0[var], method="Nelder-Mead", options={"maxiter": 400, "xatol": 1e-7})
+    return min(float(r.fun), low(q0[var]))
 
 
 def _prove(

@@ -187,3 +187,20 @@ def test_robot_constant_says_when_the_pivots_prove_nothing(xarm7):
     assert "also tried: LDL' pivots of mu I - M (bounds/pivots_max.py): nothing proven in" in (
         tight.note
     )
+
+
+def test_the_fit_checks_the_rest_beyond_its_samples(xarm7):
+    """The fitted stand-in (xArm7, tip 7-5, f = 0.05): the rest carrying it is positive on the
+    samples and after the descent, which goes at least as low as the best sample."""
+    tree = xarm7.tree
+    ch = pm.NegatedPivots(tree)
+    fc = pm.FloatChain(ch, tree)
+    mu = 1.05 * 2.2295
+    cut = pm.fit_stand_in(fc, tree, mu, 6, 4)
+    assert cut is not None
+    carry = fc.carry(4, -pm._rigid_np(*cut.stand_in, tree.axis[4]))
+    Q = np.random.default_rng(0).uniform(-math.pi, math.pi, (500, tree.n))
+    _, low = fc.run(Q, -mu, 3, 0, carry)
+    worst = Q[int(np.argmin(low))]
+    d = pm._descended_min(fc, mu, 4, carry, worst)
+    assert 0 < d <= float(low.min())
