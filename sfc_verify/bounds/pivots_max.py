@@ -24,7 +24,9 @@ tip segment joints 7-5, the rest joints 4-1 over q2, q3, q4): mu = (1 + f) x ref
 with 6 000 boxes at f = 0.5, 15 000 at 0.2, 63 000 (66 s) at 0.05, 121 000 (184 s) at 0.02,
 151 000 at 0.01 (gap 0.99 %; the whole call from f = 0.2 down 369 s, 400 000 boxes with the
 attempt at 0.005 stopped by the cap with 8 420 boxes left); the rest's base pivot takes nearly
-all of them (first-order models).
+all of them (first-order models). The whole call, gap and seconds: Panda (fingers held) 1.96 %
+(f = 0.02; at 0.01 no stand-in fits the samples), 274 s; Baxter's left arm 0.99 %, 66 s; TIAGo's
+arm 0.99 %, 49 s; PR2's left arm (tip 7-6) 0.50 %, 144 s.
 """
 
 from __future__ import annotations
