@@ -19,6 +19,25 @@ def ellipsoid_extents(P: np.ndarray, c: float) -> np.ndarray:
     return np.sqrt(c * np.diag(np.linalg.inv(P)))
 
 
+def level_after(bands: list[tuple[float, float, float]], c_out: float, duration: float) -> float:
+    """The level V is surely below after ``duration`` s from V <= c_out, when dV/dt <= -eta_k on
+    each band lo_k <= V <= hi_k (``bands``: (lo, hi, eta), covering [c_in, c_out]): the solution
+    of dL/dt = -eta(L) from L = c_out, walked band by band from the top; c_in once it is reached.
+    Valid only while the decrease holds, i.e. within the proven time domain."""
+    left = duration
+    level = c_out
+    for lo, hi, eta in sorted(bands, key=lambda b: -b[1]):
+        if level <= lo:
+            continue
+        top = min(level, hi)
+        cross = (top - lo) / eta
+        if cross >= left:
+            return top - eta * left
+        left -= cross
+        level = lo
+    return level
+
+
 @dataclass(frozen=True)
 class CertificateResult:
     """What ``certify`` found for one controller.

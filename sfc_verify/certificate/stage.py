@@ -27,7 +27,7 @@ import numpy as np
 
 from sfc_verify.certificate.dynamics import CERTIFIED_CONTROLLERS, ErrorDynamics
 from sfc_verify.certificate.lmi import LinearSample, LmiSolution, LmiSolver
-from sfc_verify.certificate.result import CertificateResult, ellipsoid_extents
+from sfc_verify.certificate.result import CertificateResult, ellipsoid_extents, level_after
 from sfc_verify.certificate.sampled import refine_maximum, scan_levels
 from sfc_verify.certificate.scale import (
     MIN_EXTENT,
@@ -451,6 +451,14 @@ def certify(
             )
         if pr.proven and pr.eta_per_s is not None:
             entry = sum((hi - lo) / e for lo, hi, e in pr.band_eta)
+            # the decrease is proven on [0, T] only: the entry counts only if it fits there
+            method["entry"] = {
+                "time_s": entry,
+                "within_time_domain": bool(entry <= T),
+                "level_at_end": level_after(list(pr.band_eta), c_out, T),
+                "rule": "from V <= c_out at t = 0, V <= level_at_end at t = T (the proven "
+                "decrease band by band); V <= c_in is entered by t = time_s only if that is <= T",
+            }
             method["description"] = (
                 "proven: dV/dt <= -eta on the shell for every t in the time domain (interval "
                 "branch and bound on the exact P, positive definite in rational arithmetic)"

@@ -140,9 +140,20 @@ def run(args: argparse.Namespace) -> int:
         if big is not None:
             print(f"  every start at rest with |q~_i| <= {big:.4g} deg lies in V <= c_out")
         entry = res.entry_time_s
-        print(
-            f"  entry time <= {entry:.4g} s" if entry is not None and math.isfinite(entry) else ""
-        )
+        beyond = d["method"].get("entry", {})
+        if beyond and not beyond["within_time_domain"]:
+            T = d["method"]["time_domain_s"][1]
+            print(
+                f"  entry into V <= {res.c_in:.4g}: after {entry:.4g} s at the proven rates, "
+                f"beyond the time domain [0, {T:g}] s, so NOT proven; from V <= {res.c_out:.4g} "
+                f"at t = 0, V <= {beyond['level_at_end']:.4g} at t = {T:g} s"
+            )
+        else:
+            print(
+                f"  entry time <= {entry:.4g} s"
+                if entry is not None and math.isfinite(entry)
+                else ""
+            )
     box = d["method"].get("start_box")
     if box is not None:
         where = "inside" if box.get("inside") else "NOT inside"

@@ -52,6 +52,12 @@ def certificate_summary(c: CertificateRecord) -> str:
     word = CERT_STATUS_WORD.get(r.status, r.status.upper())
     d = r.to_dict()
     if r.status == "proven":
+        if not _entry_within(r):
+            return (
+                f"{head}: {word}: an invariant set for {_time_domain(r)}; the ultimate bound "
+                f"|q~| ≤ {_degs(d['ultimate_bound_deg'])} would be entered after "
+                f"{num(r.entry_time_s, 4)} s, beyond that time domain (not proven)"
+            )
         return (
             f"{head}: {word}: an invariant set and the ultimate bound |q~| ≤ "
             f"{_degs(d['ultimate_bound_deg'])}, entered within {num(r.entry_time_s, 4)} s, for "
@@ -136,17 +142,38 @@ def _cert_sets_table(names: list[str], r: CertificateResult, how: str) -> Table:
     )
 
 
+def _entry_within(r: CertificateResult) -> bool:
+    """Whether the entry into V <= c_in fits in the proven time domain (records before this
+    field: taken from the entry time and the domain)."""
+    e = r.method.get("entry")
+    if e is not None:
+        return bool(e["within_time_domain"])
+    lo, hi = r.method.get("time_domain_s", [0.0, math.inf])
+    return r.entry_time_s is not None and r.entry_time_s <= hi - lo
+
+
 def _cert_proven(names: list[str], r: CertificateResult) -> list[Block]:
     proof = r.method.get("proof", {})
+    if _entry_within(r):
+        entry = f"V ≤ {num(r.c_in, 4)} is entered within {num(r.entry_time_s, 4)} s"
+    else:
+        hi = r.method.get("time_domain_s", [0.0, math.nan])[1]
+        level = r.method.get("entry", {}).get("level_at_end")
+        entry = (
+            f"V decreases at the proven rates, from V ≤ {num(r.c_out, 4)} at t = 0 to "
+            + (f"V ≤ {num(level, 4)} " if level is not None else "below it ")
+            + f"by t = {num(hi, 4)} s; the entry into V ≤ {num(r.c_in, 4)} (after "
+            f"{num(r.entry_time_s, 4)} s at those rates) lies beyond the time domain and is NOT "
+            "proven"
+        )
     return [
         _cert_sets_table(names, r, "rounded up from P in exact rationals"),
         Para(
             f"Proven: dV/dt ≤ −{num(r.eta_per_s, 4)} on the shell {num(r.c_in, 4)} ≤ V ≤ "
             f"{num(r.c_out, 4)} for every {_time_domain(r)}, by interval branch and bound "
             f"({proof.get('boxes', '—')} boxes), with P positive definite in exact rationals. So "
-            f"V ≤ {num(r.c_out, 4)} is invariant and V ≤ {num(r.c_in, 4)} is entered within "
-            f"{num(r.entry_time_s, 4)} s. Nothing is claimed beyond the time domain, nor for "
-            "starts outside V ≤ c_out."
+            f"V ≤ {num(r.c_out, 4)} is invariant and {entry}. Nothing is claimed beyond the "
+            "time domain, nor for starts outside V ≤ c_out."
         ),
     ]
 

@@ -281,3 +281,20 @@ def test_undecided_at_roundoff_scale_is_no_obstruction_and_names_the_rejection()
     assert "10/s: optimal, rejected (below the arm's scale" in md
     assert "Normalisation: no Coulomb friction: P x 2.6e+05" in md
     assert "invariant set |q~|" not in md and "round-off" in tx
+
+
+def test_an_entry_beyond_the_time_domain_is_not_claimed():
+    """Proven on t in [0, 10] s with an entry time of 36.5 s: the section and the summary say
+    where V is by t = 10 s and that the entry into V <= c_in is not proven."""
+    from dataclasses import replace
+
+    r = proven()
+    entry = {"time_s": 36.5, "within_time_domain": False, "level_at_end": 3.18, "rule": "-"}
+    r = replace(r, entry_time_s=36.5, method={**r.method, "entry": entry})
+    md, tx = _render(_record(r))
+    proven_para = next(line for line in md.splitlines() if line.startswith("Proven:"))
+    assert "entered within" not in proven_para
+    assert "to V ≤ 3.18 by t = 10 s" in md and "lies beyond the time domain and is NOT proven" in md
+    assert "NOT proven" in tx
+    summary = certificate_summary(_record(r))
+    assert "beyond that time domain (not proven)" in summary and "entered within" not in summary
