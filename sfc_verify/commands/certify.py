@@ -32,7 +32,8 @@ viscous friction from [plant], the full fuzzy controller (or PD), the feedforwar
 
 Status (JSON schema sfc-verify/certificate/1):
   proven     step 3 proves dV/dt <= -eta < 0 on the shell for every t in [0, T]: V <= c_out is
-             invariant and V <= c_in is entered within (c_out - c_in) / eta s (exit 0)
+             invariant and V <= c_in is entered within (c_out - c_in) / eta s when that is <= T
+             (else method.entry gives V's bound at t = T; the entry is not claimed) (exit 0)
   none       a point (t, q~, dq~) with dV/dt > 0 for the best V found: the witness, with the
              joint, its saturation margin, its Coulomb friction and the residual named (exit 1)
   undecided  no sample has dV/dt >= 0 but the proof did not close, or dV/dt > 0 was found only at
