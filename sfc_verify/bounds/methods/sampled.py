@@ -153,30 +153,62 @@ def multilinear_sup_samples(T: np.ndarray, rng: np.random.Generator, iters: int 
     return float(np.abs(vals).max())
 
 
+def _tensor(robot, name: str, q: np.ndarray) -> np.ndarray:
+    """The tensor whose multilinear sup is the tight constant ``name`` at q (Pinocchio)."""
+    if name == "k_M":
+        return robot.dM_dq(q)
+    if name == "k_C1":
+        return robot.christoffel(q)
+    if name == "k_C2":
+        h = 1e-6
+        n = len(q)
+        return np.stack(
+            [
+                (robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
+                for e in np.eye(n)
+            ]
+        )
+    raise KeyError(name)
+
+
+#: the sampled q refined by a local ascent in q (:func:`numeric_tensor_sample`), and the
+#: constants refined so (k_C2's tensor is a finite difference: 12x the cost for no gain measured
+#: on ur5_6dof, 4.8867 either way in 119 s)
+ASCENT_STARTS = 4
+ASCENT_NAMES = ("k_M", "k_C1")
+
+
+def _ascend(robot, name: str, q0: np.ndarray, seed: int) -> float:
+    """A local maximum over q of the multilinear sup at q (itself a local maximum over the unit
+    vectors, from fixed starts so that the objective is deterministic), by Nelder-Mead from q0."""
+    from scipy.optimize import minimize
+
+    def value(q: np.ndarray) -> float:
+        return _multilinear_max(_tensor(robot, name, q), np.random.default_rng(seed), 3, 30)
+
+    res = minimize(
+        lambda q: -value(q),
+        q0,
+        method="Nelder-Mead",
+        options={"maxiter": 100 * len(q0), "xatol": 1e-6, "fatol": 1e-10},
+    )
+    return max(value(q0), -float(res.fun))
+
+
 def numeric_tensor_sample(robot, name: str, count: int, seed: int = 0) -> float:
-    """Sampled estimate of tight k_M, k_C1, k_C2 (multilinear sup) or k_g from the numeric model."""
+    """Sampled estimate of tight k_M, k_C1, k_C2 (multilinear sup) or k_g from the numeric model:
+    ``count`` random q with an alternating ascent in the unit vectors, then (tensor norms) a local
+    ascent in q from the :data:`ASCENT_STARTS` best of them. Floating point, an attained value:
+    never above the supremum, never a bound."""
     rng = np.random.default_rng(seed)
     n = robot.n
     Q = rng.uniform(-np.pi, np.pi, size=(count, n))
-    h = 1e-6
-    if name == "k_M":
-        T = np.array([robot.dM_dq(q) for q in Q])
-    elif name == "k_C1":
-        T = np.array([robot.christoffel(q) for q in Q])
-    elif name == "k_C2":
-        T = np.array(
-            [
-                np.stack(
-                    [
-                        (robot.christoffel(q + h * e) - robot.christoffel(q - h * e)) / (2 * h)
-                        for e in np.eye(n)
-                    ]
-                )
-                for q in Q
-            ]
-        )
-    elif name == "k_g":
+    if name == "k_g":
         return float(max(np.linalg.norm(robot.dg_dq(q), 2) for q in Q))
-    else:
-        raise KeyError(name)
-    return multilinear_sup_samples(T, rng)
+    T = np.array([_tensor(robot, name, q) for q in Q])
+    best = multilinear_sup_samples(T, rng)
+    if ASCENT_STARTS and name in ASCENT_NAMES:
+        per_q = np.linalg.norm(T.reshape(count, -1), axis=1)  # rank the q by the Frobenius norm
+        for k in np.argsort(per_q)[::-1][:ASCENT_STARTS]:
+            best = max(best, _ascend(robot, name, Q[k], seed))
+    return best
