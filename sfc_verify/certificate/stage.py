@@ -426,6 +426,9 @@ def certify(
             "proven": pr.proven,
             "proven_for_t_s": [0.0, pr.proven_until_s],
             "eta_required_per_s": opt.eta_fraction * eta,
+            # the proven rate (the smallest -dV/dt bound of the boxes) and per band of V
+            "eta_proven_per_s": pr.eta_per_s if pr.proven else None,
+            "band_eta": [list(b) for b in pr.band_eta] if pr.proven else None,
             "boxes": pr.boxes,
             "seconds": round(pr.seconds, 3),
             "reason": pr.reason,
