@@ -962,6 +962,19 @@ def _robot_constant(
     return out
 
 
+def _rayleigh_ball(polys: RobotPolys, q: np.ndarray, vec: np.ndarray) -> arb:
+    """v' M(q) v / v'v in ball arithmetic on ``polys`` (kg m^2), v the floats of ``vec`` taken
+    as exact: a value of M's Rayleigh quotient, so an attained eigenvalue bound at q."""
+    n = polys.n
+    v = [arb(float(x)) for x in vec]
+    cs = cs_point(list(q))
+    num = arb(0)
+    for i in range(n):
+        for j in range(n):
+            num += v[i] * v[j] * polys.M[i][j].eval_arb(cs)
+    return num / sum((x * x for x in v), arb(0))
+
+
 def _attained_lambda_min(robot, polys: RobotPolys, samples: int = PIVOT_SAMPLES) -> float:
     """A rigorous upper bound of inf_q lambda_min(M(q)) attained at a sampled point: the
     Rayleigh quotient, in ball arithmetic on ``polys`` (the URDF arm's polynomials), of the
@@ -974,13 +987,7 @@ def _attained_lambda_min(robot, polys: RobotPolys, samples: int = PIVOT_SAMPLES)
         if lam < best:
             best, qb = lam, q
     _, V = np.linalg.eigh(robot.M(qb))
-    v = [arb(float(x)) for x in V[:, 0]]
-    cs = cs_point(list(qb))
-    num = arb(0)
-    for i in range(n):
-        for j in range(n):
-            num += v[i] * v[j] * polys.M[i][j].eval_arb(cs)
-    return up(num / sum((x * x for x in v), arb(0)))
+    return up(_rayleigh_ball(polys, qb, V[:, 0]))
 
 
 def _pivot_lambda_min(
@@ -1048,13 +1055,7 @@ def _attained_lambda_max(
         if -float(r.fun) > best:
             best, qb = -float(r.fun), np.asarray(r.x, dtype=float)
     _, V = np.linalg.eigh(robot.M(qb))
-    v = [arb(float(x)) for x in V[:, -1]]
-    cs = cs_point(list(qb))
-    num = arb(0)
-    for i in range(n):
-        for j in range(n):
-            num += v[i] * v[j] * polys.M[i][j].eval_arb(cs)
-    return down(num / sum((x * x for x in v), arb(0))), best
+    return down(_rayleigh_ball(polys, qb, V[:, -1])), best
 
 
 def _pivot_lambda_max(

@@ -143,11 +143,7 @@ def _cert_sets_table(names: list[str], r: CertificateResult, how: str) -> Table:
 
 
 def _entry_within(r: CertificateResult) -> bool:
-    """Whether the entry into V <= c_in fits in the proven time domain (records before this
-    field: taken from the entry time and the domain)."""
-    e = r.method.get("entry")
-    if e is not None:
-        return bool(e["within_time_domain"])
+    """Whether the entry into V <= c_in fits in the proven time domain."""
     lo, hi = r.method.get("time_domain_s", [0.0, math.inf])
     return r.entry_time_s is not None and r.entry_time_s <= hi - lo
 

@@ -707,6 +707,20 @@ def _cut_text(cut: list[tuple[int, int]]) -> str:
     return "segments " + ", ".join(f"{a + 1}-{b + 1}" for a, b in cut)
 
 
+def nothing_proven(
+    spent: int, max_boxes: int, deadline: float | None, first_mu: str, tried: list[str]
+) -> str:
+    """The log line of a pivot search that proved nothing: boxes spent against the budget,
+    whether the wall clock stopped it, where mu started (``first_mu``), the first failures."""
+    clock = deadline is not None and time.monotonic() > deadline
+    return (
+        f"nothing proven in {spent} boxes (budget {max_boxes}"
+        + (", wall-clock budget spent" if clock else "")
+        + f"; mu from {first_mu} down)"
+        + ("; first failures: " + "; ".join(tried[:3]) if tried else "")
+    )
+
+
 def serial_revolute(tree: KinematicTree) -> bool:
     """Whether the pivot recursion applies (a serial chain: parent of joint i is i - 1)."""
     return all(p == i - 1 for i, p in enumerate(tree.parents))
@@ -784,12 +798,10 @@ def lambda_min_pivots(
             break
     if best is None:
         if log is not None:
-            clock = deadline is not None and time.monotonic() > deadline
             log.append(
-                f"nothing proven in {spent} boxes (budget {max_boxes}"
-                + (", wall-clock budget spent" if clock else "")
-                + f"; mu from {fractions[0]:g} x the attained value down)"
-                + ("; first failures: " + "; ".join(tried[:3]) if tried else "")
+                nothing_proven(
+                    spent, max_boxes, deadline, f"{fractions[0]:g} x the attained value", tried
+                )
             )
         return None
     f, mu, segs, boxes = best

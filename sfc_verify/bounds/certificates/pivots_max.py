@@ -43,6 +43,7 @@ from sfc_verify.bounds.certificates.pivots import (
     FloatChain,
     TaylorPivots,
     branch_and_bound,
+    nothing_proven,
     positive_definite,
     serial_revolute,
     spatial_inertia,
@@ -362,12 +363,10 @@ def lambda_max_pivots(
             break
     if best is None:
         if log is not None:
-            clock = deadline is not None and time.monotonic() > deadline
             log.append(
-                f"nothing proven in {spent} boxes (budget {max_boxes}"
-                + (", wall-clock budget spent" if clock else "")
-                + f"; mu from (1 + {margins[0]:g}) x the attained value down)"
-                + ("; failures: " + "; ".join(tried[:3]) if tried else "")
+                nothing_proven(
+                    spent, max_boxes, deadline, f"(1 + {margins[0]:g}) x the attained value", tried
+                )
             )
         return None
     f, mu, cut, boxes = best

@@ -192,7 +192,7 @@ def _ascend(robot, name: str, q0: np.ndarray, seed: int) -> float:
         method="Nelder-Mead",
         options={"maxiter": 100 * len(q0), "xatol": 1e-6, "fatol": 1e-10},
     )
-    return max(value(q0), -float(res.fun))
+    return -float(res.fun)  # Nelder-Mead's simplex starts at q0: never below value(q0)
 
 
 def numeric_tensor_sample(robot, name: str, count: int, seed: int = 0) -> float:
